@@ -1,0 +1,147 @@
+"""Constructive solid geometry: union, intersection, difference, smooth blends.
+
+min/max combinations are exact on one side of the boundary only (union
+outside, intersection and difference inside) and bounds elsewhere; the
+engine's Newton projection ``p -= d ∇d/|∇d|²`` copes with that.
+"""
+
+import numpy as np
+
+from ..errors import GeometryError
+from .base import Geometry, on_boundary
+
+
+def _same_dim(a, b):
+    if not isinstance(b, Geometry):
+        raise GeometryError(f"CSG needs two geometries, got {type(b).__name__}")
+    if a.dim != b.dim:
+        raise GeometryError(f"cannot combine a {a.dim}-D and a {b.dim}-D geometry")
+    return a.dim
+
+
+class _Binary(Geometry):
+    """Common part of the two-operand combinations."""
+
+    def __init__(self, a, b):
+        self.dim = _same_dim(a, b)
+        self.a, self.b = a, b
+        self.bbox = self._bbox(a.bbox, b.bbox)
+
+    def _bbox(self, A, B):
+        return A.copy()
+
+    def _parts(self, p):
+        """Return the two signed distances that ``min``/``max`` combine."""
+        return self.a.distance(p), self.b.distance(p)
+
+    def _grads(self, p):
+        return self.a.gradient(p), self.b.gradient(p)
+
+    def _filter(self, pts):
+        return on_boundary(self, np.unique(pts, axis=0) if len(pts) else pts, tol=1e-9)
+
+    def corners(self):
+        return self._filter(np.vstack([self.a.corners(), self.b.corners()]))
+
+    def feature_points(self, h):
+        return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)]))
+
+    def __repr__(self):
+        return f"{type(self).__name__}({self.a!r}, {self.b!r})"
+
+
+class Union(_Binary):
+    """``a | b``: points inside either operand."""
+
+    def _bbox(self, A, B):
+        return np.array([np.minimum(A[0], B[0]), np.maximum(A[1], B[1])])
+
+    def distance(self, p):
+        return np.minimum(*self._parts(p))
+
+    def gradient(self, p):
+        da, db = self._parts(p)
+        ga, gb = self._grads(p)
+        return np.where((da <= db)[:, None], ga, gb)
+
+
+class Intersection(_Binary):
+    """``a & b``: points inside both operands."""
+
+    def _bbox(self, A, B):
+        box = np.array([np.maximum(A[0], B[0]), np.minimum(A[1], B[1])])
+        if not (box[1] > box[0]).all():
+            raise GeometryError("the intersection is empty: the two bounding boxes do not overlap")
+        return box
+
+    def distance(self, p):
+        return np.maximum(*self._parts(p))
+
+    def gradient(self, p):
+        da, db = self._parts(p)
+        ga, gb = self._grads(p)
+        return np.where((da >= db)[:, None], ga, gb)
+
+
+class Difference(Intersection):
+    """``a - b``: points inside ``a`` and outside ``b``."""
+
+    def _bbox(self, A, B):
+        return A.copy()
+
+    def _parts(self, p):
+        return self.a.distance(p), -self.b.distance(p)
+
+    def _grads(self, p):
+        return self.a.gradient(p), -self.b.gradient(p)
+
+
+def _blend(da, db, radius):
+    """Polynomial smooth minimum and its weight on ``da``."""
+    w = np.clip(0.5 + 0.5 * (db - da) / radius, 0.0, 1.0)
+    return db * (1 - w) + da * w - radius * w * (1 - w), w
+
+
+class _Smooth(_Binary):
+    sign = 1.0  # +1 blends a minimum (union), -1 a maximum
+
+    def __init__(self, a, b, radius):
+        super().__init__(a, b)
+        if not np.isfinite(radius) or radius <= 0:
+            raise GeometryError(f"blend radius must be positive and finite, got {radius}")
+        self.radius = float(radius)
+
+    def distance(self, p):
+        s = self.sign
+        da, db = self._parts(p)
+        return s * _blend(s * da, s * db, self.radius)[0]
+
+    def gradient(self, p):
+        # d/dw of the blend vanishes inside the blend band, so the gradient is
+        # the weighted mix of the two operand gradients.
+        s = self.sign
+        da, db = self._parts(p)
+        w = _blend(s * da, s * db, self.radius)[1][:, None]
+        ga, gb = self._grads(p)
+        return w * ga + (1 - w) * gb
+
+    def corners(self):
+        return np.empty((0, self.dim))
+
+    feature_points = Geometry.feature_points
+
+
+class SmoothUnion(_Smooth, Union):
+    """Union blended over a radius: no crease where the operands meet."""
+
+
+class SmoothIntersection(_Smooth, Intersection):
+    """Intersection blended over a radius."""
+
+    sign = -1.0
+
+
+class SmoothDifference(_Smooth, Difference):
+    """Difference blended over a radius."""
+
+    sign = -1.0

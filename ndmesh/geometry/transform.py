@@ -1,0 +1,57 @@
+"""Rigid motions and uniform scaling of a geometry.
+
+A point x of the transformed shape maps back to ``y = Qᵀ (x − t) / s`` in
+the original; distances scale by ``s`` and gradients rotate by ``Q``, so an
+exact signed distance stays exact.
+"""
+
+import itertools
+
+import numpy as np
+
+from ..errors import GeometryError
+from .base import Geometry
+
+
+class Transformed(Geometry):
+    """``x = s Q y + t`` applied to a geometry (rotation Q, scale s, offset t)."""
+
+    def __init__(self, base, *, matrix=None, scale=1.0, offset=None):
+        d = base.dim
+        Q = np.eye(d) if matrix is None else np.array(matrix, dtype=float)
+        t = np.zeros(d) if offset is None else np.array(offset, dtype=float).reshape(-1)
+        if Q.shape != (d, d) or not np.allclose(Q.T @ Q, np.eye(d), atol=1e-9):
+            raise GeometryError(f"rotated() needs an orthogonal ({d}, {d}) matrix")
+        if t.shape != (d,) or not np.isfinite(t).all():
+            raise GeometryError(f"translated() needs a finite vector of length {d}")
+        if not np.isfinite(scale) or scale <= 0:
+            raise GeometryError(f"scaled() needs a positive finite factor, got {scale}")
+        if isinstance(base, Transformed):  # fold nested transforms into one
+            Q, scale, t = Q @ base.Q, scale * base.s, scale * Q @ base.t + t
+            base = base.base
+        self.base, self.Q, self.s, self.t, self.dim = base, Q, float(scale), t, d
+        box = np.array(list(itertools.product(*base.bbox.T)))
+        img = self._forward(box)
+        self.bbox = np.array([img.min(axis=0), img.max(axis=0)])
+
+    def _forward(self, y):
+        return self.s * y @ self.Q.T + self.t
+
+    def _back(self, x):
+        return (x - self.t) @ self.Q / self.s
+
+    def distance(self, p):
+        return self.s * self.base.distance(self._back(p))
+
+    def gradient(self, p):
+        return self.base.gradient(self._back(p)) @ self.Q.T
+
+    def corners(self):
+        return self._forward(self.base.corners())
+
+    def feature_points(self, h):
+        if callable(h):
+            hb = lambda y: h(self._forward(y)) / self.s  # noqa: E731
+        else:
+            hb = h / self.s
+        return self._forward(self.base.feature_points(hb))

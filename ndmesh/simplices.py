@@ -1,0 +1,121 @@
+"""Combinatorics and volumes of simplex arrays, in any dimension.
+
+Plain functions on ``points (n, d) float64`` and ``cells (m, d + 1) int``.
+"""
+
+import itertools
+from math import factorial
+
+import numpy as np
+
+
+def signed_volumes(points, cells):
+    """Signed d-volumes of the cells, ``(m,)``; positive for positive orientation.
+
+    Parameters
+    ----------
+    points : (n, d) float
+    cells : (m, d + 1) int
+    """
+    p = np.asarray(points, dtype=np.float64)
+    c = np.asarray(cells)
+    d = p.shape[1]
+    if len(c) == 0:
+        return np.zeros(0)
+    A = p[c[:, 1:]] - p[c[:, :1]]
+    return np.linalg.det(A) / factorial(d)
+
+
+def edges(cells):
+    """Unique edges ``(k, 2) int`` of a simplex array, each with ``i < j``.
+
+    Uses 1-D int64 keys ``i * n + j``, much cheaper than ``np.unique(axis=0)``.
+    """
+    c = np.asarray(cells, dtype=np.int64)
+    if len(c) == 0:
+        return np.empty((0, 2), dtype=np.int64)
+    pairs = np.array(list(itertools.combinations(range(c.shape[1]), 2)))
+    a, b = c[:, pairs[:, 0]].ravel(), c[:, pairs[:, 1]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    n = int(c.max()) + 1
+    keys = np.unique(lo * n + hi)
+    return np.stack([keys // n, keys % n], axis=1)
+
+
+def facets(cells):
+    """All facets ``(m * (d + 1), d) int`` in induced (outward) orientation.
+
+    Facet ``i`` of a cell omits vertex ``i``; odd ``i`` get their first two
+    vertices swapped, which is the boundary-operator orientation, so facets of
+    positively oriented cells face outward. Row ``k`` belongs to cell ``k // (d+1)``.
+    """
+    c = np.asarray(cells)
+    m, k = c.shape
+    out = np.empty((m, k, k - 1), dtype=c.dtype)
+    for i in range(k):
+        f = np.delete(c, i, axis=1)
+        if i % 2 and k > 2:
+            f[:, [0, 1]] = f[:, [1, 0]]
+        out[:, i] = f
+    return out.reshape(m * k, k - 1)
+
+
+def _row_groups(rows):
+    """Sort key and group starts of the sorted-vertex rows (for counting)."""
+    s = np.sort(rows, axis=1)
+    order = np.lexsort(s.T[::-1])
+    s = s[order]
+    new = np.ones(len(s), dtype=bool)
+    new[1:] = (s[1:] != s[:-1]).any(axis=1)
+    return order, new
+
+
+def boundary_facets(cells, *, with_cells=False):
+    """Facets that belong to exactly one cell, ``(b, d) int``, outward oriented.
+
+    With ``with_cells=True`` also return the owning cell of each facet, ``(b,)``.
+    """
+    c = np.asarray(cells)
+    k = c.shape[1]
+    f = facets(c)
+    if len(f) == 0:
+        empty = f.reshape(0, k - 1)
+        return (empty, np.zeros(0, dtype=np.int64)) if with_cells else empty
+    order, new = _row_groups(f)
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.append(starts, len(f)))
+    once = order[starts[counts == 1]]
+    once.sort()
+    return (f[once], once // k) if with_cells else f[once]
+
+
+def cell_neighbors(cells):
+    """Neighbor across each facet, ``(m, d + 1) int``; -1 on the boundary.
+
+    ``nbr[c, i]`` is the cell sharing the facet opposite vertex ``i`` of ``c``.
+    """
+    c = np.asarray(cells)
+    m, k = c.shape
+    f = facets(c)
+    order, new = _row_groups(f)
+    nbr = np.full(m * k, -1, dtype=np.int64)
+    pair = ~new[1:]  # sorted row j+1 equals row j: an interior facet
+    a, b = order[:-1][pair], order[1:][pair]
+    nbr[a], nbr[b] = b // k, a // k
+    return nbr.reshape(m, k)
+
+
+def oriented(points, cells):
+    """Cells reordered so that every signed volume is non-negative."""
+    c = np.array(cells, copy=True)
+    neg = signed_volumes(points, c) < 0
+    c[neg, 0], c[neg, 1] = c[neg, 1], c[neg, 0].copy()
+    return c
+
+
+def compacted(points, cells):
+    """Drop unused points and renumber the cells; returns ``(points, cells)``."""
+    used = np.zeros(len(points), dtype=bool)
+    used[np.asarray(cells).ravel()] = True
+    new = np.cumsum(used) - 1
+    return np.asarray(points)[used], new[cells]
