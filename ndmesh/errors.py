@@ -43,3 +43,7 @@ def require(module, extra):
         raise MissingDependencyError(
             f"{module} is required for this feature: pip install 'ndmesh[{extra}]'"
         ) from exc
+
+
+class ConvergenceWarning(UserWarning):
+    """The engine stopped at its iteration or time budget before converging."""

@@ -1,0 +1,49 @@
+"""Delaunay triangulation restricted to the domain.
+
+One job: triangulate the current points with Qhull and keep only the
+simplices that belong to the domain: centroid inside by more than ``geps``
+and volume clearly above zero. Kept cells are positively oriented.
+"""
+
+from math import factorial
+
+import numpy as np
+from scipy.spatial import Delaunay, QhullError
+
+from .errors import GeometryError
+from .simplices import signed_volumes
+
+
+def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8):
+    """Delaunay cells of ``points`` that lie inside the domain.
+
+    Parameters
+    ----------
+    points : (n, d) float
+    distance : callable
+        Signed distance ``(k, d) -> (k,)``.
+    geps : float
+        Keep a simplex only if ``distance(centroid) < -geps``.
+    h : float
+        Typical edge length, to scale the zero-volume test.
+    vol_tol : float
+        Cells with ``|V| < vol_tol * V_regular(h)`` are dropped.
+
+    Returns
+    -------
+    (m, d + 1) int64
+    """
+    d = points.shape[1]
+    try:
+        t = Delaunay(points).simplices
+    except QhullError as exc:
+        raise GeometryError(
+            f"Delaunay triangulation failed on {len(points)} points: the domain may be "
+            "too small for h (fewer than d + 1 points inside)"
+        ) from exc
+    t = t[distance(points[t].mean(axis=1)) < -geps]
+    v = signed_volumes(points, t)
+    keep = np.abs(v) > vol_tol * h**d / factorial(d)
+    t, neg = t[keep].astype(np.int64), v[keep] < 0
+    t[neg, :2] = t[neg, 1::-1]
+    return t

@@ -1,0 +1,366 @@
+"""The DistMesh engine, for any dimension (Persson & Strang, SIAM Review 2004).
+
+The mesh points are the joints of a truss of repulsive springs. Forward-Euler
+steps move them toward force equilibrium; Delaunay retriangulation resets the
+bars when the points have moved enough; points that leave the domain are
+projected back onto its boundary. :func:`generate` is that loop, written as
+the paper's numbered steps.
+"""
+
+import logging
+import time
+import warnings
+from dataclasses import dataclass
+from math import factorial
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from . import delaunay
+from .errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
+from .geometry.base import Geometry, as_points
+from .mesh import Mesh
+from .simplices import boundary_facets, compacted, edges, signed_volumes
+from .sizing import as_size_function
+
+log = logging.getLogger(__name__)
+
+# The constants, each stated once (distmeshnd values unless noted).
+TTOL = 0.1  # retriangulate when a point moved more than TTOL·h since the last one
+DPTOL = 1e-3  # converged when every interior point moves less than DPTOL·h per step
+DELTAT = {2: 0.2, 3: 0.2, 4: 0.2}  # forward-Euler step (distmesh2d uses 0.2)
+GEPS = {2: 1e-3}  # "inside" tolerance, times h (0.1·h in n-D, 0.001·h in 2-D)
+GEPS_ND = 0.1
+MAX_ITER = {2: 400, 3: 300, 4: 300}
+WARMUP, CHECK, PLATEAU = 30, 10, 3  # 3-D+: after WARMUP iterations, measure the
+# mean quality every CHECK iterations; stop after PLATEAU checks without a gain
+GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
+JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
+
+
+def l0mult(d):
+    """Factor by which bars are stretched so nearly all of them push: 1 + 0.4/2^(d-1)."""
+    return 1 + 0.4 / 2 ** (d - 1)
+
+
+@dataclass(frozen=True)
+class IterationState:
+    """What the optional callback sees after each force iteration."""
+
+    iteration: int
+    max_iter: int
+    max_move: float
+    n_points: int
+    n_cells: int
+    retriangulations: int
+    elapsed: float
+
+
+def lattice(bbox, h0, *, rng, max_points):
+    """Staggered starting points filling ``bbox`` at density ``1/h0^d``.
+
+    2-D uses the hexagonal lattice of the paper; higher dimensions use the
+    body-centred lattice (a Cartesian grid plus its copy shifted by half a
+    cell). A small seeded jitter breaks co-spherical point sets.
+
+    Returns
+    -------
+    (n, d) float
+    """
+    d = bbox.shape[1]
+    if d == 2:
+        steps = np.array([h0, h0 * np.sqrt(3) / 2])
+        shifts = [np.zeros(2), np.array([h0 / 2, steps[1]])]
+        steps = steps * [1, 2]
+    else:
+        a = h0 * 2 ** (1 / d)
+        steps = np.full(d, a)
+        shifts = [np.zeros(d), np.full(d, a / 2)]
+    counts = np.floor(np.ptp(bbox, axis=0) / steps).astype(np.int64) + 2
+    estimate = float(np.prod(counts.astype(float))) * len(shifts)
+    if estimate > max_points:
+        raise SizeError(
+            f"h = {h0:.4g} is too small for this bounding box: the starting lattice "
+            f"would have about {estimate:.3g} points, above max_points = {max_points:.3g}. "
+            "Use a larger h, or pass a larger max_points= if the memory allows "
+            "(about 1 kB per point)."
+        )
+    axes = [np.arange(c) * s for c, s in zip(counts, steps)]
+    base = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
+    p = np.vstack([base + s for s in shifts]) + bbox[0]
+    return p + JITTER * h0 * (rng.random(p.shape) - 0.5)
+
+
+def _check_domain(domain):
+    if not isinstance(domain, Geometry):
+        raise GeometryError(
+            f"domain must be an ndmesh Geometry (e.g. ndmesh.Ball), got {type(domain).__name__}; "
+            "wrap a plain function with ndmesh.Implicit(f, bbox)"
+        )
+    if domain.dim not in (2, 3, 4):
+        raise GeometryError(f"ndmesh meshes 2-D, 3-D and 4-D domains, not {domain.dim}-D")
+    probe = domain.bbox[0] + np.random.default_rng(0).random((64, domain.dim)) * np.ptp(
+        domain.bbox, axis=0
+    )
+    domain(probe)  # raises on NaN or a wrong shape
+
+
+def _fixed_points(domain, h, fixed_points, geps):
+    """Feature points of the domain plus the user's, checked to lie inside."""
+    d = domain.dim
+    pf = [domain.feature_points(h)]
+    if fixed_points is not None:
+        user = as_points(fixed_points, d, "fixed_points")
+        dist = domain(user)
+        if (dist > geps).any():
+            bad = user[dist > geps][0]
+            raise GeometryError(
+                f"fixed point {bad.tolist()} lies outside the domain (d = {dist.max():.3g}); "
+                "fixed points must be inside or on the boundary"
+            )
+        pf.append(user)
+    pf = np.vstack(pf).reshape(-1, d)
+    if len(pf) == 0:
+        return pf
+    # Merge duplicates (e.g. a user point equal to a corner).
+    scale = float(np.ptp(domain.bbox, axis=0).max())
+    keys = np.round(pf / (1e-9 * scale)).astype(np.int64)
+    return pf[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
+
+
+def _initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
+    """Steps 1 and 2: the staggered lattice, kept inside, rejected by size."""
+    p = lattice(domain.bbox, h0, rng=rng, max_points=max_points)
+    p = p[domain.distance(p) < geps]
+    if not uniform:
+        hp = size(p)
+        p = p[rng.random(len(p)) < (hp.min() / hp) ** domain.dim]
+    if len(pfix):
+        near = cKDTree(pfix).query(p, distance_upper_bound=0.5 * h0)[0]
+        p = p[~np.isfinite(near)]
+    if len(p) + len(pfix) < domain.dim + 1:
+        raise GeometryError(
+            f"the domain is empty at h = {h0:.4g}: fewer than {domain.dim + 1} lattice "
+            "points fall inside the bounding box region where d < 0. Check the sign "
+            "(negative inside) and the bbox, or use a smaller h."
+        )
+    return np.vstack([pfix, p])
+
+
+def _project(domain, p, mask, steps=1):
+    """Step 7: Newton projection ``p -= d ∇d / |∇d|²`` of the rows in ``mask``."""
+    idx = np.flatnonzero(mask)
+    for _ in range(steps):
+        q = p[idx]
+        dq = domain.distance(q)
+        g = domain.gradient(q)
+        g2 = np.einsum("ij,ij->i", g, g)
+        ok = g2 > 1e-12  # guard a vanishing gradient (medial axis, flat regions)
+        q[ok] -= (dq[ok] / g2[ok])[:, None] * g[ok]
+        p[idx] = q
+    return p
+
+
+def generate(
+    domain,
+    h,
+    *,
+    fixed_points=None,
+    seed=0,
+    max_iter=None,
+    time_limit=None,
+    callback=None,
+    max_points=5_000_000,
+    slivers=True,
+    min_dihedral=None,
+):
+    """Mesh ``domain`` with simplices of edge length about ``h``.
+
+    Parameters
+    ----------
+    domain : Geometry
+        Signed distance function, negative inside (``ndmesh.Ball``, CSG, ...).
+    h : float or callable
+        Target edge length, or ``h(points (n, d)) -> (n,)`` absolute lengths.
+    fixed_points : (k, d) float, optional
+        Points that must appear in the mesh, in addition to the domain's corners.
+    seed : int or numpy.random.Generator
+        The only source of randomness; equal inputs give bit-identical meshes.
+    max_iter : int, optional
+        Force-iteration budget (default 400 in 2-D, 300 above).
+    time_limit : float, optional
+        Wall-time budget in seconds. Hitting a budget is a ConvergenceWarning.
+    callback : callable, optional
+        Called with an :class:`IterationState` after each iteration; return
+        True to stop early.
+    max_points : int
+        Guard on the size of the starting lattice.
+    slivers : bool
+        Run sliver removal after the loop (3-D and 4-D).
+    min_dihedral : float, optional
+        Target minimum dihedral angle in degrees for sliver removal.
+
+    Returns
+    -------
+    Mesh
+        With ``info`` recording convergence, iterations, retriangulations,
+        the final maximum move, a per-iteration history and stage timings.
+
+    Examples
+    --------
+    >>> import ndmesh
+    >>> m = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.25)
+    >>> bool((m.volumes() > 0).all())
+    True
+    """
+    t_start = time.perf_counter()
+    timings = dict.fromkeys(["lattice", "delaunay", "forces", "projection", "finish"], 0.0)
+    _check_domain(domain)
+    d = domain.dim
+    size, h0, uniform = as_size_function(h, domain.bbox)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    geps = GEPS.get(d, GEPS_ND) * h0
+    deltat, budget = DELTAT[d], MAX_ITER[d] if max_iter is None else int(max_iter)
+    if budget < 1:
+        raise NdmeshError(f"max_iter must be at least 1, got {max_iter}")
+
+    # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
+    pfix = _fixed_points(domain, size, fixed_points, geps)
+    nfix = len(pfix)
+    p = _initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points)
+    timings["lattice"] = time.perf_counter() - t_start
+    log.debug("lattice: %d points (%d fixed) in %.3fs", len(p), nfix, timings["lattice"])
+
+    pold = np.full_like(p, np.inf)
+    hp = size(p) if not uniform else None
+    history, retri, converged, move = [], 0, False, np.inf
+    best_q, stale = -np.inf, 0
+    it = 0
+    for it in range(1, budget + 1):
+        # 3. Retriangulate when some point moved more than TTOL·h since the last time.
+        tic = time.perf_counter()
+        moved = np.sqrt(((p - pold) ** 2).sum(axis=1))
+        retriangulated = (moved / (h0 if uniform else hp)).max() > TTOL
+        if retriangulated:
+            pold = p.copy()
+            t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
+            # 4. The bars are the unique edges of the kept simplices.
+            bars = edges(t)
+            retri += 1
+        timings["delaunay"] += time.perf_counter() - tic
+
+        # 5. Repulsive bar forces F = max(L0 - L, 0), with L0 scaled so that the
+        #    bars' total d-volume matches the size function's: nearly all push.
+        tic = time.perf_counter()
+        barvec = p[bars[:, 0]] - p[bars[:, 1]]
+        L = np.sqrt((barvec**2).sum(axis=1))
+        hbars = h0 if uniform else size((p[bars[:, 0]] + p[bars[:, 1]]) / 2)
+        hb_sum = len(L) * h0**d if uniform else (hbars**d).sum()
+        L0 = hbars * l0mult(d) * ((L**d).sum() / hb_sum) ** (1 / d)
+        F = np.maximum(L0 - L, 0)
+        Fvec = (F / L)[:, None] * barvec
+        Ftot = np.empty_like(p)
+        for k in range(d):
+            Ftot[:, k] = np.bincount(bars[:, 0], Fvec[:, k], len(p)) - np.bincount(
+                bars[:, 1], Fvec[:, k], len(p)
+            )
+        Ftot[:nfix] = 0  # fixed points are pinned
+
+        # 6. Forward-Euler step toward equilibrium.
+        p += deltat * Ftot
+        timings["forces"] += time.perf_counter() - tic
+
+        # 7. Project the points that left the domain back onto its boundary.
+        tic = time.perf_counter()
+        dist = domain.distance(p)
+        out = dist > 0
+        if out.any():
+            p = _project(domain, p, out)
+        if not uniform:
+            hp = size(p)
+        timings["projection"] += time.perf_counter() - tic
+
+        # 8. Termination: interior points have (nearly) stopped moving, or, in
+        #    3-D and up where Delaunay flips keep the points jittering, the
+        #    mesh quality stopped improving over PLATEAU retriangulations.
+        step = deltat * np.sqrt((Ftot**2).sum(axis=1)) / (h0 if uniform else hp)
+        interior = dist < -geps
+        move = float(step[interior].max()) if interior.any() else 0.0
+        history.append((it, move, bool(retriangulated)))
+        if callback is not None:
+            state = IterationState(
+                it, budget, move, len(p), len(t), retri, time.perf_counter() - t_start
+            )
+            if callback(state):
+                break
+        if move < DPTOL:
+            converged = True
+            break
+        if d > 2 and it > WARMUP and it % CHECK == 0:
+            q = _mean_quality(p, t)
+            stale = 0 if q > best_q + GAIN else stale + 1
+            best_q = max(best_q, q)
+            if stale >= PLATEAU:
+                converged = True
+                break
+        if time_limit is not None and time.perf_counter() - t_start > time_limit:
+            break
+
+    if not converged:
+        msg = f"DistMesh loop stopped after {it} iterations without converging (max move {move:.2e}·h)"
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+        log.warning(msg)
+
+    tic = time.perf_counter()
+    points, cells = _finish(domain, p, nfix, geps, h0)
+    timings["finish"] = time.perf_counter() - tic
+    info = dict(
+        converged=converged,
+        iterations=it,
+        retriangulations=retri,
+        max_move=move,
+        history=history,
+        timings=timings,
+        h=h0 if uniform else "callable",
+        seed=seed if isinstance(seed, int) else None,
+        n_fixed=nfix,
+    )
+    mesh = Mesh(points, cells, info)
+    if slivers and d > 2:
+        from . import slivers as _slivers
+
+        if hasattr(_slivers, "remove"):
+            tic = time.perf_counter()
+            mesh = _slivers.remove(mesh, domain, h=h, min_dihedral=min_dihedral)
+            mesh.info["timings"]["slivers"] = time.perf_counter() - tic
+    mesh.info["timings"]["total"] = time.perf_counter() - t_start
+    for stage, sec in mesh.info["timings"].items():
+        log.debug("stage %-10s %.3fs", stage, sec)
+    return mesh
+
+
+def _mean_quality(p, t):
+    """Mean volume-length ratio of the cells: a cheap plateau signal."""
+    d = p.shape[1]
+    v = np.abs(signed_volumes(p, t))
+    e = p[t[:, 1:]] - p[t[:, :1]]  # edges from vertex 0 only: a cheap length scale
+    lrms = np.sqrt((e**2).sum(axis=2).mean(axis=1))
+    vreg = np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
+    return float(np.mean(v / (vreg * lrms**d)))
+
+
+def _finish(domain, p, nfix, geps, h0):
+    """Final triangulation, exact boundary projection, orientation, compaction."""
+    for _ in range(3):
+        t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
+        bnd = np.zeros(len(p), dtype=bool)
+        bnd[boundary_facets(t)] = True
+        bnd[:nfix] = False  # fixed points stay exactly where they are
+        p = _project(domain, p, bnd, steps=6)
+        v = signed_volumes(p, t)
+        if (v > 0).all():
+            break
+        # Projection flattened or inverted a cell: retriangulate the projected points.
+        log.debug("final projection inverted %d cells; retriangulating", int((v <= 0).sum()))
+    points, cells = compacted(p, t)
+    return points, cells
