@@ -1,0 +1,221 @@
+"""Reading and writing meshes; the format follows the file suffix.
+
+=========================  =========  ==========================================
+suffix                     dims       notes
+=========================  =========  ==========================================
+``.npz``                   any        native, exact, keeps ``info`` (JSON part)
+``.vtu`` ``.vtk``          2, 3       VTK XML / legacy binary, with cell arrays
+``.msh``                   2, 3       Gmsh 2.2 binary (reads 2.2 and 4.1)
+``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py)
+``.mesh``                  2, 3       Medit, no cell arrays
+``.stl`` ``.obj``          3          the outward boundary surface only
+=========================  =========  ==========================================
+
+:data:`FORMATS` maps each suffix to its ``(reader, writer)`` pair. A reader
+takes a path and returns ``(Mesh, cell_data)``; a writer takes
+``(path, mesh, cell_data, **options)``. Writes are atomic (temp file beside
+the target, then rename), and every failure is a :class:`MeshIOError`.
+
+The ``radius_ratio`` cell array is ndmesh's ``q = d·r/R`` in ``(0, 1]`` (1 for
+the regular simplex); VTK's own ``radius_ratio`` filter reports ``R/(d·r) = 1/q``.
+"""
+
+import os
+from functools import partial
+
+from ..errors import MeshIOError, NdmeshError
+from ..mesh import Mesh
+from . import meshio_io, npz, surface
+from .atomic import atomic_path
+
+
+def _meshio(fmt):
+    return partial(meshio_io.read, file_format=fmt), partial(meshio_io.write, file_format=fmt)
+
+
+def _surface(fmt):
+    return partial(meshio_io.read, file_format=fmt), partial(surface.write, file_format=fmt)
+
+
+FORMATS = {
+    ".npz": (npz.read, npz.write),
+    ".vtu": _meshio("vtu"),
+    ".vtk": _meshio("vtk"),
+    ".msh": _meshio("gmsh"),
+    ".xdmf": _meshio("xdmf"),
+    ".mesh": _meshio("medit"),
+    ".stl": _surface("stl"),
+    ".obj": _surface("obj"),
+}
+# Dimensions each suffix can write (None: any); missing suffixes take 2 and 3.
+DIMS = {".npz": None, ".stl": (3,), ".obj": (3,)}
+# Suffixes whose files carry per-cell arrays.
+CELL_ARRAYS = {".npz", ".vtu", ".vtk", ".msh", ".xdmf"}
+
+
+def _suffix(path):
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    if suffix not in FORMATS:
+        raise MeshIOError(
+            f"unknown mesh file suffix {suffix or '(none)'!r} in {os.fspath(path)!r}; "
+            f"supported: {', '.join(sorted(FORMATS))}"
+        )
+    return suffix
+
+
+def check_writable(path, dim):
+    """Raise :class:`MeshIOError` unless a ``dim``-D mesh can be written to ``path``.
+
+    Lets a caller fail before spending time on a mesh it cannot save.
+    """
+    suffix = _suffix(path)
+    dims = DIMS.get(suffix, (2, 3))
+    if dims is not None and dim not in dims:
+        hint = "write .npz" if dim > 3 else "write .vtu, .msh or .npz"
+        raise MeshIOError(
+            f"{suffix} files hold {' or '.join(map(str, dims))}-D meshes, not {dim}-D: {hint}"
+        )
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise MeshIOError(f"cannot write {path}: the folder {folder} does not exist")
+    return suffix
+
+
+def _check_readable(path):
+    path = os.fspath(path)
+    suffix = _suffix(path)
+    if not os.path.exists(path):
+        raise MeshIOError(f"no such file: {path}")
+    if not os.path.isfile(path):
+        raise MeshIOError(f"{path} is not a file")
+    if os.path.getsize(path) == 0:
+        raise MeshIOError(f"{path} is empty")
+    return path, suffix
+
+
+def read(path, *, with_cell_data=False):
+    """Read a mesh; the format follows the suffix (see the module table).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    with_cell_data : bool
+        Also return the file's per-cell arrays.
+
+    Returns
+    -------
+    mesh : Mesh
+        Triangles for planar data, tetrahedra for 3-D, any simplex for ``.npz``.
+    cell_data : dict of str to (m,) array
+        Only with ``with_cell_data=True``.
+
+    Examples
+    --------
+    >>> mesh = read("ball.vtu")  # doctest: +SKIP
+    """
+    path, suffix = _check_readable(path)
+    reader = FORMATS[suffix][0]
+    try:
+        mesh, cell_data = reader(path)
+    except MeshIOError:
+        raise
+    except Exception as exc:  # meshio, numpy, XML, zip: all mean a bad file
+        raise MeshIOError(
+            f"could not read {path} as {suffix} (corrupt, truncated or another "
+            f"format?): {type(exc).__name__}: {exc}"
+        ) from exc
+    return (mesh, cell_data) if with_cell_data else mesh
+
+
+def read_surface(path):
+    """Read an STL or OBJ triangle surface.
+
+    Returns
+    -------
+    points : (n, 3) float
+    triangles : (k, 3) int
+    """
+    path, suffix = _check_readable(path)
+    if suffix not in (".stl", ".obj"):
+        raise MeshIOError(f"read_surface reads .stl and .obj files, not {suffix}")
+    try:
+        return surface.read_surface(path, file_format=suffix[1:])
+    except MeshIOError:
+        raise
+    except Exception as exc:
+        raise MeshIOError(f"could not read {path}: {type(exc).__name__}: {exc}") from exc
+
+
+def quality_arrays(mesh):
+    """Per-cell quality arrays from :func:`ndmesh.quality.cell_arrays`, if it exists.
+
+    Returns
+    -------
+    dict of str to (m,) float
+        Empty when ``ndmesh.quality`` (or its ``cell_arrays``) is not available.
+    """
+    try:
+        from .. import quality
+    except ModuleNotFoundError as exc:
+        if exc.name != "ndmesh.quality":
+            raise
+        return {}
+    cell_arrays = getattr(quality, "cell_arrays", None)
+    if cell_arrays is None or len(mesh.cells) == 0:
+        return {}
+    return dict(cell_arrays(mesh.points, mesh.cells))
+
+
+def _cell_data(mesh, suffix, quality, extra):
+    if suffix not in CELL_ARRAYS:
+        return {}
+    data = quality_arrays(mesh) if quality else {}
+    for name, a in (extra or {}).items():
+        shape = getattr(a, "shape", None)
+        if not isinstance(name, str) or shape is None or len(shape) not in (1, 2):
+            raise MeshIOError(f"cell_data[{name!r}] must be an (m,) or (m, k) array")
+        if shape[0] != len(mesh.cells):
+            raise MeshIOError(
+                f"cell_data[{name!r}] has {shape[0]} rows but the mesh has "
+                f"{len(mesh.cells)} cells"
+            )
+        data[name] = a
+    return data
+
+
+def write(path, mesh, *, quality=True, cell_data=None, **options):
+    """Write ``mesh`` atomically; the format follows the suffix (see the module table).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    mesh : Mesh
+    quality : bool
+        Attach the per-cell quality arrays (``radius_ratio``, ``mean_ratio``,
+        ``min_dihedral_deg``, ``max_dihedral_deg``, ``volume``) to formats
+        with cell arrays, when :mod:`ndmesh.quality` provides them.
+    cell_data : dict of str to (m,) array, optional
+        More per-cell arrays; they win over quality arrays of the same name.
+    **options
+        Passed to the format's writer, e.g. ``binary=False`` for ``.vtk``.
+
+    Examples
+    --------
+    >>> write("square.vtu", mesh)  # doctest: +SKIP
+    """
+    if not isinstance(mesh, Mesh):
+        raise MeshIOError(f"write needs an ndmesh.Mesh, got {type(mesh).__name__}")
+    path = os.fspath(path)
+    suffix = check_writable(path, mesh.dim)
+    data = _cell_data(mesh, suffix, quality, cell_data)
+    writer = FORMATS[suffix][1]
+    try:
+        with atomic_path(path) as tmp:
+            writer(tmp, mesh, data, **options)
+    except NdmeshError:
+        raise
+    except Exception as exc:
+        raise MeshIOError(f"could not write {path}: {type(exc).__name__}: {exc}") from exc
+
+
+__all__ = ["read", "write", "read_surface", "check_writable", "quality_arrays", "FORMATS"]

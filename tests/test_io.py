@@ -1,0 +1,325 @@
+"""Round trips through every format, error handling and atomic writes of ndmesh.io."""
+
+import itertools
+import os
+
+import meshio
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+import ndmesh
+from ndmesh import io as nio
+from ndmesh.errors import MeshIOError
+from ndmesh.mesh import Mesh
+from ndmesh.simplices import oriented
+
+VOLUME_SUFFIXES = [".vtu", ".vtk", ".msh", ".xdmf", ".mesh", ".npz"]
+
+
+def lattice_mesh(dim, n=3):
+    """A Delaunay mesh of a slightly jittered ``n^dim`` lattice in [0, 1]^dim."""
+    g = np.linspace(0.0, 1.0, n)
+    p = np.array(list(itertools.product(*[g] * dim)))
+    p = p + 0.01 * np.sin(np.arange(p.size)).reshape(p.shape)
+    cells = oriented(p, Delaunay(p).simplices)
+    return Mesh(p, cells, {"h": 0.5, "seed": 3, "converged": True})
+
+
+def _needs(suffix):
+    if suffix == ".xdmf":
+        pytest.importorskip("h5py", reason="meshio's XDMF support needs h5py")
+
+
+def _snapshot(mesh):
+    return mesh.points.copy(), mesh.cells.copy(), dict(mesh.info)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("suffix", VOLUME_SUFFIXES)
+def test_round_trip_2d_3d(tmp_path, dim, suffix):
+    _needs(suffix)
+    mesh = lattice_mesh(dim)
+    before = _snapshot(mesh)
+    path = tmp_path / f"m{suffix}"
+    nio.write(path, mesh)
+    back = nio.read(path)
+    assert back.dim == dim
+    assert back.points.dtype == np.float64 and back.cells.dtype == np.int64
+    np.testing.assert_array_equal(back.points, mesh.points)
+    np.testing.assert_array_equal(back.cells, mesh.cells)
+    # the input is unchanged
+    np.testing.assert_array_equal(mesh.points, before[0])
+    np.testing.assert_array_equal(mesh.cells, before[1])
+    assert mesh.info == before[2]
+
+
+@pytest.mark.parametrize("dim", [2, 3, 4])
+def test_npz_round_trip_any_dim_with_info(tmp_path, dim):
+    mesh = lattice_mesh(dim).with_info(
+        max_move=np.float64(1e-4),
+        iterations=np.int64(17),
+        history=[{"it": 1, "q": 0.5}, {"it": 2, "q": float("nan")}],
+        timings={"total": 1.5},
+        tags=("a", "b"),
+        arr=np.arange(3),
+        not_json=object(),
+    )
+    path = tmp_path / "m.npz"
+    mesh.write(path)
+    back = nio.read(path)
+    np.testing.assert_array_equal(back.points, mesh.points)
+    np.testing.assert_array_equal(back.cells, mesh.cells)
+    assert back.info["iterations"] == 17 and isinstance(back.info["iterations"], int)
+    assert back.info["max_move"] == 1e-4
+    assert back.info["history"][0] == {"it": 1, "q": 0.5}
+    assert np.isnan(back.info["history"][1]["q"])
+    assert back.info["timings"] == {"total": 1.5}
+    assert back.info["tags"] == ["a", "b"] and back.info["arr"] == [0, 1, 2]
+    assert "not_json" not in back.info
+    assert "not_json" in mesh.info  # the input's info is untouched
+
+
+def test_npz_loads_without_pickle(tmp_path):
+    path = tmp_path / "m.npz"
+    nio.write(path, lattice_mesh(2))
+    with np.load(path, allow_pickle=False) as z:
+        assert {"points", "cells", "info"} <= set(z.files)
+
+
+def _triangle_set(points, triangles, decimals):
+    """Triangles as orientation-aware sets of rounded vertex coordinates."""
+    out = set()
+    for t in triangles:
+        xyz = [tuple(np.round(points[i], decimals)) for i in t]
+        k = min(range(3), key=lambda i: xyz[i])  # rotate; a rotation keeps orientation
+        out.add(tuple(xyz[k:] + xyz[:k]))
+    return out
+
+
+@pytest.mark.parametrize("suffix", [".stl", ".obj"])
+def test_surface_round_trip_is_the_outward_boundary(tmp_path, suffix):
+    mesh = lattice_mesh(3)
+    path = tmp_path / f"s{suffix}"
+    mesh.write(path)
+    points, triangles = nio.read_surface(path)
+    facets = mesh.boundary_facets()
+    assert len(triangles) == len(facets)
+    ref = mesh.points.astype(np.float32).astype(np.float64)  # STL stores float32
+    assert _triangle_set(points, triangles, 6) == _triangle_set(ref, facets, 6)
+    # outward: the enclosed volume by the divergence theorem is positive and right
+    a, b, c = (points[triangles[:, i]] for i in range(3))
+    enclosed = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6
+    assert enclosed == pytest.approx(mesh.volumes().sum(), rel=1e-5)
+
+
+@pytest.mark.parametrize("suffix", [".stl", ".obj"])
+def test_surface_file_is_not_a_volume_mesh(tmp_path, suffix):
+    path = tmp_path / f"s{suffix}"
+    lattice_mesh(3).write(path)
+    with pytest.raises(MeshIOError, match="read_surface"):
+        nio.read(path)
+
+
+@pytest.mark.parametrize("dim", [2, 4])
+@pytest.mark.parametrize("suffix", [".stl", ".obj"])
+def test_surface_formats_need_3d(tmp_path, dim, suffix):
+    with pytest.raises(MeshIOError, match="3-D"):
+        nio.write(tmp_path / f"s{suffix}", lattice_mesh(dim))
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("suffix", [".vtu", ".msh", ".mesh"])
+def test_4d_needs_npz(tmp_path, suffix):
+    with pytest.raises(MeshIOError, match=r"\.npz"):
+        nio.write(tmp_path / f"m{suffix}", lattice_mesh(4))
+
+
+def test_unknown_suffix_lists_supported(tmp_path):
+    with pytest.raises(MeshIOError, match=r"\.vtu.*") as err:
+        nio.write(tmp_path / "m.foo", lattice_mesh(2))
+    assert ".npz" in str(err.value) and ".msh" in str(err.value)
+    (tmp_path / "m.foo").write_text("x")
+    with pytest.raises(MeshIOError, match="supported"):
+        nio.read(tmp_path / "m.foo")
+
+
+def test_missing_file_and_folder(tmp_path):
+    with pytest.raises(MeshIOError, match="no such file"):
+        nio.read(tmp_path / "nope.vtu")
+    with pytest.raises(MeshIOError, match="does not exist"):
+        nio.write(tmp_path / "no" / "dir.vtu", lattice_mesh(2))
+
+
+@pytest.mark.parametrize("suffix", [".vtu", ".npz", ".vtk", ".msh", ".mesh", ".stl"])
+def test_garbage_empty_and_truncated_files(tmp_path, suffix):
+    bad = tmp_path / f"garbage{suffix}"
+    bad.write_bytes(bytes(range(256)) * 7)
+    with pytest.raises(MeshIOError):
+        nio.read(bad)
+    empty = tmp_path / f"empty{suffix}"
+    empty.write_bytes(b"")
+    with pytest.raises(MeshIOError, match="empty"):
+        nio.read(empty)
+    if suffix != ".stl":
+        good = tmp_path / f"good{suffix}"
+        nio.write(good, lattice_mesh(3))
+        cut = tmp_path / f"cut{suffix}"
+        cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+        with pytest.raises(MeshIOError):
+            nio.read(cut)
+
+
+def test_npz_that_is_not_a_mesh(tmp_path):
+    path = tmp_path / "other.npz"
+    np.savez(path, x=np.arange(3))
+    with pytest.raises(MeshIOError, match="points"):
+        nio.read(path)
+
+
+def test_file_without_simplices(tmp_path):
+    path = tmp_path / "lines.vtu"
+    meshio.write(path, meshio.Mesh(np.zeros((2, 3)) + [[0, 0, 0], [1, 2, 3]], [("line", [[0, 1]])]))
+    with pytest.raises(MeshIOError, match="no triangle or tetrahedron"):
+        nio.read(path)
+
+
+def test_reader_picks_tetra_over_boundary_triangles(tmp_path):
+    mesh = lattice_mesh(3)
+    path = tmp_path / "mixed.vtu"
+    blocks = [("triangle", mesh.boundary_facets()), ("tetra", mesh.cells)]
+    meshio.write(path, meshio.Mesh(mesh.points, blocks))
+    back = nio.read(path)
+    assert back.dim == 3
+    np.testing.assert_array_equal(back.cells, mesh.cells)
+
+
+def test_planar_triangles_become_2d_and_lifted_ones_are_a_surface(tmp_path):
+    mesh = lattice_mesh(2)
+    flat = np.column_stack([mesh.points, np.zeros(len(mesh.points))])
+    meshio.write(tmp_path / "flat.vtu", meshio.Mesh(flat, [("triangle", mesh.cells)]))
+    assert nio.read(tmp_path / "flat.vtu").dim == 2
+    lifted = flat + [0, 0, 1]
+    meshio.write(tmp_path / "lifted.vtu", meshio.Mesh(lifted, [("triangle", mesh.cells)]))
+    with pytest.raises(MeshIOError, match="surface"):
+        nio.read(tmp_path / "lifted.vtu")
+
+
+@pytest.mark.parametrize("suffix", [".vtu", ".npz"])
+def test_failed_write_keeps_old_file_and_leaves_no_temp(tmp_path, monkeypatch, suffix):
+    path = tmp_path / f"m{suffix}"
+    nio.write(path, lattice_mesh(2))
+    good = path.read_bytes()
+    reader, writer = nio.FORMATS[suffix]
+    seen = []
+
+    def failing(tmp, mesh, cell_data, **options):
+        seen.append(tmp)
+        assert tmp.endswith(suffix) and os.path.dirname(tmp) == str(tmp_path)
+        writer(tmp, mesh, cell_data, **options)  # a complete temp file...
+        with open(tmp, "ab") as f:
+            f.write(b"half")
+        raise RuntimeError("disk full")  # ...and then a failure
+
+    monkeypatch.setitem(nio.FORMATS, suffix, (reader, failing))
+    with pytest.raises(MeshIOError, match="disk full"):
+        nio.write(path, lattice_mesh(3))
+    assert seen and path.read_bytes() == good
+    assert sorted(os.listdir(tmp_path)) == [path.name]
+    with pytest.raises(MeshIOError):
+        nio.write(tmp_path / f"new{suffix}", lattice_mesh(3))
+    assert sorted(os.listdir(tmp_path)) == [path.name]
+
+
+def test_write_replaces_existing_file(tmp_path):
+    path = tmp_path / "m.vtu"
+    nio.write(path, lattice_mesh(2))
+    nio.write(path, lattice_mesh(3))
+    assert nio.read(path).dim == 3
+    assert os.listdir(tmp_path) == ["m.vtu"]
+
+
+@pytest.mark.parametrize("suffix", [".vtu", ".vtk", ".msh", ".xdmf", ".npz"])
+def test_user_cell_data_round_trip(tmp_path, suffix):
+    _needs(suffix)
+    mesh = lattice_mesh(3)
+    marker = np.arange(len(mesh.cells), dtype=np.float64) / 7
+    path = tmp_path / f"m{suffix}"
+    nio.write(path, mesh, quality=False, cell_data={"marker": marker})
+    back, data = nio.read(path, with_cell_data=True)
+    assert set(data) == {"marker"}
+    np.testing.assert_array_equal(data["marker"], marker)
+
+
+def test_cell_data_must_match_cells(tmp_path):
+    with pytest.raises(MeshIOError, match="rows"):
+        nio.write(tmp_path / "m.vtu", lattice_mesh(2), cell_data={"x": np.zeros(3)})
+    assert os.listdir(tmp_path) == []
+
+
+def _cell_arrays():
+    quality = pytest.importorskip("ndmesh.quality")
+    if not hasattr(quality, "cell_arrays"):
+        pytest.skip("ndmesh.quality has no cell_arrays yet")
+    return quality.cell_arrays
+
+
+QUALITY_KEYS = {"radius_ratio", "mean_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume"}
+
+
+@pytest.mark.parametrize(("dim", "suffix"), [(2, ".vtu"), (3, ".vtu"), (3, ".msh"), (4, ".npz")])
+def test_quality_arrays_are_attached(tmp_path, dim, suffix):
+    cell_arrays = _cell_arrays()
+    mesh = lattice_mesh(dim)
+    path = tmp_path / f"m{suffix}"
+    nio.write(path, mesh)
+    _, data = nio.read(path, with_cell_data=True)
+    assert QUALITY_KEYS <= set(data)
+    expected = cell_arrays(mesh.points, mesh.cells)
+    for key in QUALITY_KEYS:
+        np.testing.assert_allclose(data[key], expected[key], rtol=1e-12, atol=1e-12)
+    assert (data["radius_ratio"] > 0).all() and (data["radius_ratio"] <= 1 + 1e-12).all()
+    np.testing.assert_allclose(data["volume"], mesh.volumes(), rtol=1e-12)
+    nio.write(path, mesh, quality=False)
+    assert nio.read(path, with_cell_data=True)[1] == {}
+
+
+def test_meshio_chatter_is_not_printed(tmp_path, capsys):
+    for suffix in (".vtu", ".vtk", ".msh", ".mesh"):
+        nio.write(tmp_path / f"m{suffix}", lattice_mesh(2))
+        nio.read(tmp_path / f"m{suffix}")
+    assert capsys.readouterr().err == ""
+
+
+def test_write_needs_a_mesh(tmp_path):
+    with pytest.raises(MeshIOError, match="Mesh"):
+        nio.write(tmp_path / "m.vtu", np.zeros((3, 2)))
+
+
+def test_top_level_read_write(tmp_path):
+    mesh = lattice_mesh(2)
+    ndmesh.write(tmp_path / "m.npz", mesh)
+    np.testing.assert_array_equal(ndmesh.read(tmp_path / "m.npz").cells, mesh.cells)
+
+
+def test_to_meshio_and_pyvista():
+    mesh = lattice_mesh(3)
+    m = mesh.to_meshio(cell_data={"v": mesh.volumes()})
+    assert m.cells[0].type == "tetra" and len(m.cells[0].data) == len(mesh.cells)
+    np.testing.assert_array_equal(m.cell_data["v"][0], mesh.volumes())
+    with pytest.raises(MeshIOError, match="npz"):
+        lattice_mesh(4).to_meshio()
+    pytest.importorskip("pyvista")
+    for dim in (2, 3):
+        mesh = lattice_mesh(dim)
+        grid = mesh.to_pyvista()
+        assert grid.n_points == len(mesh.points) and grid.n_cells == len(mesh.cells)
+        assert grid.volume == pytest.approx(mesh.volumes().sum()) or dim == 2
+
+
+def test_npy_is_not_an_npz_mesh(tmp_path):
+    path = tmp_path / "single.npz"
+    with open(path, "wb") as f:
+        np.save(f, np.arange(4))
+    with pytest.raises(MeshIOError, match="single"):
+        nio.read(path)
