@@ -35,6 +35,7 @@ MAX_ITER = {2: 400, 3: 300, 4: 300}
 WARMUP, CHECK, PLATEAU = 30, 10, 3  # 3-D+: after WARMUP iterations, measure the
 # mean quality every CHECK iterations; stop after PLATEAU checks without a gain
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
+SLOW = 0.01  # 2-D settles by movement; a plateau stops it only below SLOW·h moves
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 
 
@@ -233,7 +234,7 @@ def generate(
 
     pold = np.full_like(p, np.inf)
     hp = size(p) if not uniform else None
-    history, retri, converged, move = [], 0, False, np.inf
+    history, retri, converged, stopped, move = [], 0, False, False, np.inf
     best_q, stale = -np.inf, 0
     it = 0
     for it in range(1, budget + 1):
@@ -280,9 +281,9 @@ def generate(
             hp = size(p)
         timings["projection"] += time.perf_counter() - tic
 
-        # 8. Termination: interior points have (nearly) stopped moving, or, in
-        #    3-D and up where Delaunay flips keep the points jittering, the
-        #    mesh quality stopped improving over PLATEAU retriangulations.
+        # 8. Termination: interior points have (nearly) stopped moving, or the
+        #    mean quality stopped improving (in 3-D and up, Delaunay flips keep
+        #    the points jittering and the movement test is rarely met).
         step = deltat * np.sqrt((Ftot**2).sum(axis=1)) / (h0 if uniform else hp)
         interior = dist < -geps
         move = float(step[interior].max()) if interior.any() else 0.0
@@ -292,21 +293,22 @@ def generate(
                 it, budget, move, len(p), len(t), retri, time.perf_counter() - t_start
             )
             if callback(state):
+                stopped = True
                 break
         if move < DPTOL:
             converged = True
             break
-        if d > 2 and it > WARMUP and it % CHECK == 0:
+        if it > WARMUP and it % CHECK == 0:
             q = _mean_quality(p, t)
             stale = 0 if q > best_q + GAIN else stale + 1
             best_q = max(best_q, q)
-            if stale >= PLATEAU:
+            if stale >= PLATEAU and (d > 2 or move < SLOW):
                 converged = True
                 break
         if time_limit is not None and time.perf_counter() - t_start > time_limit:
-            break
+            break  # a budget: warned about below
 
-    if not converged:
+    if not (converged or stopped):
         msg = f"DistMesh loop stopped after {it} iterations without converging (max move {move:.2e}·h)"
         warnings.warn(msg, ConvergenceWarning, stacklevel=2)
         log.warning(msg)
@@ -316,6 +318,7 @@ def generate(
     timings["finish"] = time.perf_counter() - tic
     info = dict(
         converged=converged,
+        stopped_by_callback=stopped,
         iterations=it,
         retriangulations=retri,
         max_move=move,

@@ -1,0 +1,201 @@
+"""Properties of the DistMesh engine: validity, fidelity, convergence, determinism."""
+
+from math import gamma, pi
+
+import numpy as np
+import pytest
+
+import ndmesh
+from ndmesh.engine import GEPS, GEPS_ND, l0mult
+from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
+from ndmesh.simplices import boundary_facets
+
+
+def ball_volume(d, r=1.0):
+    return pi ** (d / 2) / gamma(d / 2 + 1) * r**d
+
+
+def mesh_of(d, h, **kw):
+    kw.setdefault("slivers", False)
+    return ndmesh.generate(ndmesh.Ball(np.zeros(d), 1.0), h, **kw)
+
+
+def closed_manifold(cells):
+    """Every ridge of the boundary is shared by exactly two boundary facets."""
+    bf = boundary_facets(cells)
+    k = bf.shape[1]
+    ridges = np.sort(np.concatenate([np.delete(bf, i, axis=1) for i in range(k)]), axis=1)
+    _, counts = np.unique(ridges, axis=0, return_counts=True)
+    return bool((counts == 2).all())
+
+
+CASES = [(2, 0.15), (3, 0.25), (4, 0.45)]
+
+
+@pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[0]}d-h{c[1]}")
+def ball_mesh(request):
+    d, h = request.param
+    return d, h, mesh_of(d, h)
+
+
+def test_cells_positive(ball_mesh):
+    _, _, m = ball_mesh
+    assert len(m.cells) > 0
+    assert (m.volumes() > 0).all()
+
+
+def test_vertices_inside_and_boundary_on_surface(ball_mesh):
+    d, h, m = ball_mesh
+    dist = ndmesh.Ball(np.zeros(d), 1.0)(m.points)
+    assert dist.max() <= GEPS.get(d, GEPS_ND) * h
+    bv = np.unique(m.boundary_facets())
+    assert np.abs(dist[bv]).max() <= 1e-6 * h
+
+
+def test_boundary_closed_manifold(ball_mesh):
+    assert closed_manifold(ball_mesh[2].cells)
+
+
+def test_no_unused_points(ball_mesh):
+    m = ball_mesh[2]
+    assert np.array_equal(np.unique(m.cells), np.arange(len(m.points)))
+
+
+def test_info_records_the_run(ball_mesh):
+    m = ball_mesh[2]
+    info = m.info
+    assert info["iterations"] >= 1 and info["retriangulations"] >= 1
+    assert len(info["history"]) == info["iterations"]
+    assert {"lattice", "delaunay", "forces", "projection", "total"} <= set(info["timings"])
+
+
+@pytest.mark.parametrize("d,hs", [(2, [0.2, 0.1, 0.05]), (3, [0.4, 0.28, 0.2]), (4, [0.6, 0.45])])
+def test_volume_converges(d, hs):
+    errs = [abs(mesh_of(d, h).volumes().sum() - ball_volume(d)) for h in hs]
+    assert all(b < a for a, b in zip(errs, errs[1:])), errs
+    if len(hs) >= 3:  # the polygonal boundary gives an O(h^2) volume error
+        rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+        assert rate > 1.5, rate
+
+
+@pytest.mark.parametrize("d,hs", [(2, [0.2, 0.1, 0.05]), (3, [0.4, 0.3, 0.2])])
+def test_vertex_count_scales_like_h_to_minus_d(d, hs):
+    counts = [len(mesh_of(d, h).points) for h in hs]
+    slope = np.polyfit(np.log(hs), np.log(counts), 1)[0]
+    # Boundary points make coarse meshes denser than h^-d; allow a little slack.
+    assert -d - 0.4 < slope < -d + 0.4, slope
+
+
+def test_ball_3d_quality_before_slivers():
+    from ndmesh.quality import radius_ratio
+
+    m = mesh_of(3, 0.1)
+    assert radius_ratio(m.points, m.cells).mean() >= 0.88
+    assert abs(m.volumes().sum() / ball_volume(3) - 1) <= 0.01
+
+
+def test_disk_converges_with_good_angles():
+    from ndmesh.quality import dihedral_angles
+
+    m = mesh_of(2, 0.1)
+    assert m.info["converged"]
+    assert dihedral_angles(m.points, m.cells).min() > 25
+
+
+def test_same_seed_same_mesh_and_seeds_differ():
+    a, b = mesh_of(3, 0.35, seed=3), mesh_of(3, 0.35, seed=3)
+    assert np.array_equal(a.points, b.points) and np.array_equal(a.cells, b.cells)
+    c = mesh_of(3, 0.35, seed=4)
+    assert a.points.shape != c.points.shape or not np.array_equal(a.points, c.points)
+    g = mesh_of(3, 0.35, seed=np.random.default_rng(3))
+    assert np.array_equal(a.points, g.points)
+
+
+def test_box_corners_are_mesh_vertices():
+    box = ndmesh.Box([0, 0], [2, 1])
+    m = ndmesh.generate(box, 0.2)
+    for c in box.corners():
+        assert np.min(np.linalg.norm(m.points - c, axis=1)) < 1e-12
+    assert m.volumes().sum() == pytest.approx(2.0, rel=1e-9)
+
+
+def test_fixed_points_kept():
+    fix = np.array([[0.1, 0.2], [-0.3, 0.0]])
+    m = ndmesh.generate(ndmesh.Ball([0, 0], 1), 0.2, fixed_points=fix)
+    for f in fix:
+        assert np.min(np.linalg.norm(m.points - f, axis=1)) == 0.0
+
+
+def test_graded_size_function():
+    def h(p):
+        return 0.05 + 0.3 * np.abs(p[:, 0])
+
+    m = ndmesh.generate(ndmesh.Box([-1, -1], [1, 1]), h)
+    e = m.edges()
+    mid = m.points[e].mean(axis=1)
+    length = np.linalg.norm(m.points[e[:, 0]] - m.points[e[:, 1]], axis=1)
+    near, far = np.abs(mid[:, 0]) < 0.2, np.abs(mid[:, 0]) > 0.7
+    assert length[far].mean() > 3 * length[near].mean()
+    assert (m.volumes() > 0).all()
+
+
+def test_callback_sees_progress_and_can_stop():
+    seen = []
+
+    def cb(state):
+        seen.append(state)
+        return state.iteration == 5
+
+    m = mesh_of(2, 0.2, callback=cb)
+    assert [s.iteration for s in seen] == [1, 2, 3, 4, 5]
+    assert m.info["iterations"] == 5 and seen[-1].max_iter >= 5
+
+
+def test_budget_is_a_warning():
+    with pytest.warns(ConvergenceWarning):
+        m = mesh_of(2, 0.1, max_iter=3)
+    assert not m.info["converged"] and (m.volumes() > 0).all()
+
+
+def test_l0mult_constants():
+    assert [l0mult(d) for d in (2, 3, 4)] == pytest.approx([1.2, 1.1, 1.05])
+
+
+class _Bad(ndmesh.Ball):
+    def __init__(self, kind):
+        super().__init__([0, 0], 1)
+        self.kind = kind
+
+    def distance(self, p):
+        d = super().distance(p)
+        return np.full(len(p), np.nan) if self.kind == "nan" else d[:-1]
+
+
+@pytest.mark.parametrize(
+    "call, err, words",
+    [
+        (lambda: ndmesh.generate(_Bad("nan"), 0.1), GeometryError, "NaN"),
+        (lambda: ndmesh.generate(_Bad("shape"), 0.1), GeometryError, "shape"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0], 1), 0.0), SizeError, "positive"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0], 1), float("nan")), SizeError, "finite"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0], 1), lambda p: -p[:, 0] ** 2), SizeError, "positive"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0], 1), 0.1, fixed_points=[[3.0, 0]]), GeometryError, "outside"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0], 1), 0.1, fixed_points=[[0, 0, 0]]), GeometryError, "shape"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0, 0], 1), 1e-4), SizeError, "max_points"),
+        (lambda: ndmesh.generate(lambda p: p, 0.1), GeometryError, "Geometry"),
+        (lambda: ndmesh.generate(ndmesh.Ball([0, 0], 1), 0.1, max_iter=0), NdmeshError, "max_iter"),
+    ],
+)
+def test_bad_input(call, err, words):
+    with pytest.raises(err, match=words) as info:
+        call()
+    assert isinstance(info.value, ValueError)
+
+
+def test_empty_domain():
+    class Nowhere(ndmesh.Ball):
+        def distance(self, p):
+            return np.ones(len(p))
+
+    with pytest.raises(GeometryError, match="empty"):
+        ndmesh.generate(Nowhere([0, 0], 1), 0.1)
