@@ -330,9 +330,11 @@ def generate(
     )
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
-        from . import slivers as _slivers
+        import importlib.util
 
-        if hasattr(_slivers, "remove"):
+        if importlib.util.find_spec("ndmesh.slivers"):  # TODO(lead): hard import once it lands
+            from . import slivers as _slivers
+
             tic = time.perf_counter()
             mesh = _slivers.remove(mesh, domain, h=h, min_dihedral=min_dihedral)
             mesh.info["timings"]["slivers"] = time.perf_counter() - tic
