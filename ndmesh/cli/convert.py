@@ -1,0 +1,35 @@
+"""Convert a mesh file to another format; the suffixes pick the formats.
+
+Example: ``ndmesh convert ball.npz ball.vtu`` (4-D meshes only to .npz).
+The input's other cell arrays are carried over where the output format has them;
+quality arrays are recomputed.
+"""
+
+QUALITY_KEYS = ("radius_ratio", "mean_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume")
+
+
+def add_args(parser):
+    """Add the ``convert`` arguments to ``parser``."""
+    parser.add_argument("input", help="mesh file to read")
+    parser.add_argument("output", help="mesh file to write (.stl/.obj: the boundary surface)")
+    parser.add_argument(
+        "--no-quality", action="store_true", help="do not store per-cell quality arrays"
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+def run(args):
+    """Read ``args.input`` and write it to ``args.output``; returns 0."""
+    from .. import io
+
+    mesh, cell_data = io.read(args.input, with_cell_data=True)
+    io.check_writable(args.output, mesh.dim)
+    # Quality arrays are recomputed (or left out), never copied stale.
+    cell_data = {k: v for k, v in cell_data.items() if k not in QUALITY_KEYS}
+    io.write(args.output, mesh, quality=not args.no_quality, cell_data=cell_data)
+    if not args.quiet:
+        print(
+            f"{args.input} -> {args.output}: {mesh.dim}-D, {len(mesh.points)} vertices, "
+            f"{len(mesh.cells)} cells"
+        )
+    return 0

@@ -1,0 +1,225 @@
+"""Generate a mesh of a built-in shape or of a Geometry defined in a Python file.
+
+Examples: ``ndmesh generate ball --dim 2 --h 0.1 -o disk.vtu``,
+``ndmesh generate --geometry shapes.py:domain --h 0.05``.
+"""
+
+import importlib.util
+import math
+import os
+import sys
+import time
+import traceback
+import warnings
+
+import numpy as np
+
+from ..errors import NdmeshError
+
+
+def _ball(dim):
+    from ..geometry import Ball
+
+    return Ball(np.zeros(dim), 1.0)
+
+
+def _box(dim):
+    from ..geometry import Box
+
+    return Box(np.zeros(dim), np.ones(dim))
+
+
+def _torus(dim):
+    from ..geometry.primitives import Torus
+
+    return Torus([0.0, 0.0, 0.0], 1.0, 0.4)
+
+
+def _cylinder(dim):
+    from ..geometry.primitives import Cylinder
+
+    return Cylinder([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.5, 1.0)
+
+
+# name: (builder(dim) -> Geometry, dimensions it exists in, what it is)
+SHAPES = {
+    "ball": (_ball, (2, 3, 4), "unit ball centered at the origin"),
+    "box": (_box, (2, 3, 4), "unit box [0, 1]^dim"),
+    "torus": (_torus, (3,), "torus around z, R = 1, r = 0.4"),
+    "cylinder": (_cylinder, (3,), "cylinder along z, radius 0.5, height 1, centered"),
+}
+
+
+def add_args(parser):
+    """Add the ``generate`` options to ``parser``."""
+    shapes = ", ".join(f"{k} ({v[2]})" for k, v in SHAPES.items())
+    parser.add_argument("shape", nargs="?", choices=sorted(SHAPES), help=f"one of: {shapes}")
+    parser.add_argument(
+        "--geometry",
+        metavar="FILE.py:NAME",
+        help="a Geometry object, or a zero-argument function returning one, from a Python file",
+    )
+    parser.add_argument("--dim", type=int, help="space dimension, 2 to 4 (default 3)")
+    parser.add_argument("--h", type=float, required=True, help="target edge length")
+    parser.add_argument(
+        "-o", "--output", help="output file; the suffix picks the format (default <shape>.vtu, .npz in 4-D)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--max-iter", type=int, help="force-iteration budget")
+    parser.add_argument("--no-slivers", action="store_true", help="skip sliver removal")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+def _user_frame(exc, path):
+    frames = [f for f in traceback.extract_tb(exc.__traceback__) if f.filename == path]
+    return f"{path}:{frames[-1].lineno}" if frames else path
+
+
+def _candidates(module):
+    from ..geometry import Geometry
+
+    return sorted(
+        k
+        for k, v in vars(module).items()
+        if not k.startswith("_")
+        and (isinstance(v, Geometry) or getattr(v, "__module__", None) == module.__name__)
+    )
+
+
+def load_geometry(spec):
+    """The Geometry named by ``"file.py:name"`` (an object or a zero-argument callable).
+
+    Returns
+    -------
+    geometry : Geometry
+    name : str
+    """
+    from ..geometry import Geometry
+
+    path, sep, name = spec.rpartition(":")
+    if not sep or not path or not name.isidentifier():
+        raise NdmeshError(f"--geometry needs FILE.py:NAME, e.g. shapes.py:domain; got {spec!r}")
+    path = os.path.abspath(path)
+    if not os.path.isfile(path):
+        raise NdmeshError(f"--geometry: no such file {path}")
+    module_spec = importlib.util.spec_from_file_location(f"_ndmesh_user_{name}", path)
+    if module_spec is None:
+        raise NdmeshError(f"--geometry: cannot load {path} as Python (does it end in .py?)")
+    module = importlib.util.module_from_spec(module_spec)
+    try:
+        module_spec.loader.exec_module(module)
+        obj = getattr(module, name)
+        if not isinstance(obj, Geometry) and callable(obj):
+            obj = obj()
+    except AttributeError as exc:
+        if not hasattr(module, name):
+            raise NdmeshError(
+                f"--geometry: {path} defines no {name!r}; it defines {_candidates(module)}"
+            ) from exc
+        raise NdmeshError(f"--geometry: {_user_frame(exc, path)}: {exc}") from exc
+    except NdmeshError:
+        raise
+    except Exception as exc:  # the user's file failed: say where, without our traceback
+        raise NdmeshError(
+            f"--geometry: {_user_frame(exc, path)}: {type(exc).__name__}: {exc}"
+        ) from exc
+    if not isinstance(obj, Geometry):
+        raise NdmeshError(
+            f"--geometry: {name} in {path} is a {type(obj).__name__}, not an ndmesh Geometry"
+        )
+    return obj, name
+
+
+def _domain(args):
+    if (args.shape is None) == (args.geometry is None):
+        raise NdmeshError("give either a SHAPE (ball, box, torus, cylinder) or --geometry FILE.py:NAME")
+    if args.geometry is not None:
+        geometry, name = load_geometry(args.geometry)
+        if args.dim is not None and args.dim != geometry.dim:
+            raise NdmeshError(f"--dim {args.dim} does not match the {geometry.dim}-D geometry {name}")
+        return geometry, name
+    build, dims, _ = SHAPES[args.shape]
+    dim = 3 if args.dim is None else args.dim
+    if dim not in dims:
+        raise NdmeshError(
+            f"{args.shape} exists in {' or '.join(map(str, dims))} dimensions, not --dim {dim}"
+        )
+    return build(dim), args.shape
+
+
+def _console():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+def _progress(quiet):
+    """A rich progress bar on a terminal (else a disabled one) and its callback."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    console = _console()
+    progress = Progress(
+        TextColumn("meshing"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet or not console.is_terminal,
+        transient=True,
+    )
+    task = progress.add_task("meshing", total=None, status="")
+
+    def callback(state):
+        status = f"{state.n_points} points, move {state.max_move:.2g}"
+        progress.update(task, completed=state.iteration, total=state.max_iter, status=status)
+
+    return progress, callback
+
+
+def _check_numbers(args):
+    if not (math.isfinite(args.h) and args.h > 0):
+        raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
+    if args.max_iter is not None and args.max_iter < 1:
+        raise NdmeshError(f"--max-iter must be at least 1, got {args.max_iter}")
+
+
+def run(args):
+    """Mesh the domain, write the file, print a summary; returns 0."""
+    from .. import io
+    from ..engine import generate
+    from .info import quality_line
+
+    _check_numbers(args)
+    domain, name = _domain(args)
+    output = args.output or f"{name}.{'npz' if domain.dim > 3 else 'vtu'}"
+    io.check_writable(output, domain.dim)  # fail now, not after meshing
+    progress, callback = _progress(args.quiet)
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught, progress:
+        warnings.simplefilter("always")
+        mesh = generate(
+            domain,
+            args.h,
+            seed=args.seed,
+            max_iter=args.max_iter,
+            callback=callback,
+            slivers=not args.no_slivers,
+        )
+    elapsed = time.perf_counter() - start
+    io.write(output, mesh)
+    if args.quiet:
+        return 0
+    for w in caught:
+        print(f"ndmesh: warning: {w.message}", file=sys.stderr)
+    converged = mesh.info.get("converged")
+    verdict = {True: "yes", False: "no", None: "unknown"}.get(converged, str(converged))
+    print(
+        f"{name}: {len(mesh.points)} vertices, {len(mesh.cells)} cells ({mesh.dim}-D), "
+        f"{elapsed:.2f} s, converged: {verdict}, iterations: {mesh.info.get('iterations', '?')} "
+        f"-> {output}"
+    )
+    line = quality_line(mesh)
+    if line:
+        print(f"quality: {line}")
+    return 0
