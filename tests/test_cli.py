@@ -47,7 +47,9 @@ def test_generate_disk(tmp_path, capsys):
 
 def test_generate_writes_npz_with_run_info(tmp_path, capsys):
     out_file = tmp_path / "sq.npz"
-    rc, out, err = run(capsys, "generate", "box", "--dim", 2, "--h", 0.25, "--seed", 4, "-o", out_file)
+    rc, out, err = run(
+        capsys, "generate", "box", "--dim", 2, "--h", 0.25, "--seed", 4, "-o", out_file
+    )
     assert rc == 0, err
     mesh = nio.read(out_file)
     assert mesh.info["seed"] == 4 and mesh.info["h"] == 0.25
@@ -62,7 +64,9 @@ def test_generate_default_output_name(tmp_path, capsys, monkeypatch):
 
 
 def test_generate_quiet_prints_nothing(tmp_path, capsys):
-    rc, out, err = run(capsys, "generate", "box", "--dim", 2, "--h", 0.3, "-q", "-o", tmp_path / "b.vtu")
+    rc, out, err = run(
+        capsys, "generate", "box", "--dim", 2, "--h", 0.3, "-q", "-o", tmp_path / "b.vtu"
+    )
     assert rc == 0 and out == "" and err == ""
 
 
@@ -77,12 +81,16 @@ def test_generate_geometry_file(tmp_path, capsys):
         "    return 1 / 0\n"
         "number = 3\n"
     )
-    rc, out, err = run(capsys, "generate", "--geometry", f"{src}:ring", "--h", 0.2, "-o", tmp_path / "r.msh")
+    rc, out, err = run(
+        capsys, "generate", "--geometry", f"{src}:ring", "--h", 0.2, "-o", tmp_path / "r.msh"
+    )
     assert rc == 0, err
     ring = nio.read(tmp_path / "r.msh")
     r = np.linalg.norm(ring.points, axis=1)
     assert r.min() >= 0.5 - 1e-6 and r.max() <= 1 + 1e-6
-    rc, _, err = run(capsys, "generate", "--geometry", f"{src}:square", "--h", 0.3, "-o", tmp_path / "s.vtu")
+    rc, _, err = run(
+        capsys, "generate", "--geometry", f"{src}:square", "--h", 0.3, "-o", tmp_path / "s.vtu"
+    )
     assert rc == 0, err
     assert nio.read(tmp_path / "s.vtu").volumes().sum() == pytest.approx(2.0)
     for name, message in [
@@ -126,7 +134,9 @@ def test_progress_bar_on_a_terminal(tmp_path, capsys, monkeypatch):
     from rich.console import Console
 
     buf = stdio.StringIO()
-    monkeypatch.setattr(generate_cmd, "_console", lambda: Console(file=buf, force_terminal=True, width=100))
+    monkeypatch.setattr(
+        generate_cmd, "_console", lambda: Console(file=buf, force_terminal=True, width=100)
+    )
     rc, _, err = run(capsys, "generate", "ball", "--dim", 2, "--h", 0.3, "-o", tmp_path / "b.vtu")
     assert rc == 0, err
     assert "meshing" in buf.getvalue() and "points" in buf.getvalue()
@@ -181,8 +191,12 @@ def test_info_quality_line_when_available(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     ("name", "content", "message"),
-    [("missing.vtu", None, "no such file"), ("bad.vtu", b"\x00garbage", "could not read"),
-     ("bad.npz", b"garbage" * 20, "could not read"), ("x.txt", b"1 2 3", "supported")],
+    [
+        ("missing.vtu", None, "no such file"),
+        ("bad.vtu", b"\x00garbage", "could not read"),
+        ("bad.npz", b"garbage" * 20, "could not read"),
+        ("x.txt", b"1 2 3", "supported"),
+    ],
 )
 def test_info_bad_files_return_2(tmp_path, capsys, name, content, message):
     path = tmp_path / name
@@ -256,7 +270,8 @@ def test_missing_subcommand_module_is_skipped(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.skipif(
-    importlib.util.find_spec("ndmesh.cli.quality") is None, reason="ndmesh.cli.quality not written yet"
+    importlib.util.find_spec("ndmesh.cli.quality") is None,
+    reason="ndmesh.cli.quality not written yet",
 )
 def test_quality_subcommand_is_registered(capsys):
     rc, out, _ = run(capsys, "quality", "--help")

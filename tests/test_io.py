@@ -323,3 +323,11 @@ def test_npy_is_not_an_npz_mesh(tmp_path):
         np.save(f, np.arange(4))
     with pytest.raises(MeshIOError, match="single"):
         nio.read(path)
+
+
+def test_empty_mesh_only_in_npz(tmp_path):
+    empty = Mesh(np.zeros((0, 3)), np.zeros((0, 4), dtype=int))
+    nio.write(tmp_path / "e.npz", empty)
+    assert len(nio.read(tmp_path / "e.npz").cells) == 0
+    with pytest.raises(MeshIOError, match="no cells"):
+        nio.write(tmp_path / "e.vtu", empty)

@@ -57,7 +57,9 @@ def build_parser(modules=None):
     from .. import __version__
 
     modules = _modules() if modules is None else modules
-    parser = _Parser(prog="ndmesh", description="DistMesh-style simplex meshes in 2-D, 3-D and 4-D.")
+    parser = _Parser(
+        prog="ndmesh", description="DistMesh-style simplex meshes in 2-D, 3-D and 4-D."
+    )
     parser.add_argument("--version", action="version", version=f"ndmesh {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, module in modules.items():

@@ -62,7 +62,9 @@ def add_args(parser):
     parser.add_argument("--dim", type=int, help="space dimension, 2 to 4 (default 3)")
     parser.add_argument("--h", type=float, required=True, help="target edge length")
     parser.add_argument(
-        "-o", "--output", help="output file; the suffix picks the format (default <shape>.vtu, .npz in 4-D)"
+        "-o",
+        "--output",
+        help="output file; the suffix picks the format (default <shape>.vtu, .npz in 4-D)",
     )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--max-iter", type=int, help="force-iteration budget")
@@ -132,11 +134,15 @@ def load_geometry(spec):
 
 def _domain(args):
     if (args.shape is None) == (args.geometry is None):
-        raise NdmeshError("give either a SHAPE (ball, box, torus, cylinder) or --geometry FILE.py:NAME")
+        raise NdmeshError(
+            "give either a SHAPE (ball, box, torus, cylinder) or --geometry FILE.py:NAME"
+        )
     if args.geometry is not None:
         geometry, name = load_geometry(args.geometry)
         if args.dim is not None and args.dim != geometry.dim:
-            raise NdmeshError(f"--dim {args.dim} does not match the {geometry.dim}-D geometry {name}")
+            raise NdmeshError(
+                f"--dim {args.dim} does not match the {geometry.dim}-D geometry {name}"
+            )
         return geometry, name
     build, dims, _ = SHAPES[args.shape]
     dim = 3 if args.dim is None else args.dim

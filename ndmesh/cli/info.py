@@ -10,7 +10,9 @@ CELL_NAMES = {2: "triangles", 3: "tetrahedra"}
 
 def add_args(parser):
     """Add the ``info`` arguments to ``parser``."""
-    parser.add_argument("file", help="a mesh file (.vtu .vtk .msh .xdmf .mesh .npz) or a surface (.stl .obj)")
+    parser.add_argument(
+        "file", help="a mesh file (.vtu .vtk .msh .xdmf .mesh .npz) or a surface (.stl .obj)"
+    )
 
 
 def quality_line(mesh):
@@ -97,7 +99,8 @@ def run(args):
         return 0
     mesh = io.read(args.file)
     if len(mesh.cells) == 0:
-        print(f"file:      {args.file}\nmesh:      {mesh.dim}-D, {len(mesh.points)} vertices, no cells")
+        print(f"file:      {args.file}")
+        print(f"mesh:      {mesh.dim}-D, {len(mesh.points)} vertices, no cells")
         return 0
     print("\n".join(describe(mesh, args.file)))
     return 0

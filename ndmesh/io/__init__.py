@@ -176,8 +176,7 @@ def _cell_data(mesh, suffix, quality, extra):
             raise MeshIOError(f"cell_data[{name!r}] must be an (m,) or (m, k) array")
         if shape[0] != len(mesh.cells):
             raise MeshIOError(
-                f"cell_data[{name!r}] has {shape[0]} rows but the mesh has "
-                f"{len(mesh.cells)} cells"
+                f"cell_data[{name!r}] has {shape[0]} rows but the mesh has {len(mesh.cells)} cells"
             )
         data[name] = a
     return data
@@ -207,6 +206,8 @@ def write(path, mesh, *, quality=True, cell_data=None, **options):
         raise MeshIOError(f"write needs an ndmesh.Mesh, got {type(mesh).__name__}")
     path = os.fspath(path)
     suffix = check_writable(path, mesh.dim)
+    if len(mesh.cells) == 0 and suffix != ".npz":
+        raise MeshIOError(f"the mesh has no cells, {suffix} cannot hold that: write .npz")
     data = _cell_data(mesh, suffix, quality, cell_data)
     writer = FORMATS[suffix][1]
     try:

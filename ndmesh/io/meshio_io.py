@@ -42,8 +42,11 @@ def quiet_meshio():
     stdout); the library must not print.
     """
     buf = io.StringIO()
-    with contextlib.redirect_stderr(buf), contextlib.redirect_stdout(buf), \
-            warnings.catch_warnings():
+    with (
+        contextlib.redirect_stderr(buf),
+        contextlib.redirect_stdout(buf),
+        warnings.catch_warnings(),
+    ):
         warnings.simplefilter("ignore", RuntimeWarning)  # e.g. STL header probing
         try:
             yield
@@ -136,8 +139,7 @@ def _require_h5py():
         import h5py  # noqa: F401  (meshio's XDMF reader and writer import it)
     except ImportError as exc:
         raise MeshIOError(
-            "meshio needs h5py for .xdmf files: pip install h5py "
-            "(or use .vtu, .msh or .npz)"
+            "meshio needs h5py for .xdmf files: pip install h5py (or use .vtu, .msh or .npz)"
         ) from exc
 
 
