@@ -9,13 +9,23 @@ from .csg import (
     SmoothUnion,
     Union,
 )
-from .primitives import Ball, Box
+from .grid import Grid
+from .implicit import Implicit
+from .polygon import Polygon
+from .primitives import Ball, Box, Cylinder, Ellipsoid, HalfSpace, Torus
 from .transform import Transformed
 
 __all__ = [
     "Geometry",
     "Ball",
     "Box",
+    "HalfSpace",
+    "Polygon",
+    "Cylinder",
+    "Torus",
+    "Ellipsoid",
+    "Implicit",
+    "Grid",
     "Union",
     "Intersection",
     "Difference",

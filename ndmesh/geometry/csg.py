@@ -110,6 +110,8 @@ class _Smooth(_Binary):
         if not np.isfinite(radius) or radius <= 0:
             raise GeometryError(f"blend radius must be positive and finite, got {radius}")
         self.radius = float(radius)
+        if self.sign > 0:  # the blend adds material (up to radius/4 deep) around the seam
+            self.bbox = self.bbox + np.array([[-self.radius], [self.radius]])
 
     def distance(self, p):
         s = self.sign
@@ -125,10 +127,8 @@ class _Smooth(_Binary):
         ga, gb = self._grads(p)
         return w * ga + (1 - w) * gb
 
-    def corners(self):
-        return np.empty((0, self.dim))
-
-    feature_points = Geometry.feature_points
+    # corners() and feature_points() come from _Binary: operand features in
+    # the blend band are off the blended boundary and are filtered out.
 
 
 class SmoothUnion(_Smooth, Union):

@@ -1,4 +1,8 @@
-"""Primitive shapes with exact (or stated) signed distances, in any dimension."""
+"""Primitive shapes with exact (or stated) signed distances.
+
+Ball, Box, HalfSpace and Ellipsoid work in any dimension; Cylinder and Torus
+are 3-D. All are negative inside and give analytic gradients.
+"""
 
 import itertools
 
@@ -6,10 +10,17 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
+from .features import sample_curve, sample_segment
+
+#: Half-width of the bounding box given to unbounded shapes (HalfSpace).
+UNBOUNDED = 1e6
 
 
 def _vector(v, name, dim=None):
-    a = np.array(v, dtype=np.float64).reshape(-1)
+    try:
+        a = np.array(v, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise GeometryError(f"{name} must be a vector of numbers, got {v!r}") from exc
     if a.size == 0 or (dim is not None and a.size != dim) or not np.isfinite(a).all():
         want = f"{dim} finite numbers" if dim else "a finite vector"
         raise GeometryError(f"{name} must be {want}, got {v!r}")
@@ -17,10 +28,55 @@ def _vector(v, name, dim=None):
 
 
 def _positive(x, name):
-    x = float(x)
+    try:
+        x = float(x)
+    except (TypeError, ValueError) as exc:
+        raise GeometryError(f"{name} must be a positive number, got {x!r}") from exc
     if not np.isfinite(x) or x <= 0:
         raise GeometryError(f"{name} must be positive and finite, got {x}")
     return x
+
+
+def _unit(v, name, dim=None):
+    a = _vector(v, name, dim)
+    n = float(np.linalg.norm(a))
+    if n == 0:
+        raise GeometryError(f"{name} must be a nonzero vector")
+    return a / n
+
+
+def _norm(v):
+    return np.sqrt(np.einsum("ij,ij->i", v, v))
+
+
+def _normalized(v, n, fallback):
+    """Rows ``v / n`` where ``n > 0``, else the unit vector ``fallback``."""
+    out = np.divide(v, n[:, None], out=np.zeros_like(v), where=n[:, None] > 0)
+    out[n == 0] = fallback
+    return out
+
+
+def _box_parts(q):
+    """Signed distance of a box in the folded coordinates ``q = |x − c| − r``.
+
+    Returns the distance ``(n,)`` and its gradient with respect to ``q``
+    ``(n, k)``: outside it points from the nearest box point, inside it is
+    the unit vector of the nearest face.
+    """
+    pos = np.maximum(q, 0)
+    out = _norm(pos)
+    d = out + np.minimum(q.max(axis=1), 0)
+    g = np.divide(pos, out[:, None], out=np.zeros_like(pos), where=out[:, None] > 0)
+    inside = np.flatnonzero(out == 0)
+    g[inside, q[inside].argmax(axis=1)] = 1.0
+    return d, g
+
+
+def _perpendicular(axis):
+    """Two unit vectors completing the unit ``axis (3,)`` to an orthonormal frame."""
+    u = np.cross(axis, np.eye(3)[np.argmin(np.abs(axis))])
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)
 
 
 class Ball(Geometry):
@@ -39,18 +95,18 @@ class Ball(Geometry):
         self.bbox = np.array([self.center - self.radius, self.center + self.radius])
 
     def distance(self, p):
-        return np.sqrt(((p - self.center) ** 2).sum(axis=1)) - self.radius
+        return _norm(p - self.center) - self.radius
 
     def gradient(self, p):
         v = p - self.center
-        n = np.sqrt((v**2).sum(axis=1))[:, None]
-        return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+        return _normalized(v, _norm(v), np.eye(self.dim)[0])
 
 
 class Box(Geometry):
     """The axis-aligned box ``lower < x < upper`` (exact inside and outside).
 
-    Its ``2**d`` vertices are corners (fixed mesh points).
+    Its ``2**d`` vertices are corners; in 3-D and up its 1-D edges are sharp
+    features sampled by :meth:`feature_points`.
     """
 
     def __init__(self, lower, upper):
@@ -62,25 +118,259 @@ class Box(Geometry):
         self.bbox = np.array([lo, hi])
         self._c, self._r = (lo + hi) / 2, (hi - lo) / 2
 
-    def _q(self, p):
-        return np.abs(p - self._c) - self._r
-
     def distance(self, p):
-        q = self._q(p)
-        outside = np.sqrt((np.maximum(q, 0) ** 2).sum(axis=1))
-        return outside + np.minimum(q.max(axis=1), 0)
+        return _box_parts(np.abs(p - self._c) - self._r)[0]
 
     def gradient(self, p):
-        q = self._q(p)
-        s = np.where(p >= self._c, 1.0, -1.0)
-        pos = np.maximum(q, 0)
-        n = np.sqrt((pos**2).sum(axis=1))[:, None]
-        g = np.divide(pos, n, out=np.zeros_like(pos), where=n > 0)
-        inside = n[:, 0] == 0
-        k = q[inside].argmax(axis=1)
-        g[inside] = 0
-        g[np.flatnonzero(inside), k] = 1
-        return g * s
+        g = _box_parts(np.abs(p - self._c) - self._r)[1]
+        return g * np.where(p >= self._c, 1.0, -1.0)
 
     def corners(self):
         return np.array(list(itertools.product(*self.bbox.T)), dtype=np.float64)
+
+    def edges(self):
+        """The ``d 2**(d-1)`` 1-D edges as end-point pairs, ``(k, 2, d)``."""
+        lo, hi = self.bbox
+        out = []
+        for k in range(self.dim):
+            others = [(lo[j], hi[j]) for j in range(self.dim) if j != k]
+            for rest in itertools.product(*others):
+                a = np.insert(np.array(rest, dtype=float), k, lo[k])
+                b = np.insert(np.array(rest, dtype=float), k, hi[k])
+                out.append((a, b))
+        return np.array(out, dtype=np.float64).reshape(-1, 2, self.dim)
+
+    def feature_points(self, h):
+        """Corners, plus points along every 1-D edge at spacing ≈ ``h`` when d ≥ 3.
+
+        Parameters
+        ----------
+        h : float or callable
+            Target spacing, or ``h(points) -> (n,)``.
+
+        Returns
+        -------
+        (k, d) float
+        """
+        if self.dim < 3:  # the 1-D edges of a rectangle are its faces, not features
+            return self.corners()
+        pts = [self.corners()] + [sample_segment(a, b, h)[1:-1] for a, b in self.edges()]
+        return np.vstack(pts)
+
+
+class HalfSpace(Geometry):
+    """The half-space ``normal · x < offset`` (exact distance, any dimension).
+
+    It is unbounded, so its ``bbox`` is ``±UNBOUNDED`` (tightened on the axis
+    the normal is aligned with, if any). It is meant to be intersected with a
+    bounded shape, ``Box(...) & HalfSpace(...)``, whose bbox the intersection
+    then uses.
+    """
+
+    def __init__(self, normal, offset):
+        n = _vector(normal, "normal")
+        scale = float(np.linalg.norm(n))
+        if scale == 0:
+            raise GeometryError("HalfSpace normal must be a nonzero vector")
+        self.normal = n / scale
+        self.offset = float(offset) / scale
+        if not np.isfinite(self.offset):
+            raise GeometryError(f"HalfSpace offset must be finite, got {offset!r}")
+        self.dim = n.size
+        box = np.array([np.full(self.dim, -UNBOUNDED), np.full(self.dim, UNBOUNDED)])
+        axis = np.flatnonzero(np.abs(self.normal) == 1.0)
+        if axis.size and abs(self.offset) < UNBOUNDED:
+            k = axis[0]
+            box[0 if self.normal[k] < 0 else 1, k] = self.offset * self.normal[k]
+        self.bbox = box
+
+    def distance(self, p):
+        return p @ self.normal - self.offset
+
+    def gradient(self, p):
+        return np.broadcast_to(self.normal, p.shape).copy()
+
+
+def _ellipsoid_closest(y, a, *, iterations=200):
+    """Nearest points on the ellipsoid of semi-axes ``a (d,)`` to ``y (n, d) >= 0``.
+
+    The nearest point is ``x_i = a_i² y_i / (a_i² + t)`` with ``t`` the
+    largest root of ``F(t) = Σ (a_i y_i / (a_i² + t))² − 1``, which is convex
+    and decreasing to the right of its last pole: Newton's method started
+    left of the root (where ``F ≥ 0``) climbs to it monotonically. When ``y``
+    lies in the plane of the smallest axis deep inside, the root falls below
+    ``−a_min²`` and the nearest points leave that plane (medial axis).
+    """
+    a2 = a * a
+    nz = y > 0
+    masked = np.where(nz, a2, np.inf)
+    m = np.argmin(masked, axis=1)
+    am2 = masked[np.arange(len(y)), m]  # the last pole of F is at -am2
+    rows = np.flatnonzero(np.isfinite(am2))
+    t = np.full(len(y), -np.inf)
+    t[rows] = -am2[rows] + a[m[rows]] * y[rows, m[rows]]  # one term alone gives F = 0
+    # Newton on the still-unconverged rows, kept as compact arrays. Zero
+    # components get a far pole so that their (zero) terms stay finite.
+    a2r = np.where(nz[rows], a2, 2 * a2.max() + am2[rows, None])
+    ay2, tr, amr = (a * y[rows]) ** 2, t[rows], am2[rows]
+    for _ in range(iterations):
+        frac = ay2 / (a2r + tr[:, None]) ** 2
+        step = (frac.sum(axis=1) - 1) / (-2 * (frac / (a2r + tr[:, None])).sum(axis=1))
+        tr -= step
+        t[rows] = tr
+        go = np.abs(step) > 1e-15 * (np.abs(tr) + amr)
+        if not go.any():
+            break
+        rows, a2r, ay2, tr, amr = rows[go], a2r[go], ay2[go], tr[go], amr[go]
+    k = int(np.argmin(a))
+    deg = t < -a2[k]
+    t = np.maximum(t, -a2[k])
+    s = a2 + t[:, None]
+    x = np.divide(a2 * y, s, out=np.zeros_like(y), where=nz)
+    rest = ((np.delete(x[deg], k, axis=1) / np.delete(a, k)) ** 2).sum(axis=1)
+    x[deg, k] = a[k] * np.sqrt(np.clip(1 - rest, 0, None))
+    return x
+
+
+class Ellipsoid(Geometry):
+    """The ellipsoid ``Σ ((x − c)_k / a_k)² < 1`` in any dimension (exact distance).
+
+    The nearest boundary point comes from a vectorised, monotone Newton
+    solve of the Lagrange condition (see :func:`_ellipsoid_closest`), so the
+    distance and gradient are exact up to rounding and one projection step
+    lands on the surface.
+    """
+
+    def __init__(self, center, semi_axes):
+        self.center = _vector(center, "center")
+        self.dim = self.center.size
+        self.semi_axes = _vector(semi_axes, "semi_axes", self.dim)
+        if not (self.semi_axes > 0).all():
+            raise GeometryError(f"semi_axes must be positive, got {self.semi_axes.tolist()}")
+        self.bbox = np.array([self.center - self.semi_axes, self.center + self.semi_axes])
+
+    def _parts(self, p):
+        v = p - self.center
+        y = np.abs(v)
+        x = _ellipsoid_closest(y, self.semi_axes)
+        inside = ((y / self.semi_axes) ** 2).sum(axis=1) < 1
+        sign = np.where(inside, -1.0, 1.0)
+        return v, y, x, sign
+
+    def distance(self, p):
+        _, y, x, sign = self._parts(p)
+        return sign * _norm(y - x)
+
+    def gradient(self, p):
+        v, y, x, sign = self._parts(p)
+        off = y - x
+        normal = x / self.semi_axes**2
+        n = _norm(off)
+        g = np.divide(off, n[:, None], out=np.zeros_like(off), where=n[:, None] > 0)
+        g *= sign[:, None]
+        g[n == 0] = normal[n == 0] / _norm(normal[n == 0])[:, None]
+        return g * np.where(v >= 0, 1.0, -1.0)
+
+
+class Cylinder(Geometry):
+    """A capped 3-D cylinder (exact distance inside and outside).
+
+    Parameters
+    ----------
+    center : (3,) float
+        Midpoint of the axis segment.
+    axis : (3,) float
+        Axis direction (normalised here).
+    radius, height : float
+        Radius and full length along the axis.
+
+    The distance is the 2-D box distance in (radial, axial) coordinates. The
+    two rim circles are sharp features sampled by :meth:`feature_points`.
+    """
+
+    def __init__(self, center, axis, radius, height):
+        self.center = _vector(center, "center", 3)
+        self.axis = _unit(axis, "axis", 3)
+        self.radius = _positive(radius, "radius")
+        self.height = _positive(height, "height")
+        self.dim = 3
+        ext = 0.5 * self.height * np.abs(self.axis) + self.radius * np.sqrt(
+            np.clip(1 - self.axis**2, 0, None)
+        )
+        self.bbox = np.array([self.center - ext, self.center + ext])
+        self._frame = _perpendicular(self.axis)
+
+    def _parts(self, p):
+        v = p - self.center
+        z = v @ self.axis
+        w = v - z[:, None] * self.axis
+        r = _norm(w)
+        q = np.column_stack([r - self.radius, np.abs(z) - 0.5 * self.height])
+        return z, w, r, q
+
+    def distance(self, p):
+        return _box_parts(self._parts(p)[3])[0]
+
+    def gradient(self, p):
+        z, w, r, q = self._parts(p)
+        gq = _box_parts(q)[1]
+        e_r = _normalized(w, r, self._frame[0])
+        e_z = np.where(z >= 0, 1.0, -1.0)[:, None] * self.axis
+        return gq[:, :1] * e_r + gq[:, 1:] * e_z
+
+    def feature_points(self, h):
+        """Points on the two rim circles at spacing ≈ ``h``, ``(k, 3)``."""
+        u, v = self._frame
+        rims = []
+        for side in (-0.5, 0.5):
+            c = self.center + side * self.height * self.axis
+
+            def circle(t, c=c):
+                a = 2 * np.pi * t[:, None]
+                return c + self.radius * (np.cos(a) * u + np.sin(a) * v)
+
+            rims.append(sample_curve(circle, 2 * np.pi * self.radius, h, closed=True))
+        return np.vstack(rims)
+
+
+class Torus(Geometry):
+    """A 3-D ring torus around the z axis through ``center`` (exact distance).
+
+    Parameters
+    ----------
+    center : (3,) float
+    major_radius : float
+        Distance from the axis to the centre of the tube.
+    minor_radius : float
+        Tube radius, smaller than ``major_radius``.
+    """
+
+    def __init__(self, center, major_radius, minor_radius):
+        self.center = _vector(center, "center", 3)
+        self.major_radius = _positive(major_radius, "major_radius")
+        self.minor_radius = _positive(minor_radius, "minor_radius")
+        if self.minor_radius >= self.major_radius:
+            raise GeometryError(
+                f"Torus needs minor_radius < major_radius, got {self.minor_radius} "
+                f">= {self.major_radius}"
+            )
+        self.dim = 3
+        R, r = self.major_radius, self.minor_radius
+        ext = np.array([R + r, R + r, r])
+        self.bbox = np.array([self.center - ext, self.center + ext])
+
+    def _parts(self, p):
+        v = p - self.center
+        rho = _norm(v[:, :2])
+        q = np.column_stack([rho - self.major_radius, v[:, 2]])
+        return v, rho, q, _norm(q)
+
+    def distance(self, p):
+        return self._parts(p)[3] - self.minor_radius
+
+    def gradient(self, p):
+        v, rho, q, n = self._parts(p)
+        e_r = np.zeros_like(v)
+        e_r[:, :2] = _normalized(v[:, :2], rho, [1.0, 0.0])
+        gq = _normalized(q, n, [1.0, 0.0])
+        return gq[:, :1] * e_r + gq[:, 1:] * np.array([0.0, 0.0, 1.0])

@@ -1,0 +1,89 @@
+"""Any level set ``f(x) = 0`` (negative inside) as a geometry."""
+
+import numpy as np
+
+from ..errors import GeometryError
+from .base import Geometry, check_bbox
+
+_FD_STEP = np.finfo(float).eps ** (1 / 3)
+
+
+class Implicit(Geometry):
+    """The domain ``f(x) < 0`` for a vectorised function ``f``.
+
+    The distance is the first-order estimate ``f / |∇f|`` (exact for a true
+    signed distance, scale invariant otherwise) and the gradient the unit
+    normal ``∇f / |∇f|``, so the Newton projection ``p -= d ∇d / |∇d|²`` is
+    exactly Newton's method on ``f``. Where ``|∇f|`` vanishes the estimate is
+    capped at the bounding-box diagonal (sign kept) and the gradient is 0.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(points (n, d)) -> (n,)``, negative inside.
+    bbox : (2, d) float
+        ``[lower, upper]`` box containing the domain.
+    gradient : callable, optional
+        ``gradient(points (n, d)) -> (n, d)``, the gradient of ``f``. Central
+        differences with step ``eps^(1/3)`` times the box size by default.
+
+    Examples
+    --------
+    >>> disk = Implicit(lambda p: (p**2).sum(axis=1) - 1, [[-1, -1], [1, 1]])
+    >>> disk(np.array([[0.5, 0.0]]))
+    array([-0.75])
+    """
+
+    def __init__(self, f, bbox, *, gradient=None):
+        if not callable(f):
+            raise GeometryError(f"Implicit needs a callable f(points) -> (n,), got {f!r}")
+        if gradient is not None and not callable(gradient):
+            raise GeometryError("Implicit gradient must be a callable (points) -> (n, d)")
+        self.f, self._user_gradient = f, gradient
+        self.bbox = check_bbox(bbox)
+        self.dim = self.bbox.shape[1]
+        extent = np.ptp(self.bbox, axis=0)
+        self._step = _FD_STEP * float(extent.max())
+        self._cap = float(np.linalg.norm(extent))
+
+    def _f(self, p):
+        v = np.asarray(self.f(p), dtype=np.float64)
+        if v.shape != (len(p),):
+            raise GeometryError(
+                f"the implicit function returned shape {v.shape}, expected ({len(p)},): "
+                f"it must map (n, {self.dim}) points to (n,) values"
+            )
+        return v
+
+    def _user_grad(self, p):
+        g = np.asarray(self._user_gradient(p), dtype=np.float64)
+        if g.shape != p.shape:
+            raise GeometryError(
+                f"the implicit gradient returned shape {g.shape}, expected {p.shape}"
+            )
+        return g
+
+    def _f_and_grad(self, p):
+        """``f (n,)`` and ``∇f (n, d)``, from one call of ``f`` when differencing."""
+        n, d = p.shape
+        if self._user_gradient is not None:
+            return self._f(p), self._user_grad(p)
+        shifts = self._step * np.vstack([np.zeros(d), np.eye(d), -np.eye(d)])
+        v = self._f((p[None, :, :] + shifts[:, None, :]).reshape(-1, d)).reshape(2 * d + 1, n)
+        return v[0], ((v[1 : d + 1] - v[d + 1 :]) / (2 * self._step)).T
+
+    def distance(self, p):
+        f, g = self._f_and_grad(p)
+        gn = np.sqrt(np.einsum("ij,ij->i", g, g))
+        d = np.sign(f) * self._cap
+        ok = np.abs(f) < self._cap * gn  # also False for NaN, which stays NaN in d
+        d[ok] = f[ok] / gn[ok]
+        return d
+
+    def gradient(self, p):
+        g = self._user_grad(p) if self._user_gradient is not None else self._f_and_grad(p)[1]
+        gn = np.sqrt(np.einsum("ij,ij->i", g, g))[:, None]
+        return np.divide(g, gn, out=np.zeros_like(g), where=gn > 0)
+
+    def __repr__(self):
+        return f"Implicit({getattr(self.f, '__name__', 'f')}, dim={self.dim})"
