@@ -331,3 +331,15 @@ def test_empty_mesh_only_in_npz(tmp_path):
     assert len(nio.read(tmp_path / "e.npz").cells) == 0
     with pytest.raises(MeshIOError, match="no cells"):
         nio.write(tmp_path / "e.vtu", empty)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_reads_gmsh_41(tmp_path, dim):
+    mesh = lattice_mesh(dim)
+    points = mesh.points if dim == 3 else np.column_stack([mesh.points, np.zeros(len(mesh.points))])
+    kind = "triangle" if dim == 2 else "tetra"
+    path = tmp_path / "m41.msh"
+    meshio.write(path, meshio.Mesh(points, [(kind, mesh.cells)]), file_format="gmsh", binary=True)
+    back = nio.read(path)
+    np.testing.assert_array_equal(back.points, mesh.points)
+    np.testing.assert_array_equal(back.cells, mesh.cells)
