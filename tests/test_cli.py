@@ -276,3 +276,12 @@ def test_missing_subcommand_module_is_skipped(tmp_path, capsys, monkeypatch):
 def test_quality_subcommand_is_registered(capsys):
     rc, out, _ = run(capsys, "quality", "--help")
     assert rc == 0 and "usage" in out
+
+
+def test_generate_reports_non_convergence(tmp_path, capsys):
+    rc, out, err = run(
+        capsys, "generate", "ball", "--dim", 2, "--h", 0.2, "--max-iter", 2, "-o", tmp_path / "b.vtu"
+    )
+    assert rc == 0
+    assert "converged: no" in out and "warning" in err
+    assert nio.read(tmp_path / "b.vtu").dim == 2
