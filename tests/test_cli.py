@@ -47,7 +47,7 @@ def test_generate_disk(tmp_path, capsys):
 
 def test_generate_writes_npz_with_run_info(tmp_path, capsys):
     out_file = tmp_path / "sq.npz"
-    rc, out, err = run(
+    rc, _, err = run(
         capsys, "generate", "box", "--dim", 2, "--h", 0.25, "--seed", 4, "-o", out_file
     )
     assert rc == 0, err
@@ -81,7 +81,7 @@ def test_generate_geometry_file(tmp_path, capsys):
         "    return 1 / 0\n"
         "number = 3\n"
     )
-    rc, out, err = run(
+    rc, _, err = run(
         capsys, "generate", "--geometry", f"{src}:ring", "--h", 0.2, "-o", tmp_path / "r.msh"
     )
     assert rc == 0, err
@@ -280,7 +280,17 @@ def test_quality_subcommand_is_registered(capsys):
 
 def test_generate_reports_non_convergence(tmp_path, capsys):
     rc, out, err = run(
-        capsys, "generate", "ball", "--dim", 2, "--h", 0.2, "--max-iter", 2, "-o", tmp_path / "b.vtu"
+        capsys,
+        "generate",
+        "ball",
+        "--dim",
+        2,
+        "--h",
+        0.2,
+        "--max-iter",
+        2,
+        "-o",
+        tmp_path / "b.vtu",
     )
     assert rc == 0
     assert "converged: no" in out and "warning" in err

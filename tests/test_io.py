@@ -247,6 +247,7 @@ def test_user_cell_data_round_trip(tmp_path, suffix):
     path = tmp_path / f"m{suffix}"
     nio.write(path, mesh, quality=False, cell_data={"marker": marker})
     back, data = nio.read(path, with_cell_data=True)
+    np.testing.assert_array_equal(back.cells, mesh.cells)
     assert set(data) == {"marker"}
     np.testing.assert_array_equal(data["marker"], marker)
 

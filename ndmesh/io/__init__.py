@@ -219,4 +219,4 @@ def write(path, mesh, *, quality=True, cell_data=None, **options):
         raise MeshIOError(f"could not write {path}: {type(exc).__name__}: {exc}") from exc
 
 
-__all__ = ["read", "write", "read_surface", "check_writable", "quality_arrays", "FORMATS"]
+__all__ = ["FORMATS", "check_writable", "quality_arrays", "read", "read_surface", "write"]
