@@ -1,0 +1,137 @@
+"""Measure mesh quality: a table of radius ratio, mean ratio and dihedral angles.
+
+Several files are compared side by side, e.g. meshes of the same domain made
+by different tools: ``ndmesh quality ours.vtu tetgen.vtu --plot hist.png``.
+"""
+
+import json
+import os
+
+from ..errors import NdmeshError
+
+
+def add_args(parser):
+    """Add the ``quality`` arguments to ``parser``."""
+    parser.add_argument(
+        "files", nargs="+", metavar="FILE", help="mesh files (.vtu .msh .npz ...)"
+    )
+    parser.add_argument(
+        "--h",
+        type=float,
+        help="target edge length for the edge statistics "
+        "(default: the h stored in the file, else the mean edge length)",
+    )
+    parser.add_argument("--json", metavar="OUT.json", help="write the reports as JSON")
+    parser.add_argument(
+        "--plot",
+        metavar="HIST.png",
+        help="histograms of q and of the min and max dihedral angles",
+    )
+    parser.add_argument(
+        "--vtu",
+        metavar="OUT.vtu",
+        help="write the mesh with per-cell quality arrays (.npz in 4-D)",
+    )
+    parser.add_argument(
+        "--picture",
+        metavar="OUT.png",
+        help="off-screen picture, clipped and coloured by radius ratio",
+    )
+
+
+def _labels(files):
+    """Short unique labels: base names, or the paths when base names repeat."""
+    names = [os.path.basename(os.fspath(f)) for f in files]
+    return names if len(set(names)) == len(names) else [os.fspath(f) for f in files]
+
+
+def _per_file(path, labels, i):
+    """``path`` itself for one input file, else ``path`` with ``-<label>`` inserted."""
+    if len(labels) == 1:
+        return path
+    stem, suffix = os.path.splitext(path)
+    tag = os.path.splitext(os.path.basename(labels[i]))[0]
+    return f"{stem}-{tag}{suffix}"
+
+
+def _load(path, notes):
+    """Read a mesh; flip it when most of its cells are negatively oriented."""
+    from .. import io
+    from ..mesh import Mesh
+    from ..simplices import oriented
+
+    mesh = io.read(path)
+    if len(mesh.cells) == 0:
+        raise NdmeshError(f"{path} has no cells; there is no quality to measure")
+    vol = mesh.volumes()
+    if (vol < 0).sum() > (vol > 0).sum():
+        notes.append(
+            f"{path}: most cells were negatively oriented; measured them flipped"
+        )
+        mesh = Mesh(mesh.points, oriented(mesh.points, mesh.cells), mesh.info)
+    return mesh
+
+
+def _check_outputs(args, meshes, labels):
+    """Fail before the work when an output cannot be written."""
+    from .. import io
+
+    for opt in ("json", "plot", "picture"):
+        path = getattr(args, opt)
+        if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+            raise NdmeshError(f"--{opt} {path}: the folder does not exist")
+    if args.picture and any(m.dim not in (2, 3) for m in meshes):
+        raise NdmeshError("--picture draws 2-D and 3-D meshes only")
+    for i, mesh in enumerate(meshes):
+        if args.vtu:
+            io.check_writable(_per_file(args.vtu, labels, i), mesh.dim)
+
+
+def _console():
+    from rich.console import Console
+
+    console = Console()
+    return console if console.is_terminal else Console(width=120)
+
+
+def run(args):
+    """Print the quality table of every file and write the requested outputs."""
+    from .. import io, report
+    from ..quality import cell_arrays, summary
+
+    if args.h is not None and not args.h > 0:
+        raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
+    notes, labels = [], _labels(args.files)
+    meshes = [_load(f, notes) for f in args.files]
+    _check_outputs(args, meshes, labels)
+    reports = [summary(m, h=args.h) for m in meshes]
+    console = _console()
+    console.print(report.rich_table(reports, labels))
+    for note in notes:
+        console.print(f"note: {note}")
+    written = []
+    if args.json:
+        data = {
+            "reports": [
+                {"file": os.fspath(f), "label": lab, **r.to_dict()}
+                for f, lab, r in zip(args.files, labels, reports)
+            ]
+        }
+        report.write_text(
+            args.json, json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+        )
+        written.append(args.json)
+    arrays = [cell_arrays(m) for m in meshes] if (args.plot or args.picture) else None
+    if args.plot:
+        report.histograms(args.plot, arrays, labels)
+        written.append(args.plot)
+    for i, mesh in enumerate(meshes):
+        if args.vtu:
+            io.write(_per_file(args.vtu, labels, i), mesh)
+            written.append(_per_file(args.vtu, labels, i))
+        if args.picture:
+            report.picture(_per_file(args.picture, labels, i), mesh, arrays[i])
+            written.append(_per_file(args.picture, labels, i))
+    for path in written:
+        console.print(f"wrote {path}")
+    return 0

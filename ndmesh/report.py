@@ -1,0 +1,341 @@
+"""Quality reports: the :class:`QualityReport` record, tables, histograms, pictures.
+
+The record and its plain-text table need only numpy. The rich table,
+matplotlib histograms and the pyvista picture import their libraries when
+called (``pip install 'ndmesh[viz]'``). Files are written to a temporary
+name in the target folder and then renamed, so no half-written file remains.
+"""
+
+import contextlib
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .errors import NdmeshError, require
+
+THRESHOLDS = {"q": (0.1, 0.3), "small": (5, 10, 15), "large": (165,)}
+STATS = ("min", "p1", "p5", "mean", "p95", "p99", "max")
+_PERCENTILES = (1, 5, 95, 99)
+_NAMES = {
+    "radius_ratio": "radius ratio q",
+    "mean_ratio": "mean ratio η",
+    "min_dihedral_deg": "min dihedral °",
+    "max_dihedral_deg": "max dihedral °",
+    "edge_ratio": "edge ratio",
+    "radius_edge_ratio": "radius–edge R/lmin",
+    "edge_length": "edge length / h",
+}
+
+
+def stats(values):
+    """``min, p1, p5, mean, p95, p99, max`` of a non-empty array, as a dict of floats."""
+    v = np.asarray(values, dtype=np.float64)
+    p1, p5, p95, p99 = np.percentile(v, _PERCENTILES)
+    values = (v.min(), p1, p5, v.mean(), p95, p99, v.max())
+    return {k: float(x) for k, x in zip(STATS, values)}
+
+
+@dataclass(frozen=True)
+class QualityReport:
+    """Quality statistics of one mesh (made by :func:`ndmesh.quality.summary`).
+
+    Attributes
+    ----------
+    metrics : dict of str to dict
+        Per metric (``radius_ratio``, ``mean_ratio``, ``min_dihedral_deg``,
+        ``max_dihedral_deg``, ``edge_ratio``, ``radius_edge_ratio``) the
+        statistics ``min, p1, p5, mean, p95, p99, max`` over the cells.
+    edge_length : dict
+        The same statistics of the unique edge lengths divided by ``h``.
+    counts : dict of str to int
+        Cells below the q and dihedral thresholds, e.g. ``"dihedral < 10°"``.
+    n_inverted, n_zero_volume : int
+        Cells with negative volume, and with (relatively) zero volume.
+    """
+
+    dim: int
+    n_vertices: int
+    n_cells: int
+    n_boundary_facets: int
+    total_volume: float
+    h: float
+    metrics: dict = field(default_factory=dict)
+    edge_length: dict = field(default_factory=dict)
+    counts: dict = field(default_factory=dict)
+    n_inverted: int = 0
+    n_zero_volume: int = 0
+
+    def to_dict(self):
+        """A plain dict of numbers and strings (JSON-ready)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data):
+        """The report back from :meth:`to_dict` (or parsed JSON)."""
+        return cls(**data)
+
+    def to_json(self, *, indent=2):
+        """The report as a JSON string."""
+        return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False)
+
+    def line(self):
+        """One line: ``q min 0.31 mean 0.93 | dihedral min 21.4° max 148.2° | 0 cells < 10°``."""
+        q, lo, hi = (
+            self.metrics[k]
+            for k in ("radius_ratio", "min_dihedral_deg", "max_dihedral_deg")
+        )
+        angle = "angle" if self.dim == 2 else "dihedral"
+        bad = self.counts.get("dihedral < 10°", 0)
+        return (
+            f"q min {q['min']:.2f} mean {q['mean']:.2f} | {angle} min {lo['min']:.1f}° "
+            f"max {hi['max']:.1f}° | {bad} cells < 10°"
+        )
+
+    def __str__(self):
+        return text_table(self)
+
+
+def _fmt(x):
+    if isinstance(x, (int, np.integer)):
+        return f"{x:,}"
+    if x != 0 and (abs(x) >= 1e5 or abs(x) < 1e-3):
+        return f"{x:.3g}"
+    return f"{x:.4g}" if abs(x) < 10 else f"{x:.1f}"
+
+
+def _header(r):
+    angle = "angles" if r.dim == 2 else "dihedrals"
+    return [
+        ("mesh", "dimension", r.dim),
+        ("mesh", "vertices", r.n_vertices),
+        ("mesh", "cells", r.n_cells),
+        ("mesh", "boundary facets", r.n_boundary_facets),
+        ("mesh", "total volume", r.total_volume),
+        ("mesh", "target h", r.h),
+        ("cells", "inverted", r.n_inverted),
+        ("cells", "zero volume", r.n_zero_volume),
+        *(("cells", k.replace("dihedral", angle), v) for k, v in r.counts.items()),
+    ]
+
+
+def _metric_rows(r):
+    rows = [(k, r.metrics[k]) for k in _NAMES if k in r.metrics]
+    return rows + [("edge_length", r.edge_length)]
+
+
+def _name(key, dim):
+    name = _NAMES[key]
+    return name.replace("dihedral", "angle") if dim == 2 else name
+
+
+def text_table(report):
+    """A plain-text table of one report (what ``str(report)`` shows)."""
+    width = 20
+    lines = [f"{'metric':<{width}}" + "".join(f"{s:>10}" for s in STATS)]
+    for key, st in _metric_rows(report):
+        vals = "".join(f"{_fmt(st[s]):>10}" for s in STATS)
+        lines.append(f"{_name(key, report.dim):<{width}}{vals}")
+    facts = [f"{label}: {_fmt(v)}" for _, label, v in _header(report)]
+    rule = "-" * len(lines[0])
+    return "\n".join([rule, *_wrap(facts, len(rule)), rule, *lines, rule])
+
+
+def _wrap(items, width):
+    out, cur = [], ""
+    for item in items:
+        if cur and len(cur) + 3 + len(item) > width:
+            out.append(cur)
+            cur = ""
+        cur = f"{cur}   {item}" if cur else item
+    return out + [cur] if cur else out
+
+
+def rich_table(reports, labels=None):
+    """A ``rich.table.Table`` for one report, or several side by side.
+
+    One report gives rows of metrics and columns of statistics; several give
+    one column per report (labelled by ``labels``) so meshes can be compared.
+    """
+    rich_table_mod = require("rich.table", "viz")
+    reports = list(reports)
+    labels = list(labels) if labels else [f"mesh {i + 1}" for i in range(len(reports))]
+    if len(reports) == 1:
+        return _rich_single(rich_table_mod.Table, reports[0], labels[0])
+    table = rich_table_mod.Table(title="ndmesh quality", show_lines=False)
+    table.add_column("")
+    for label in labels:
+        table.add_column(label, justify="right")
+    head = [_header(r) for r in reports]
+    for i, (section, name, _) in enumerate(head[0]):
+        table.add_row(
+            name,
+            *(_fmt(h[i][2]) if i < len(h) else "" for h in head),
+            end_section=i + 1 < len(head[0]) and head[0][i + 1][0] != section,
+        )
+    table.add_section()
+    rows = [_metric_rows(r) for r in reports]
+    for i, (key, _) in enumerate(rows[0]):
+        for j, s in enumerate(("min", "p1", "p5", "mean", "max")):
+            table.add_row(
+                f"{_name(key, reports[0].dim)} {s}",
+                *(_fmt(r[i][1][s]) for r in rows),
+                end_section=j == 4,
+            )
+    return table
+
+
+def _rich_single(Table, report, label):
+    table = Table(
+        title=f"ndmesh quality: {label}",
+        caption="   ".join(f"{name} {_fmt(v)}" for _, name, v in _header(report)),
+    )
+    table.add_column("metric")
+    for s in STATS:
+        table.add_column(s, justify="right")
+    for key, st in _metric_rows(report):
+        table.add_row(_name(key, report.dim), *(_fmt(st[s]) for s in STATS))
+    return table
+
+
+def _atomic(path, save):
+    """Call ``save(tmp_path)`` and rename the result to ``path``."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    suffix = os.path.splitext(path)[1]
+    fd, tmp = tempfile.mkstemp(dir=folder, suffix=suffix, prefix=".ndmesh-")
+    os.close(fd)
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def write_text(path, text):
+    """Write ``text`` to ``path`` atomically (UTF-8)."""
+
+    def save(tmp):
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+
+    _atomic(path, save)
+
+
+def histograms(path, arrays, labels=None, *, bins=50):
+    """Save histograms of q and of the min and max dihedral angles to ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        Image file (``.png``, ``.svg``, ``.pdf``).
+    arrays : list of dict
+        One :func:`ndmesh.quality.cell_arrays` dict per mesh; several are
+        overlaid and labelled.
+    labels : list of str, optional
+    bins : int
+        Bins per histogram. The count axis is logarithmic so that a handful of
+        slivers stays visible.
+    """
+    require("matplotlib", "viz")
+    from matplotlib.figure import Figure
+
+    arrays = list(arrays)
+    labels = list(labels) if labels else [f"mesh {i + 1}" for i in range(len(arrays))]
+    panels = [
+        ("radius_ratio", "radius ratio q (1 = regular)", (0.0, 1.0)),
+        ("min_dihedral_deg", "min dihedral angle per cell (°)", (0.0, 180.0)),
+        ("max_dihedral_deg", "max dihedral angle per cell (°)", (0.0, 180.0)),
+    ]
+    fig = Figure(figsize=(13, 4), layout="constrained")
+    for ax, (key, title, span) in zip(fig.subplots(1, 3), panels):
+        edges = np.linspace(*span, bins + 1)
+        for a, label in zip(arrays, labels):
+            ax.hist(
+                np.clip(a[key], *span),
+                bins=edges,
+                histtype="step",
+                linewidth=1.5,
+                label=f"{label} (n={len(a[key]):,})",
+            )
+        ax.set_yscale("log")
+        ax.set_xlim(*span)
+        ax.set_xlabel(title)
+        ax.set_ylabel("cells")
+        ax.grid(True, which="major", alpha=0.3)
+    fig.axes[0].legend(loc="upper left", fontsize="small")
+    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
+    _atomic(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=110))
+
+
+def picture(path, mesh, arrays=None, *, worst=0.002, window_size=(1200, 900)):
+    """Save an off-screen pyvista picture of a 3-D (or 2-D) mesh, coloured by q.
+
+    A 3-D mesh is clipped through the middle (the cells with centres at
+    ``x < centre`` are kept whole) in front of its faint outline; the worst
+    ``worst`` fraction of all cells by radius ratio (at least one) is drawn in
+    red wherever it lies.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.png`` file.
+    mesh : Mesh
+    arrays : dict, optional
+        :func:`ndmesh.quality.cell_arrays` of ``mesh``, if already computed.
+    """
+    pv = require("pyvista", "viz")
+    if mesh.dim not in (2, 3):
+        raise NdmeshError(
+            f"pictures are for 2-D and 3-D meshes; this mesh is {mesh.dim}-D"
+        )
+    if arrays is None:
+        from .quality import cell_arrays
+
+        arrays = cell_arrays(mesh)
+    q = np.asarray(arrays["radius_ratio"])
+    grid = mesh.to_pyvista()
+    grid.cell_data["radius_ratio"] = q
+    n_bad = max(1, round(worst * len(q)))
+    order = np.argsort(q, kind="stable")
+    bad = grid.extract_cells(order[:n_bad])
+    quiet = getattr(pv, "vtk_verbosity", None)  # pyvista >= 0.45
+    # VTK logs a harmless "bad X server connection" before it falls back to EGL.
+    with quiet("off") if quiet else contextlib.nullcontext():
+        plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+        shown = grid
+        if mesh.dim == 3:
+            shown = grid.clip(normal="x", origin=mesh.points.mean(axis=0), crinkle=True)
+            outline = grid.extract_surface(algorithm="dataset_surface")
+            plotter.add_mesh(outline, color="lightgrey", opacity=0.12)
+        plotter.add_mesh(
+            shown,
+            scalars="radius_ratio",
+            cmap="viridis",
+            clim=(0, 1),
+            show_edges=True,
+            edge_color="#303030",
+            line_width=0.5,
+            scalar_bar_args={"title": "radius ratio q"},
+        )
+        plotter.add_mesh(
+            bad,
+            color="red",
+            show_edges=True,
+            edge_color="black",
+            line_width=2,
+            label=f"worst {n_bad} cells (q <= {q[order[n_bad - 1]]:.2f})",
+        )
+        plotter.add_legend(bcolor="white", size=(0.3, 0.06), loc="upper left")
+        plotter.view_xy()
+        if mesh.dim == 3:
+            plotter.camera.azimuth = 55
+            plotter.camera.elevation = 25
+        plotter.reset_camera()
+        try:
+            _atomic(path, plotter.screenshot)
+        finally:
+            plotter.close()
