@@ -55,7 +55,7 @@ def sample_curve(curve, length, h, *, closed=False):
     t_fine = np.linspace(0.0, 1.0, _FINE + 1)
     inv = 1.0 / _h_values(h, curve(t_fine))
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * length / _FINE)])
-    n = max(int(round(cum[-1])), 3 if closed else 1)
+    n = max(round(cum[-1]), 3 if closed else 1)
     t = np.interp(np.linspace(0.0, cum[-1], n + 1), cum, t_fine)
     return curve(t[:-1] if closed else t)
 

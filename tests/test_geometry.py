@@ -1,0 +1,586 @@
+"""Properties of the geometry library: exact distances, gradients, CSG, features."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+import ndmesh
+from ndmesh import (
+    Ball,
+    Box,
+    Cylinder,
+    Ellipsoid,
+    GeometryError,
+    Grid,
+    HalfSpace,
+    Implicit,
+    Polygon,
+    Torus,
+)
+from ndmesh.errors import SizeError
+from ndmesh.geometry import Transformed
+
+
+def rng(seed=0):
+    return np.random.default_rng(seed)
+
+
+def uniform_in(bbox, n, seed=0, grow=0.3):
+    lo, hi = np.asarray(bbox, dtype=float)
+    pad = grow * (hi - lo)
+    return rng(seed).uniform(lo - pad, hi + pad, (n, len(lo)))
+
+
+def rotation_3d(angle, axis):
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def central_difference(f, p, step=1e-6):
+    g = np.empty_like(p)
+    for k in range(p.shape[1]):
+        e = np.zeros(p.shape[1])
+        e[k] = step
+        g[:, k] = (f(p + e) - f(p - e)) / (2 * step)
+    return g
+
+
+def segment_distance(p, a, b):
+    """Brute-force distance from points (n, 2) to the segment a-b."""
+    t = np.clip(((p - a) @ (b - a)) / ((b - a) @ (b - a)), 0, 1)
+    return np.linalg.norm(p - (a + t[:, None] * (b - a)), axis=1)
+
+
+# -- truths built independently of the library --------------------------------
+
+
+def box_truth(p, lo, hi):
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    outside = np.linalg.norm(p - np.clip(p, lo, hi), axis=1)
+    depth = np.minimum(p - lo, hi - p).min(axis=1)
+    return np.where(((p > lo) & (p < hi)).all(axis=1), -depth, outside)
+
+
+def cylinder_truth(p, center, axis, radius, height):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    v = p - center
+    z = v @ axis
+    r = np.linalg.norm(v - np.outer(z, axis), axis=1)
+    inside = (r < radius) & (np.abs(z) < height / 2)
+    depth = np.minimum(radius - r, height / 2 - np.abs(z))
+    dr, dz = np.maximum(r - radius, 0), np.maximum(np.abs(z) - height / 2, 0)
+    return np.where(inside, -depth, np.hypot(dr, dz))
+
+
+def curve_distance(p, curve):
+    """Distance from ``p (n, k)`` to the closed curve ``curve(angles (n, m)) -> (n, m, k)``
+    by a multi-level search over the angle (independent of the library)."""
+    best = np.zeros((len(p), 1))
+    for width, m in [(np.pi, 1441), (0.005, 201), (1e-4, 201), (2e-6, 201)]:
+        ang = best + np.linspace(-width, width, m)
+        dist = np.linalg.norm(p[:, None, :] - curve(ang), axis=-1)
+        k = dist.argmin(axis=1)
+        best = ang[np.arange(len(p)), k][:, None]
+    return dist.min(axis=1)
+
+
+def torus_truth(p, center, R, r):
+    def circle(ang):
+        return np.stack([R * np.cos(ang), R * np.sin(ang), 0 * ang], -1) + center
+
+    return curve_distance(p, circle) - r
+
+
+POLYGONS = {
+    "square": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    "L": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]],
+    "triangle": [[0, 0], [3, 0.5], [1, 2]],
+}
+
+
+def polygon_inside(name, p):
+    x, y = p.T
+    if name == "square":
+        return (x > 0) & (x < 1) & (y > 0) & (y < 1)
+    if name == "L":
+        return ((x > 0) & (x < 2) & (y > 0) & (y < 1)) | ((x > 0) & (x < 1) & (y > 0) & (y < 2))
+    v = np.array(POLYGONS["triangle"], float)
+    e = [v[(i + 1) % 3] - v[i] for i in range(3)]
+    signs = [e[i][0] * (y - v[i, 1]) - e[i][1] * (x - v[i, 0]) > 0 for i in range(3)]
+    return signs[0] & signs[1] & signs[2]
+
+
+# -- exact signed distances ------------------------------------------------------
+
+
+@pytest.mark.parametrize("dim", [2, 3, 4])
+def test_ball_and_box_match_brute_force(dim):
+    c = np.linspace(0.1, 0.4, dim)
+    ball = Ball(c, 0.7)
+    p = uniform_in(ball.bbox, 2000, seed=dim)
+    np.testing.assert_allclose(ball(p), np.linalg.norm(p - c, axis=1) - 0.7, atol=1e-14)
+    lo, hi = -np.arange(1, dim + 1) / 2, np.ones(dim)
+    box = Box(lo, hi)
+    p = uniform_in(box.bbox, 4000, seed=dim)
+    truth = box_truth(p, lo, hi)
+    assert (truth < 0).sum() > 500 and (truth > 0).sum() > 500
+    np.testing.assert_allclose(box(p), truth, atol=1e-14)
+
+
+def test_cylinder_torus_halfspace_match_brute_force():
+    c, a = np.array([0.3, -0.2, 0.5]), np.array([1.0, 2.0, -0.5])
+    cyl = Cylinder(c, a, 0.6, 2.0)
+    p = uniform_in(cyl.bbox, 4000, seed=1)
+    truth = cylinder_truth(p, c, a, 0.6, 2.0)
+    assert (truth < 0).sum() > 200
+    np.testing.assert_allclose(cyl(p), truth, atol=1e-13)
+
+    tc = np.array([0.1, 0.2, -0.3])
+    torus = Torus(tc, 1.0, 0.3)
+    p = uniform_in(torus.bbox, 1000, seed=2)
+    np.testing.assert_allclose(torus(p), torus_truth(p, tc, 1.0, 0.3), atol=1e-10)
+
+    hs = HalfSpace([3.0, 4.0, 0.0], 10.0)  # 0.6 x + 0.8 y < 2
+    p = uniform_in([[-5] * 3, [5] * 3], 500)
+    np.testing.assert_allclose(hs(p), 0.6 * p[:, 0] + 0.8 * p[:, 1] - 2, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", sorted(POLYGONS))
+@pytest.mark.parametrize("reverse", [False, True])
+def test_polygon_matches_brute_force(name, reverse):
+    v = np.array(POLYGONS[name], float)[:: -1 if reverse else 1]
+    poly = Polygon(v)
+    p = uniform_in(poly.bbox, 3000, seed=3)
+    brute = np.min([segment_distance(p, v[i], v[(i + 1) % len(v)]) for i in range(len(v))], 0)
+    truth = np.where(polygon_inside(name, p), -brute, brute)
+    assert (truth < 0).sum() > 300
+    np.testing.assert_allclose(poly(p), truth, atol=1e-13)
+    np.testing.assert_array_equal(poly.corners(), v)
+    np.testing.assert_array_equal(poly.feature_points(0.1), v)
+
+
+def test_polygon_drops_closing_vertex_and_works_in_blocks(monkeypatch):
+    from ndmesh.geometry import polygon
+
+    v = np.array(POLYGONS["L"], float)
+    closed = Polygon(np.vstack([v, v[:1]]))
+    assert len(closed.vertices) == len(v)
+    p = uniform_in(closed.bbox, 500, seed=4)
+    d = closed(p)
+    monkeypatch.setattr(polygon, "_BLOCK", 7)  # force several blocks of points
+    np.testing.assert_array_equal(Polygon(v)(p), d)
+
+
+def exact_shapes():
+    yield Ball([0.1, -0.2, 0.3], 0.8)
+    yield Box([-1, -0.5, 0], [1, 0.5, 0.7])
+    yield Box([-1, -0.5, 0, 0], [1, 0.5, 0.7, 2])
+    yield Cylinder([0, 0.2, 0], [1, 1, 0], 0.5, 1.5)
+    yield Torus([0, 0, 0.1], 1.0, 0.4)
+    yield HalfSpace([1, -1, 2], 0.3)
+    yield Polygon(POLYGONS["L"])
+    yield Ellipsoid([0.1, 0, 0], [1.0, 0.6, 0.3])
+    yield Ellipsoid([0, 0], [0.5, 1.5])
+    yield Ellipsoid([0, 0, 0, 0], [1.0, 0.4, 0.7, 2.0])
+
+
+@pytest.mark.parametrize("geom", list(exact_shapes()), ids=repr)
+def test_exact_gradient_is_unit_and_matches_differences(geom):
+    box = geom.bbox if np.ptp(geom.bbox) < 100 else [[-2] * geom.dim, [2] * geom.dim]
+    p = uniform_in(box, 400, seed=5)
+    g = geom.gradient(p)
+    np.testing.assert_allclose(np.linalg.norm(g, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(g, central_difference(geom.distance, p), atol=1e-6)
+
+
+@pytest.mark.parametrize("geom", list(exact_shapes()), ids=repr)
+def test_one_projection_step_lands_on_exact_surface(geom):
+    box = geom.bbox if np.ptp(geom.bbox) < 100 else [[-2] * geom.dim, [2] * geom.dim]
+    p = uniform_in(box, 400, seed=6)
+    d = geom.distance(p)
+    q = p - d[:, None] * geom.gradient(p)
+    assert np.abs(geom(q)).max() < 1e-10
+    np.testing.assert_allclose(np.linalg.norm(q - p, axis=1), np.abs(d), atol=1e-12)
+
+
+def test_ellipsoid_is_exact_against_a_search_over_the_boundary():
+    a = np.array([1.0, 0.4])
+    p = uniform_in([-a, a], 1000, seed=7)
+    p[:20, 1] = 0  # the medial axis of an ellipse lies on its long axis
+    inside = ((p / a) ** 2).sum(axis=1) < 1
+    truth = curve_distance(p, lambda t: np.stack([a[0] * np.cos(t), a[1] * np.sin(t)], -1))
+    np.testing.assert_allclose(Ellipsoid([0, 0], a)(p), np.where(inside, -truth, truth), atol=1e-10)
+
+
+@pytest.mark.parametrize("dim", [2, 3, 4])
+def test_ellipsoid_zero_set_sign_and_projection(dim):
+    a = np.linspace(0.5, 1.5, dim)
+    c = np.full(dim, 0.2)
+    e = Ellipsoid(c, a)
+    u = rng(8).normal(size=(500, dim))
+    surface = c + a * u / np.linalg.norm(u, axis=1)[:, None]
+    assert np.abs(e(surface)).max() < 1e-12
+    p = uniform_in(e.bbox, 2000, seed=9)
+    k0 = np.linalg.norm((p - c) / a, axis=1)
+    assert (np.sign(e(p)) == np.sign(k0 - 1)).all()
+    q = e.project(p, steps=3)
+    np.testing.assert_allclose(np.linalg.norm((q - c) / a, axis=1), 1.0, atol=1e-12)
+
+
+# -- implicit functions -----------------------------------------------------------
+
+
+def ellipse_f(p):
+    return p[:, 0] ** 2 + 4 * p[:, 1] ** 2 - 1
+
+
+def ellipse_grad(p):
+    return np.column_stack([2 * p[:, 0], 8 * p[:, 1]])
+
+
+@pytest.mark.parametrize("gradient", [None, ellipse_grad])
+def test_implicit_zero_set_sign_and_newton_projection(gradient):
+    geom = Implicit(ellipse_f, [[-1, -0.5], [1, 0.5]], gradient=gradient)
+    ang = rng(10).uniform(0, 2 * np.pi, 300)
+    on = np.column_stack([np.cos(ang), 0.5 * np.sin(ang)])
+    assert np.abs(geom(on)).max() < 1e-12
+    p = uniform_in(geom.bbox, 2000, seed=11)
+    assert (np.sign(geom(p)) == np.sign(ellipse_f(p))).all()
+    g = geom.gradient(p)
+    exact = ellipse_grad(p) / np.linalg.norm(ellipse_grad(p), axis=1)[:, None]
+    np.testing.assert_allclose(g, exact, atol=1e-8)
+    near = p[np.abs(ellipse_f(p)) < 0.5]
+    assert np.abs(ellipse_f(geom.project(near, steps=6))).max() < 1e-10
+    # first order: f/|∇f| agrees with the exact distance near the curve
+    d_ellipse = Ellipsoid([0, 0], [1, 0.5])
+    close = p[np.abs(d_ellipse(p)) < 0.02]
+    assert np.abs(geom(close) - d_ellipse(close)).max() < 0.02**2 * 10
+
+
+def test_implicit_of_a_signed_distance_is_that_distance_and_guards_critical_points():
+    geom = Implicit(lambda p: np.linalg.norm(p, axis=1) - 1, [[-1] * 3, [1] * 3])
+    p = uniform_in(geom.bbox, 500, seed=12)
+    np.testing.assert_allclose(geom(p), np.linalg.norm(p, axis=1) - 1, atol=1e-8)
+    flat = Implicit(lambda p: (p**2).sum(axis=1) - 1, [[-1, -1], [1, 1]])
+    d = flat(np.zeros((1, 2)))  # ∇f = 0 at the centre: finite, negative, no warning
+    assert np.isfinite(d).all() and d[0] < 0
+    np.testing.assert_array_equal(flat.gradient(np.zeros((1, 2))), 0.0)
+    np.testing.assert_array_equal(flat.project(np.zeros((1, 2))), 0.0)
+
+
+def test_implicit_rejects_bad_functions():
+    box = [[-1, -1], [1, 1]]
+    p = np.zeros((3, 2))
+    with pytest.raises(GeometryError, match="NaN"):
+        Implicit(lambda p: np.full(len(p), np.nan), box)(p)
+    with pytest.raises(GeometryError, match="shape"):
+        Implicit(lambda p: p, box)(p)
+    with pytest.raises(GeometryError, match="shape"):
+        Implicit(lambda p: p[:, 0], box, gradient=lambda p: p[:, 0]).gradient(p)
+    with pytest.raises(GeometryError, match="callable"):
+        Implicit(3.0, box)
+    with pytest.raises(GeometryError, match="bbox"):
+        Implicit(lambda p: p[:, 0], [[1, 1], [0, 0]])
+
+
+# -- gridded distances ---------------------------------------------------------------
+
+
+def sampled_ball(spacing, dim=3, extent=1.5):
+    n = round(2 * extent / spacing) + 1
+    axes = [np.linspace(-extent, extent, n)] * dim
+    values = np.sqrt(sum(x**2 for x in np.meshgrid(*axes, indexing="ij"))) - 1
+    return Grid(values, [[-extent] * dim, [extent] * dim])
+
+
+def shell_points(n, dim=3, width=0.05, seed=13):
+    u = rng(seed).normal(size=(n, dim))
+    r = 1 + rng(seed + 1).uniform(-width, width, (n, 1))
+    return r * u / np.linalg.norm(u, axis=1)[:, None]
+
+
+def test_grid_interpolates_samples_and_converges_at_fourth_order():
+    spacings = np.array([0.15, 0.1, 0.075, 0.05])
+    p = shell_points(4000)
+    exact = np.linalg.norm(p, axis=1) - 1
+    errors = [np.abs(sampled_ball(s)(p) - exact).max() for s in spacings]
+    slope = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
+    assert 3.3 < slope < 5.0, (errors, slope)
+    assert errors[-1] < 1e-6
+    g = sampled_ball(0.15)
+    idx = np.column_stack([rng(14).integers(0, n, 300) for n in g.values.shape])
+    nodes = g.grid_bbox[0] + idx * g.spacing
+    np.testing.assert_allclose(g(nodes), g.values[tuple(idx.T)], atol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3, 4])
+def test_grid_gradient_matches_differences_of_interpolant(dim):
+    g = sampled_ball(0.25, dim=dim)
+    p = uniform_in([[-1.4] * dim, [1.4] * dim], 300, seed=15, grow=0)
+    np.testing.assert_allclose(g.gradient(p), central_difference(g.distance, p), atol=1e-7)
+    shell = shell_points(300, dim=dim)
+    unit = shell / np.linalg.norm(shell, axis=1)[:, None]
+    assert np.abs(g.gradient(shell) - unit).max() < 0.05
+    assert np.abs(g(g.project(shell, steps=4))).max() < 1e-10
+
+
+def test_grid_outside_points_are_outside_and_bbox_hugs_domain():
+    g = sampled_ball(0.1, dim=2)
+    far = uniform_in([[-4, -4], [4, 4]], 3000, seed=16, grow=0)
+    far = far[np.abs(far).max(axis=1) > 1.5]
+    d = g(far)
+    assert (d > 0).all()
+    assert (d >= np.linalg.norm(far - np.clip(far, -1.5, 1.5), axis=1)).all()
+    np.testing.assert_allclose(g.gradient(far), central_difference(g.distance, far), atol=1e-6)
+    assert (g.bbox[0] <= -1).all() and (g.bbox[1] >= 1).all()
+    assert (g.bbox[0] > -1.5).all() and (g.bbox[1] < 1.5).all()
+
+
+def test_grid_from_geometry_spacing_and_shape():
+    box = Box([-1, -0.5, 0], [1, 0.5, 0.5])
+    g = Grid.from_geometry(box, 0.1)
+    np.testing.assert_allclose(g.spacing, 0.1)
+    assert (g.grid_bbox[0] < box.bbox[0]).all() and (g.grid_bbox[1] > box.bbox[1]).all()
+    inner = uniform_in(box.bbox, 500, seed=17, grow=-0.1)
+    assert (g(inner) < 0).all()
+    g2 = Grid.from_geometry(Ball([0, 0], 1.0), (20, 30))
+    assert g2.values.shape == (20, 30)
+    assert (g2.grid_bbox[0] < -1).all() and (g2.grid_bbox[1] > 1).all()
+
+
+# -- CSG and transforms ----------------------------------------------------------------
+
+
+def test_csg_signs_and_bboxes():
+    A, B = Box([0, 0], [2, 1]), Ball([2, 1], 0.8)
+    p = uniform_in([[-1, -1], [3, 3]], 3000, seed=18, grow=0)
+    ina, inb = A(p) < 0, B(p) < 0
+    assert ((A | B)(p) < 0).tolist() == (ina | inb).tolist()
+    assert ((A & B)(p) < 0).tolist() == (ina & inb).tolist()
+    assert ((A - B)(p) < 0).tolist() == (ina & ~inb).tolist()
+    np.testing.assert_allclose((A | B).bbox, [[0, 0], [2.8, 1.8]])
+    np.testing.assert_allclose((A & B).bbox, [[1.2, 0.2], [2, 1]])
+    np.testing.assert_allclose((A - B).bbox, A.bbox)
+    with pytest.raises(GeometryError, match="empty"):
+        A & Ball([10, 10], 1.0)
+
+
+def test_csg_corners_propagate():
+    box = Box([0, 0, 0], [1, 1, 1])
+    np.testing.assert_array_equal((box - Ball([0.5] * 3, 0.3)).corners(), box.corners())
+    cut = box & HalfSpace([1, 1, 1], 2.5)
+    kept = cut.corners()
+    assert len(kept) == 7 and not (kept == 1).all(axis=1).any()
+    assert len((box - Ball([1, 1, 1], 0.3)).corners()) == 7
+    feats = cut.feature_points(0.1)
+    assert (feats.sum(axis=1) <= 2.5 + 1e-12).all()
+    assert len(feats) < len(box.feature_points(0.1))
+
+
+def test_smooth_csg_agrees_far_from_the_blend_and_is_smooth_inside_it():
+    A, B, r = Box([-1, -1], [0.2, 1]), Ball([0.5, 0], 0.7), 0.2
+    p = uniform_in([[-1.5, -1.5], [1.5, 1.5]], 4000, seed=19, grow=0)
+    da, db = A.distance(p), B.distance(p)
+    for hard, soft, gap in [
+        (A | B, A.smooth_union(B, r), da - db),
+        (A & B, A.smooth_intersection(B, r), da - db),
+        (A - B, A.smooth_difference(B, r), da + db),
+    ]:
+        far = np.abs(gap) > r
+        near = (np.abs(gap) < r / 2) & (np.abs(da) < r)
+        np.testing.assert_allclose(soft(p[far]), hard(p[far]), atol=1e-14)
+        assert np.abs(soft(p[near]) - hard(p[near])).max() > 1e-3  # it does blend
+        assert np.abs(soft(p) - hard(p)).max() <= r / 4 + 1e-12
+        q = p[near]
+        np.testing.assert_allclose(soft.gradient(q), central_difference(soft.distance, q), atol=1e-6)
+    # Along a line across the seam the hard union's gradient jumps, the blend's does not.
+    t = np.linspace(-0.2, 0.2, 601)  # crosses the seam at (0.2, ±0.632)
+    line = np.column_stack([0.2 + t, np.sqrt(0.4) + 0 * t])
+
+    def jump(g):
+        return np.abs(np.diff(g.gradient(line), axis=0)).max()
+
+    assert jump(A | B) > 0.1 and jump(A.smooth_union(B, r)) < 0.05
+    assert (A.smooth_union(B, r).bbox[0] <= (A | B).bbox[0] - r / 4).all()
+
+
+def test_smooth_csg_keeps_corners_away_from_the_blend():
+    A, B = Box([0, 0], [2, 1]), Ball([2.15, 0], 0.1)  # B nearly touches A's corner (2, 0)
+    hard = (A | B).corners()
+    soft = A.smooth_union(B, 0.2).corners()
+    assert len(hard) == 4
+    assert len(soft) == 3 and not (soft == [2, 0]).all(axis=1).any()
+    assert len(A.smooth_union(B, 0.01).corners()) == 4  # a thin blend leaves it alone
+
+
+def test_transforms_equal_transformed_analytic_distances():
+    angle = 0.4
+    Q = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    box = Box([0, 0], [2, 1])
+    moved = box.rotated(Q).translated([0.5, -1]).scaled(1.5)
+    verts = 1.5 * ((box.corners()[[0, 2, 3, 1]] @ Q.T) + [0.5, -1])
+    poly = Polygon(verts)
+    p = uniform_in(moved.bbox, 2000, seed=20)
+    np.testing.assert_allclose(moved(p), poly(p), atol=1e-12)
+    np.testing.assert_allclose(moved.gradient(p), poly.gradient(p), atol=1e-12)
+    assert isinstance(moved, Transformed) and isinstance(moved.base, Box)  # folded
+    np.testing.assert_allclose(np.sort(moved.corners(), 0), np.sort(verts, 0), atol=1e-12)
+    ball = Ball([0.2, 0.1, 0], 0.5).scaled(2.0).translated([1, 0, 0])
+    q = uniform_in(ball.bbox, 500, seed=21)
+    np.testing.assert_allclose(ball(q), Ball([1.4, 0.2, 0], 1.0)(q), atol=1e-13)
+    R = rotation_3d(0.7, [1, 2, 3])
+    cyl = Cylinder([0, 0, 0], [0, 0, 1], 0.5, 2.0).rotated(R)
+    same = Cylinder([0, 0, 0], R[:, 2], 0.5, 2.0)
+    q = uniform_in(same.bbox, 1000, seed=22)
+    np.testing.assert_allclose(cyl(q), same(q), atol=1e-13)
+
+
+def test_transformed_feature_points_scale_h():
+    box = Box([0, 0, 0], [1, 1, 1])
+    big = box.scaled(2.0)
+    assert len(big.feature_points(0.2)) == len(box.feature_points(0.1))
+    graded = big.feature_points(lambda x: 0.2 + 0 * x[:, 0])
+    assert len(graded) == len(box.feature_points(0.1))
+
+
+# -- sharp features ------------------------------------------------------------------------
+
+
+def nearest_spacing(pts):
+    from scipy.spatial import cKDTree
+
+    return cKDTree(pts).query(pts, k=2)[0][:, 1]
+
+
+def test_box_feature_points_lie_on_edges_with_spacing_h():
+    lo, hi = np.array([0, 0, 0]), np.array([1.0, 2.0, 0.5])
+    box = Box(lo, hi)
+    h = 0.1
+    pts = box.feature_points(h)
+    at_bound = np.isclose(pts, lo) | np.isclose(pts, hi)
+    assert (at_bound.sum(axis=1) >= 2).all()
+    assert {tuple(c) for c in box.corners()} <= {tuple(q) for q in pts}
+    assert len(np.unique(pts, axis=0)) == len(pts)
+    s = nearest_spacing(pts)
+    assert s.min() > 0.7 * h and s.max() < 1.3 * h
+    assert len(pts) == 8 + 4 * (10 - 1) + 4 * (20 - 1) + 4 * (5 - 1)
+
+
+def test_feature_point_counts_scale_like_one_over_h():
+    box = Box([0, 0, 0], [1, 1, 1])
+    hs = np.array([0.2, 0.1, 0.05, 0.025])
+    counts = [len(box.feature_points(h)) for h in hs]
+    slope = np.polyfit(np.log(hs), np.log(counts), 1)[0]
+    assert -1.1 < slope < -0.85
+
+
+def test_box_features_in_2d_and_4d():
+    assert len(Box([0, 0], [1, 1]).feature_points(0.1)) == 4
+    box4 = Box([0] * 4, [1] * 4)
+    assert len(box4.edges()) == 32
+    pts = box4.feature_points(0.25)
+    assert len(pts) == 16 + 32 * 3
+    assert ((np.isclose(pts, 0) | np.isclose(pts, 1)).sum(axis=1) >= 3).all()
+
+
+def test_graded_feature_spacing_follows_h():
+    box = Box([0, 0, 0], [1, 1, 1])
+
+    def size(x):
+        return 0.02 + 0.2 * x[:, 0]
+
+    pts = box.feature_points(size)
+    edge = pts[(pts[:, 1] == 0) & (pts[:, 2] == 0)]
+    edge = edge[np.argsort(edge[:, 0])]
+    gaps = np.diff(edge[:, 0])
+    mid = 0.5 * (edge[1:, 0] + edge[:-1, 0])
+    ratio = gaps / size(np.column_stack([mid, 0 * mid, 0 * mid]))
+    assert 0.8 < ratio.min() and ratio.max() < 1.25
+    with pytest.raises(SizeError):
+        box.feature_points(lambda x: -np.ones(len(x)))
+    with pytest.raises(SizeError):
+        box.feature_points(0.0)
+
+
+def test_cylinder_feature_points_sample_the_rims():
+    c, a = np.array([0.1, 0.2, 0.3]), np.array([0, 1.0, 1.0])
+    cyl = Cylinder(c, a, 0.5, 1.2)
+    h = 0.1
+    pts = cyl.feature_points(h)
+    axis = a / np.linalg.norm(a)
+    z = (pts - c) @ axis
+    r = np.linalg.norm(pts - c - np.outer(z, axis), axis=1)
+    np.testing.assert_allclose(np.abs(z), 0.6, atol=1e-12)
+    np.testing.assert_allclose(r, 0.5, atol=1e-12)
+    assert np.abs(cyl(pts)).max() < 1e-12
+    assert np.abs(z > 0).sum() == len(pts) // 2
+    s = nearest_spacing(pts)
+    assert s.min() > 0.8 * h and s.max() < 1.2 * h
+    assert len(Torus([0, 0, 0], 1, 0.2).feature_points(h)) == 0
+
+
+# -- bad input ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Ball([0, np.nan], 1.0),
+        lambda: Ball([0, 0], -1.0),
+        lambda: Box([0, 0], [1, -1]),
+        lambda: Box([0, 0], [1, 1, 1]),
+        lambda: HalfSpace([0, 0], 1.0),
+        lambda: HalfSpace([1, 0], np.inf),
+        lambda: Polygon([[0, 0], [1, 0]]),
+        lambda: Polygon([[0, 0], [1, 0], [2, 0]]),
+        lambda: Polygon([[0, 0], [1, 1], [1, 0], [0, 1]]),  # a bow tie
+        lambda: Polygon([[0, 0, 0], [1, 0, 0], [0, 1, 0]]),
+        lambda: Cylinder([0, 0, 0], [0, 0, 0], 1.0, 1.0),
+        lambda: Cylinder([0, 0], [0, 1], 1.0, 1.0),
+        lambda: Cylinder([0, 0, 0], [0, 0, 1], 1.0, 0.0),
+        lambda: Torus([0, 0, 0], 1.0, 1.5),
+        lambda: Torus([0, 0, 0], -1.0, 0.5),
+        lambda: Ellipsoid([0, 0, 0], [1, 0, 1]),
+        lambda: Ellipsoid([0, 0, 0], [1, 1]),
+        lambda: Grid(np.ones((5, 5)), [[0, 0], [1, 1]]),
+        lambda: Grid(-np.ones((5, 5)), [[0, 0, 0], [1, 1, 1]]),
+        lambda: Grid(-np.ones((3, 5)), [[0, 0], [1, 1]]),
+        lambda: Grid(np.full((5, 5), np.nan), [[0, 0], [1, 1]]),
+        lambda: Ball([0, 0], 1.0) | Ball([0, 0, 0], 1.0),
+        lambda: Ball([0, 0], 1.0).smooth_union(Ball([1, 0], 1.0), 0.0),
+        lambda: Ball([0, 0], 1.0).rotated(np.ones((2, 2))),
+    ],
+)
+def test_bad_geometry_raises(make):
+    with pytest.raises(GeometryError) as info:
+        make()
+    assert isinstance(info.value, ValueError) and str(info.value)
+
+
+def test_bad_points_raise_and_inputs_are_not_mutated():
+    ball = Ball([0, 0, 0], 1.0)
+    with pytest.raises(GeometryError, match="shape"):
+        ball(np.zeros((4, 2)))
+    with pytest.raises(GeometryError, match="NaN"):
+        ball(np.array([[0, np.nan, 0]]))
+    for geom in exact_shapes():
+        p = uniform_in([[-1] * geom.dim, [1] * geom.dim], 50, seed=23)
+        before = p.copy()
+        geom(p), geom.gradient(p), geom.project(p), geom.feature_points(0.3)
+        np.testing.assert_array_equal(p, before)
+
+
+def test_everything_is_exported():
+    names = ["HalfSpace", "Polygon", "Cylinder", "Torus", "Ellipsoid", "Implicit", "Grid"]
+    for name in names:
+        assert name in ndmesh.__all__ and getattr(ndmesh, name) is getattr(ndmesh.geometry, name)
+
+
+def test_corner_sets_are_the_box_vertices_in_every_dimension():
+    for dim in (2, 3, 4):
+        box = Box(np.zeros(dim), np.arange(1, dim + 1))
+        expect = np.array(list(itertools.product(*box.bbox.T)))
+        np.testing.assert_array_equal(box.corners(), expect)
+        assert np.abs(box(box.corners())).max() == 0
