@@ -26,17 +26,26 @@ from .sizing import as_size_function
 log = logging.getLogger(__name__)
 
 # The constants, each stated once (distmeshnd values unless noted).
-TTOL = 0.1  # retriangulate when a point moved more than TTOL·h since the last one
+# Retriangulate when a point moved more than TTOL·h since the last time. The
+# paper's 0.1 is kept in 2-D; in 3-D and 4-D 0.3 gives the same quality with a
+# third of the Qhull calls, which dominate the run time.
+TTOL = {2: 0.1, 3: 0.3, 4: 0.3}
 DPTOL = 1e-3  # converged when every interior point moves less than DPTOL·h per step
-DELTAT = {2: 0.2, 3: 0.2, 4: 0.2}  # forward-Euler step (distmesh2d uses 0.2)
+DELTAT = {2: 0.2, 3: 0.1, 4: 0.1}  # forward-Euler step (distmesh2d / distmeshnd)
 GEPS = {2: 1e-3}  # "inside" tolerance, times h (0.1·h in n-D, 0.001·h in 2-D)
 GEPS_ND = 0.1
+# The final triangulation keeps every cell whose centroid is inside by more than
+# GEPS_FINAL·h: with the loop's 0.1·h, valid boundary cells would be dropped and
+# interior points exposed as boundary vertices. Flat boundary cells that this
+# keeps are the sliver stage's job.
+GEPS_FINAL = 1e-3
 MAX_ITER = {2: 400, 3: 300, 4: 300}
 WARMUP, CHECK, PLATEAU = 30, 10, 3  # 3-D+: after WARMUP iterations, measure the
 # mean quality every CHECK iterations; stop after PLATEAU checks without a gain
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
 SLOW = 0.01  # 2-D settles by movement; a plateau stops it only below SLOW·h moves
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
+SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
 
 
 def l0mult(d):
@@ -241,7 +250,7 @@ def generate(
         # 3. Retriangulate when some point moved more than TTOL·h since the last time.
         tic = time.perf_counter()
         moved = np.sqrt(((p - pold) ** 2).sum(axis=1))
-        retriangulated = (moved / (h0 if uniform else hp)).max() > TTOL
+        retriangulated = (moved / (h0 if uniform else hp)).max() > TTOL[d]
         if retriangulated:
             pold = p.copy()
             t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
@@ -314,7 +323,7 @@ def generate(
         log.warning(msg)
 
     tic = time.perf_counter()
-    points, cells = _finish(domain, p, nfix, geps, h0)
+    points, cells = _finish(domain, p, t, nfix, geps, h0)
     timings["finish"] = time.perf_counter() - tic
     info = dict(
         converged=converged,
@@ -354,18 +363,29 @@ def _mean_quality(p, t):
     return float(np.mean(v / (vreg * lrms**d)))
 
 
-def _finish(domain, p, nfix, geps, h0):
-    """Final triangulation, exact boundary projection, orientation, compaction."""
+def _finish(domain, p, t, nfix, geps, h0):
+    """Final triangulation, exact boundary projection, orientation, compaction.
+
+    Points within SNAP·h of the boundary and the boundary vertices of the
+    loop's last triangulation ``t`` are projected first, so the final Delaunay
+    sees them where they will stay; if projecting the final boundary vertices
+    still inverts a cell, the points are retriangulated once more.
+    """
+    move = np.zeros(len(p), dtype=bool)
+    move[boundary_facets(t)] = True
+    move |= domain.distance(p) > -SNAP * h0
     for _ in range(3):
-        t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
-        bnd = np.zeros(len(p), dtype=bool)
-        bnd[boundary_facets(t)] = True
-        bnd[:nfix] = False  # fixed points stay exactly where they are
-        p = _project(domain, p, bnd, steps=6)
+        move[:nfix] = False  # fixed points stay exactly where they are
+        p = _project(domain, p, move, steps=6)
+        t = delaunay.inside_simplices(p, domain.distance, GEPS_FINAL * h0, h=h0)
+        move[:] = False
+        move[boundary_facets(t)] = True
+        move[:nfix] = False
+        if np.abs(domain.distance(p[move])).max(initial=0) <= 1e-12 * h0:
+            break
+        p = _project(domain, p, move, steps=6)
         v = signed_volumes(p, t)
         if (v > 0).all():
             break
-        # Projection flattened or inverted a cell: retriangulate the projected points.
         log.debug("final projection inverted %d cells; retriangulating", int((v <= 0).sum()))
-    points, cells = compacted(p, t)
-    return points, cells
+    return compacted(p, t)
