@@ -22,7 +22,7 @@ def _vector(v, name, dim=None):
     except (TypeError, ValueError) as exc:
         raise GeometryError(f"{name} must be a vector of numbers, got {v!r}") from exc
     if a.size == 0 or (dim is not None and a.size != dim) or not np.isfinite(a).all():
-        want = f"{dim} finite numbers" if dim else "a finite vector"
+        want = {None: "a finite vector", 1: "one finite number"}.get(dim, f"{dim} finite numbers")
         raise GeometryError(f"{name} must be {want}, got {v!r}")
     return a
 
@@ -56,20 +56,23 @@ def _normalized(v, n, fallback):
     return out
 
 
-def _box_parts(q):
-    """Signed distance of a box in the folded coordinates ``q = |x − c| − r``.
+def _box_distance(q):
+    """Signed distance of a box in folded coordinates ``q = |x − c| − r``, ``(n,)``."""
+    return _norm(np.maximum(q, 0)) + np.minimum(q.max(axis=1), 0)
 
-    Returns the distance ``(n,)`` and its gradient with respect to ``q``
-    ``(n, k)``: outside it points from the nearest box point, inside it is
-    the unit vector of the nearest face.
+
+def _box_gradient(q):
+    """Gradient of :func:`_box_distance` with respect to ``q``, ``(n, k)``.
+
+    Outside it points away from the nearest box point; inside (and on the
+    boundary) it is the unit normal of the nearest face.
     """
     pos = np.maximum(q, 0)
     out = _norm(pos)
-    d = out + np.minimum(q.max(axis=1), 0)
     g = np.divide(pos, out[:, None], out=np.zeros_like(pos), where=out[:, None] > 0)
     inside = np.flatnonzero(out == 0)
     g[inside, q[inside].argmax(axis=1)] = 1.0
-    return d, g
+    return g
 
 
 def _perpendicular(axis):
@@ -119,10 +122,10 @@ class Box(Geometry):
         self._c, self._r = (lo + hi) / 2, (hi - lo) / 2
 
     def distance(self, p):
-        return _box_parts(np.abs(p - self._c) - self._r)[0]
+        return _box_distance(np.abs(p - self._c) - self._r)
 
     def gradient(self, p):
-        g = _box_parts(np.abs(p - self._c) - self._r)[1]
+        g = _box_gradient(np.abs(p - self._c) - self._r)
         return g * np.where(p >= self._c, 1.0, -1.0)
 
     def corners(self):
@@ -173,9 +176,7 @@ class HalfSpace(Geometry):
         if scale == 0:
             raise GeometryError("HalfSpace normal must be a nonzero vector")
         self.normal = n / scale
-        self.offset = float(offset) / scale
-        if not np.isfinite(self.offset):
-            raise GeometryError(f"HalfSpace offset must be finite, got {offset!r}")
+        self.offset = float(_vector(offset, "HalfSpace offset", 1)[0]) / scale
         self.dim = n.size
         box = np.array([np.full(self.dim, -UNBOUNDED), np.full(self.dim, UNBOUNDED)])
         axis = np.flatnonzero(np.abs(self.normal) == 1.0)
@@ -309,11 +310,11 @@ class Cylinder(Geometry):
         return z, w, r, q
 
     def distance(self, p):
-        return _box_parts(self._parts(p)[3])[0]
+        return _box_distance(self._parts(p)[3])
 
     def gradient(self, p):
         z, w, r, q = self._parts(p)
-        gq = _box_parts(q)[1]
+        gq = _box_gradient(q)
         e_r = _normalized(w, r, self._frame[0])
         e_z = np.where(z >= 0, 1.0, -1.0)[:, None] * self.axis
         return gq[:, :1] * e_r + gq[:, 1:] * e_z
