@@ -17,8 +17,8 @@ def _h_values(h, x):
     """``h`` evaluated at ``x (k, d)``, checked positive and finite, ``(k,)``."""
     if callable(h):
         v = np.asarray(h(x), dtype=np.float64)
-        if v.shape == (len(x), 1):
-            v = v[:, 0]
+        if v.shape in ((), (1,), (len(x), 1)):
+            v = np.broadcast_to(v.reshape(-1), (len(x),))
         if v.shape != (len(x),):
             raise SizeError(
                 f"the size function returned shape {v.shape}, expected ({len(x)},)"
