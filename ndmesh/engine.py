@@ -43,7 +43,7 @@ MAX_ITER = {2: 400, 3: 300, 4: 300}
 WARMUP, CHECK, PLATEAU = 30, 10, 3  # 3-D+: after WARMUP iterations, measure the
 # mean quality every CHECK iterations; stop after PLATEAU checks without a gain
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
-SLOW = 0.01  # 2-D settles by movement; a plateau stops it only below SLOW·h moves
+SLOW = 3e-3  # 2-D settles by movement; a plateau stops it only below SLOW·h moves
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
 
