@@ -35,6 +35,7 @@ RATIO_CAP = (
     1e6  # edge ratio and radius–edge ratio of zero-volume cells, and their ceiling
 )
 _CHUNK_FLOATS = 2**22  # about 32 MB per (chunk, d+1, d+1) temporary
+_MIN_CHUNK = 1024
 
 
 def regular_volume(d):
@@ -171,7 +172,7 @@ def _as_arrays(points, cells):
 
 def _chunks(points, cells):
     p, c = _as_arrays(points, cells)
-    step = max(1024, _CHUNK_FLOATS // (p.shape[1] + 1) ** 2)
+    step = max(_MIN_CHUNK, _CHUNK_FLOATS // (p.shape[1] + 1) ** 2)
     for start in range(0, len(c), step):
         yield _Cells(p, c[start : start + step])
 
