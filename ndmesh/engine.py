@@ -39,11 +39,12 @@ GEPS_ND = 0.1
 # interior points exposed as boundary vertices. Flat boundary cells that this
 # keeps are the sliver stage's job.
 GEPS_FINAL = 1e-3
-MAX_ITER = {2: 400, 3: 300, 4: 300}
-WARMUP, CHECK, PLATEAU = 30, 10, 3  # 3-D+: after WARMUP iterations, measure the
-# mean quality every CHECK iterations; stop after PLATEAU checks without a gain
+MAX_ITER = {2: 1000, 3: 300, 4: 300}
+# 3-D and 4-D: after WARMUP iterations, measure the mean quality every CHECK
+# iterations and stop after PLATEAU checks without a gain. 2-D keeps the paper's
+# movement test: stopping on a plateau there leaves boundary triangles unsettled.
+WARMUP, CHECK, PLATEAU = 30, 10, 3
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
-SLOW = 3e-3  # 2-D settles by movement; a plateau stops it only below SLOW·h moves
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
 
@@ -197,7 +198,7 @@ def generate(
     seed : int or numpy.random.Generator
         The only source of randomness; equal inputs give bit-identical meshes.
     max_iter : int, optional
-        Force-iteration budget (default 400 in 2-D, 300 above).
+        Force-iteration budget (default 1000 in 2-D, 300 above).
     time_limit : float, optional
         Wall-time budget in seconds. Hitting a budget is a ConvergenceWarning.
     callback : callable, optional
@@ -290,9 +291,9 @@ def generate(
             hp = size(p)
         timings["projection"] += time.perf_counter() - tic
 
-        # 8. Termination: interior points have (nearly) stopped moving, or the
-        #    mean quality stopped improving (in 3-D and up, Delaunay flips keep
-        #    the points jittering and the movement test is rarely met).
+        # 8. Termination: interior points have (nearly) stopped moving, or, in
+        #    3-D and up where Delaunay flips keep the points jittering and the
+        #    movement test is rarely met, the mean quality stopped improving.
         step = deltat * np.sqrt((Ftot**2).sum(axis=1)) / (h0 if uniform else hp)
         interior = dist < -geps
         move = float(step[interior].max()) if interior.any() else 0.0
@@ -307,11 +308,11 @@ def generate(
         if move < DPTOL:
             converged = True
             break
-        if it > WARMUP and it % CHECK == 0:
+        if d > 2 and it > WARMUP and it % CHECK == 0:
             q = _mean_quality(p, t)
             stale = 0 if q > best_q + GAIN else stale + 1
             best_q = max(best_q, q)
-            if stale >= PLATEAU and (d > 2 or move < SLOW):
+            if stale >= PLATEAU:
                 converged = True
                 break
         if time_limit is not None and time.perf_counter() - t_start > time_limit:
