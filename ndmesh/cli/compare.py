@@ -1,0 +1,39 @@
+"""Mesh the validation cases with ndmesh and its peers and write the side-by-side report.
+
+An alias of ``python -m validation``. The ``validation`` package (which
+alone may import the AGPL TetGen wrapper) is imported only when the command
+runs, never by ``import ndmesh``.
+"""
+
+import os
+
+
+def add_args(parser):
+    """The same options as ``python -m validation``."""
+    parser.add_argument("--quick", action="store_true", help="small cases only (what CI runs)")
+    parser.add_argument("--cases", nargs="+", metavar="NAME", help="case names (ball-h0.1) or shapes (torus)")
+    parser.add_argument("--tools", nargs="+", metavar="NAME", help="peers to run (ndmesh always runs)")
+    parser.add_argument("--out", default=os.path.join(os.getcwd(), "validation"), help="folder for the report")
+    parser.add_argument("--timeout", type=float, help="seconds per tool run (default 300, quick 60)")
+    parser.add_argument("--report-only", action="store_true", help="redraw the report from results.json")
+
+
+def run(args):
+    """Run the validation; returns the exit status."""
+    from ..errors import NdmeshError
+
+    try:
+        from validation.cli import run_args
+    except ModuleNotFoundError as exc:
+        raise NdmeshError("ndmesh compare needs the validation package of the ndmesh source tree") from exc
+    options = [f"--{k.replace('_', '-')}" for k in ("quick", "report_only") if getattr(args, k)]
+    for key in ("cases", "tools"):
+        if getattr(args, key):
+            options += [f"--{key}", *getattr(args, key)]
+    if args.timeout:
+        options += ["--timeout", f"{args.timeout:g}"]
+    command = " ".join(["ndmesh compare", *options, "--out", args.out])
+    try:
+        return run_args(args, command=command)
+    except (ValueError, FileNotFoundError) as exc:
+        raise NdmeshError(str(exc)) from exc
