@@ -63,7 +63,14 @@ class _Cells:
 
     @cached_property
     def X(self):
-        return np.ascontiguousarray(self.points.T)[:, self.cells.T]  # (d, d+1, m)
+        X = np.ascontiguousarray(
+            self.points[self.cells.T].transpose(2, 0, 1)
+        )  # (d, d+1, m)
+        if not np.isfinite(X).all():
+            raise NdmeshError(
+                "points contain NaN or inf; quality needs finite coordinates"
+            )
+        return X
 
     @cached_property
     def volume(self):
@@ -165,8 +172,6 @@ def _as_arrays(points, cells):
         raise NdmeshError(f"cells must be integer vertex indices, got dtype {c.dtype}")
     if c.size and (c.min() < 0 or c.max() >= len(p)):
         raise NdmeshError("cells refer to points that do not exist")
-    if not np.isfinite(p).all():
-        raise NdmeshError("points contain NaN or inf; quality needs finite coordinates")
     return p, c
 
 

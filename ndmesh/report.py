@@ -103,7 +103,7 @@ def _fmt(x):
         return f"{x:,}"
     if x != 0 and (abs(x) >= 1e5 or abs(x) < 1e-3):
         return f"{x:.3g}"
-    return f"{x:.4g}" if abs(x) < 10 else f"{x:.1f}"
+    return f"{x:#.4g}" if abs(x) < 10 else f"{x:.1f}"
 
 
 def _header(r):
