@@ -13,6 +13,7 @@ from .grid import Grid
 from .implicit import Implicit
 from .polygon import Polygon
 from .primitives import Ball, Box, Cylinder, Ellipsoid, HalfSpace, Torus
+from .surface import Surface
 from .transform import Transformed
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "SmoothDifference",
     "SmoothIntersection",
     "SmoothUnion",
+    "Surface",
     "Torus",
     "Transformed",
     "Union",

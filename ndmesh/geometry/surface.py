@@ -1,0 +1,295 @@
+"""A closed triangle surface (STL, PLY, OBJ, OFF, VTK, VTP) as a geometry.
+
+The signed distance is sampled once onto a background :class:`Grid` (exact
+unsigned distances near the surface, sign by ray parity) and interpolated;
+points within a few grid cells of the surface get the exact distance to the
+triangles instead, so the engine's Newton projection lands on the true
+surface and the final boundary vertices lie on the input triangles.
+"""
+
+import logging
+from functools import cached_property
+
+import numpy as np
+
+from ..errors import GeometryError
+from .base import Geometry
+from .surface_distance import ClosestPoints, _triangle_samples
+from .surface_grid import SurfaceGrid
+from .surface_features import feature_curves, patches, resampled, sharp_edges
+from .surface_read import read_triangles
+from .surface_topology import checked, face_areas, signed_volume
+
+log = logging.getLogger(__name__)
+
+_PAD = 0.02  # bbox margin, times the box size
+_GRID_PAD = 4  # grid cells beyond the bbox on each side
+_RESOLUTION = (64, 160)  # default range of grid cells along the longest side
+
+
+class Surface(Geometry):
+    """The solid bounded by a closed triangle surface.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+        Triangles; exactly coincident vertices are merged (STL stores each
+        face's vertices separately). The surface must be closed, manifold
+        and orientable; it is re-oriented outward when needed.
+    feature_angle : float
+        Edges whose two faces' normals differ by more than this many degrees
+        are sharp features, kept in the mesh.
+    repair : bool
+        Also merge vertices closer than ``tol`` and drop degenerate and
+        duplicate faces before checking.
+    tol : float, optional
+        Merge distance for ``repair`` (default 1e-6 of the box diagonal).
+    resolution : int, optional
+        Background grid cells along the longest side of the box; by default
+        the box size over two median edge lengths, clipped to 64 to 160.
+
+    Examples
+    --------
+    >>> v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    >>> f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    >>> s = Surface(v, f)
+    >>> round(s.volume, 6)
+    0.166667
+    >>> bool(s(np.array([[0.1, 0.1, 0.1]]))[0] < 0)
+    True
+    """
+
+    dim = 3
+
+    def __init__(self, vertices, faces, *, feature_angle=30.0, repair=False, tol=None,
+                 resolution=None):
+        v, f = _arrays(vertices, faces)
+        self.vertices, self.faces, self.n_shells = checked(v, f, repair=repair, tol=tol)
+        self.vertices.flags.writeable = False
+        self.faces.flags.writeable = False
+        self.feature_angle = float(feature_angle)
+        if not 0 <= self.feature_angle <= 180:
+            raise GeometryError(f"feature_angle must be in [0, 180] degrees, got {feature_angle}")
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        if resolution is None:  # cells of about two median edges, within limits
+            e = np.linalg.norm(self.vertices[self.faces[:, 1]] - self.vertices[self.faces[:, 0]], axis=1)
+            resolution = np.clip(float((hi - lo).max()) / (2 * np.median(e)), *_RESOLUTION)
+        if not 8 <= int(resolution) <= 1024:
+            raise GeometryError(f"resolution must be 8 to 1024 grid cells, got {resolution}")
+        self.resolution = int(resolution)
+        margin = _PAD * float((hi - lo).max())
+        self.bbox = np.array([lo - margin, hi + margin])
+        self.spacing = float((hi - lo).max()) / self.resolution
+        t = self.vertices[self.faces]
+        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        self.normals = n / np.linalg.norm(n, axis=1)[:, None]
+        self._cache = None
+
+    @classmethod
+    def from_file(cls, path, *, repair=False, **options):
+        """Read a triangle surface: .stl (ASCII or binary), .ply, .obj, .off, .vtk, .vtp.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+        repair : bool
+            See :class:`Surface`.
+        **options
+            ``feature_angle``, ``tol``, ``resolution``: see :class:`Surface`.
+        """
+        vertices, faces = read_triangles(path)
+        try:
+            return cls(vertices, faces, repair=repair, **options)
+        except GeometryError as exc:
+            raise GeometryError(f"{path}: {exc}") from exc
+
+    # -- measures --------------------------------------------------------------
+    @property
+    def volume(self):
+        """Enclosed volume."""
+        return signed_volume(self.vertices, self.faces)
+
+    @property
+    def area(self):
+        """Surface area."""
+        return float(face_areas(self.vertices, self.faces).sum())
+
+    # -- distance ---------------------------------------------------------------
+    @cached_property
+    def _exact(self):
+        return ClosestPoints(self.vertices, self.faces, self.normals, spacing=self.spacing)
+
+    @cached_property
+    def _grid(self):
+        dx = self.spacing
+        lower = self.bbox[0] - _GRID_PAD * dx
+        shape = np.ceil(np.ptp(self.bbox, axis=0) / dx).astype(np.int64) + 1 + 2 * _GRID_PAD
+        return SurfaceGrid(self._exact, self.vertices, self.faces, lower, dx, shape)
+
+    def _near(self, p):
+        """Signed distance, and the exact answer for the points near the surface."""
+        c = self._cache
+        if c is not None and c[0].shape == p.shape and np.array_equal(c[0], p):
+            return c[1]
+        sg = self._grid
+        band = sg.band_of(p)
+        near = np.flatnonzero(band >= 0)
+        far = np.flatnonzero(band < 0)
+        d = np.empty(len(p))
+        d[far] = sg.grid.distance(p[far])
+        dist, q, _, sign, normal = sg.exact(p[near], band[near])
+        d[near] = sign * dist
+        out = (d, near, far, dist, q, sign, normal)
+        self._cache = (p.copy(), out)
+        return out
+
+    def distance(self, p):
+        return self._near(p)[0].copy()
+
+    def gradient(self, p):
+        _, near, far, dist, q, sign, normal = self._near(p)
+        g = np.empty_like(p)
+        g[far] = self._grid.grid.gradient(p[far])
+        tiny = dist <= 1e-12 * self.spacing
+        with np.errstate(divide="ignore", invalid="ignore"):
+            exact = sign[:, None] * (p[near] - q) / dist[:, None]
+        unit = normal / np.linalg.norm(normal, axis=1)[:, None]
+        g[near] = np.where(tiny[:, None], unit, exact)
+        return g
+
+    def closest_points(self, p):
+        """Exact closest points on the triangles and their faces.
+
+        Parameters
+        ----------
+        p : (n, 3) float
+
+        Returns
+        -------
+        q : (n, 3) float
+        face : (n,) int
+        """
+        p = np.asarray(p, dtype=np.float64).reshape(-1, 3)
+        sg = self._grid
+        band = sg.band_of(p)
+        near = band >= 0
+        q, face = np.empty_like(p), np.empty(len(p), dtype=np.int64)
+        q[near], face[near] = sg.exact(p[near], band[near])[1:3]
+        q[~near], face[~near] = self._exact.query(p[~near])[1:3]
+        return q, face
+
+    def project(self, p, *, steps=None):
+        """Exact projection onto the surface (``steps`` is ignored), ``(n, 3)``."""
+        return self.closest_points(p)[0]
+
+    # -- features and patches ---------------------------------------------------
+    @cached_property
+    def _features(self):
+        edges, pairs, sharp = sharp_edges(
+            self.vertices, self.faces, self.normals, angle=self.feature_angle
+        )
+        curves, corners = feature_curves(self.vertices, edges[sharp], angle=self.feature_angle)
+        return edges[sharp], curves, corners, patches(self.faces, pairs, sharp)
+
+    @property
+    def feature_edges(self):
+        """Sharp edges as vertex pairs, ``(k, 2) int``."""
+        return self._features[0]
+
+    @property
+    def feature_curves(self):
+        """Chains of sharp edges, a list of vertex index arrays (closed ones repeat the start)."""
+        return self._features[1]
+
+    def corners(self):
+        return self.vertices[self._features[2]]
+
+    def feature_points(self, h):
+        """Corners, plus points along every feature curve at spacing about ``h``.
+
+        Parameters
+        ----------
+        h : float or callable
+            Spacing, or ``h(points (n, 3)) -> (n,)``.
+
+        Returns
+        -------
+        (k, 3) float
+        """
+        pts = np.vstack([self.corners(), resampled(self.vertices, self.feature_curves, h)])
+        if len(pts) == 0:
+            return pts
+        scale = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
+        keys = np.round(pts / scale).astype(np.int64)
+        return pts[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
+
+    @property
+    def face_patches(self):
+        """Patch id of each face ``(m,)``: connected regions between sharp edges."""
+        return self._features[3]
+
+    @property
+    def n_patches(self):
+        """Number of patches."""
+        return int(self.face_patches.max()) + 1
+
+    def patch_ids(self, p):
+        """Patch of the face nearest to each point ``p (n, 3)``, ``(n,) int``."""
+        return self.face_patches[self.closest_points(p)[1]]
+
+    def sample_points(self, spacing):
+        """Points on the surface, every surface point within ``spacing`` of one.
+
+        The vertices are included, and the edges are sampled at ``spacing``.
+
+        Returns
+        -------
+        (k, 3) float
+        """
+        s = float(spacing)
+        if not s > 0:
+            raise GeometryError(f"spacing must be positive, got {spacing}")
+        inner = _triangle_samples(self.vertices[self.faces], s)[0]
+        e = np.unique(np.sort(self.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+        p0, p1 = self.vertices[e[:, 0]], self.vertices[e[:, 1]]
+        n = np.ceil(np.linalg.norm(p1 - p0, axis=1) / s).astype(np.int64)
+        k = np.repeat(np.arange(len(e)), n)
+        t = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+        along = p0[k] + t[:, None] * (p1[k] - p0[k])
+        return np.vstack([self.vertices, along, inner])
+
+    def __repr__(self):
+        return f"Surface(vertices={len(self.vertices)}, faces={len(self.faces)})"
+
+
+def _arrays(vertices, faces):
+    """Validate the raw arrays: shapes, finite coordinates, valid indices."""
+    try:
+        v = np.array(vertices, dtype=np.float64)
+        f = np.array(faces)
+    except (TypeError, ValueError) as exc:
+        raise GeometryError("Surface needs numeric vertices (n, 3) and faces (m, 3)") from exc
+    if v.ndim != 2 or v.shape[1] != 3 or len(v) == 0:
+        raise GeometryError(f"Surface vertices must have shape (n, 3), got {v.shape}")
+    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
+        raise GeometryError(
+            f"Surface faces must be a non-empty (m, 3) array of vertex indices, got {f.shape}"
+        )
+    if not np.issubdtype(f.dtype, np.integer):
+        if not np.issubdtype(f.dtype, np.floating) or (f != np.round(f)).any():
+            raise GeometryError("Surface faces must hold integer vertex indices")
+    f = f.astype(np.int64)
+    if f.min() < 0 or f.max() >= len(v):
+        raise GeometryError(
+            f"Surface faces refer to vertex {int(f.max()) if f.max() >= len(v) else int(f.min())}, "
+            f"but there are {len(v)} vertices (0 to {len(v) - 1})"
+        )
+    bad = ~np.isfinite(v[np.unique(f)]).all(axis=1)
+    if bad.any():
+        idx = np.unique(f)[bad]
+        raise GeometryError(
+            f"the surface has {len(idx)} vertices with NaN or infinite coordinates, e.g. "
+            f"vertex {int(idx[0])} = {v[idx[0]].tolist()}; fix or remove them"
+        )
+    return v, f

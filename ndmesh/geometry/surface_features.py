@@ -1,0 +1,148 @@
+"""Sharp features of a triangle surface: feature edges, corners, curves, patches.
+
+An edge is a feature edge when the normals of its two faces differ by more
+than the feature angle. Feature edges chain into curves that run from corner
+to corner (or round a closed loop). A corner is a vertex where one or three
+or more feature edges meet, or where a curve turns by more than the feature
+angle. The patches are the connected regions of faces between feature edges.
+"""
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .features import sample_curve
+from .surface_topology import edge_table, face_adjacency
+
+
+def sharp_edges(vertices, faces, normals, *, angle):
+    """Feature edges: the face normals across them differ by more than ``angle``.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+        Closed and manifold.
+    normals : (m, 3) float
+        Unit face normals.
+    angle : float
+        Feature angle in degrees.
+
+    Returns
+    -------
+    edges : (e, 2) int
+        All edges.
+    pairs : (e, 2) int
+        The two faces of each edge.
+    sharp : (e,) bool
+    """
+    key, uniq, _ = edge_table(faces, len(vertices))
+    pairs, _ = face_adjacency(faces, len(vertices))
+    # face_adjacency lists the edges in the order of their ids, like uniq.
+    cos = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
+    sharp = cos < np.cos(np.radians(angle))
+    return uniq, pairs, sharp
+
+
+def patches(faces, pairs, sharp):
+    """Patch id of every face ``(m,)``: faces connected across smooth edges."""
+    m = len(faces)
+    smooth = pairs[~sharp]
+    graph = coo_matrix((np.ones(len(smooth)), (smooth[:, 0], smooth[:, 1])), shape=(m, m))
+    return connected_components(graph, directed=False)[1]
+
+
+def _turn(vertices, a, v, b):
+    """Angle in degrees between the directions a→v and v→b."""
+    u, w = vertices[v] - vertices[a], vertices[b] - vertices[v]
+    c = np.dot(u, w) / (np.linalg.norm(u) * np.linalg.norm(w))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def feature_curves(vertices, edges, *, angle):
+    """Chain feature edges into curves and find the corners.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    edges : (e, 2) int
+        Feature edges.
+    angle : float
+        A degree-2 vertex where the curve turns by more than ``angle``
+        degrees is a corner.
+
+    Returns
+    -------
+    curves : list of (k,) int
+        Vertex indices along each curve; a closed curve repeats its first
+        vertex at the end.
+    corners : (c,) int
+        Corner vertices.
+    """
+    n = len(vertices)
+    nbrs = [[] for _ in range(n)]
+    for i, (a, b) in enumerate(edges):
+        nbrs[a].append((b, i))
+        nbrs[b].append((a, i))
+    deg = np.array([len(x) for x in nbrs])
+    corner = (deg > 0) & (deg != 2)
+    for v in np.flatnonzero(deg == 2):
+        (a, _), (b, _) = nbrs[v]
+        corner[v] = _turn(vertices, a, v, b) > angle
+    used = np.zeros(len(edges), dtype=bool)
+
+    def walk(start, nxt, edge):
+        path = [start, nxt]
+        used[edge] = True
+        while not corner[path[-1]] and path[-1] != start:
+            v = path[-1]
+            step = [(w, e) for w, e in nbrs[v] if not used[e]]
+            if not step:
+                break
+            w, e = step[0]
+            used[e] = True
+            path.append(w)
+        return np.array(path)
+
+    curves = []
+    for v in np.flatnonzero(corner):
+        for w, e in nbrs[v]:
+            if not used[e]:
+                curves.append(walk(v, w, e))
+    for e in np.flatnonzero(~used):  # closed loops without a corner
+        if not used[e]:
+            a, b = edges[e]
+            curves.append(walk(a, b, e))
+    return curves, np.flatnonzero(corner)
+
+
+def resampled(vertices, curves, h):
+    """Points along each curve at spacing about ``h``, corners included.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    curves : list of (k,) int
+        From :func:`feature_curves`.
+    h : float or callable
+        Spacing, or ``h(points (n, 3)) -> (n,)``.
+
+    Returns
+    -------
+    (p, 3) float
+    """
+    out = [np.empty((0, 3))]
+    for c in curves:
+        pts = vertices[c]
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        length = float(s[-1])
+        if length == 0:
+            continue
+
+        def curve(t, pts=pts, s=s, length=length):
+            u = np.asarray(t) * length
+            return np.column_stack([np.interp(u, s, pts[:, k]) for k in range(3)])
+
+        closed = c[0] == c[-1]
+        out.append(sample_curve(curve, length, h, closed=bool(closed)))
+    return np.vstack(out)
