@@ -115,6 +115,10 @@ def headline(results, dim):
     return "\n".join(lines)
 
 
+def _short(value):
+    return f"{value:.4g}" if isinstance(value, float) else value
+
+
 def options_lines(case):
     """Bullet lines: the input surface, and every option and calibration run of each tool."""
     lines = []
@@ -129,7 +133,7 @@ def options_lines(case):
             f"{r.get('parameter', 'value')}={run['value']:.4g} → " + (f"{run['cells']:,} cells" if "cells" in run else run["error"])
             for run in r.get("runs", [])
         )
-        opts = ", ".join(f"{k}={v}" for k, v in r.get("options", {}).items())
+        opts = ", ".join(f"{k}={_short(v)}" for k, v in r.get("options", {}).items())
         lines.append(f"- {r['label']}: {opts or r.get('reason', '')}" + (f" — runs: {runs}" if runs else ""))
         notes = r.get("info", {}).get("warnings")
         if notes:

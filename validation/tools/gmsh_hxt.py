@@ -6,7 +6,7 @@ LABEL = "gmsh HXT"
 PACKAGE = "gmsh"
 LICENSE = "GPL-2.0-or-later (with linking exception)"
 PARAMETER = "Mesh.MeshSizeMax"
-FACTOR = 1.0
+FACTOR = 0.9
 
 
 def initial(case, target_cells):

@@ -6,7 +6,7 @@ LABEL = "gmsh Delaunay+Netgen"
 PACKAGE = "gmsh"
 LICENSE = "GPL-2.0-or-later (with linking exception)"
 PARAMETER = "Mesh.MeshSizeMax"
-FACTOR = 1.0  # first MeshSizeMax, times h
+FACTOR = 0.9  # first MeshSizeMax, times h (measured: gives about ndmesh's count)
 
 
 def initial(case, target_cells):

@@ -21,7 +21,7 @@ LICENSE = "AGPL-3.0"
 PARAMETER = "maxvolume (-a)"
 QUALITY = "pq1.2/10"
 OPTIMIZE = "O7/7"
-FACTOR = 1.6  # first -a, times the mean cell volume of the target count
+FACTOR = 1.9  # first -a, times the mean cell volume of the target count
 
 
 def initial(case, target_cells):
