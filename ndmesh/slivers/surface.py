@@ -1,0 +1,160 @@
+"""Boundary vertices: which may slide along the surface, and how they get back on it.
+
+A boundary vertex may move only within a smooth part of the surface: every
+boundary facet around it must face along the surface normal at the vertex.
+Vertices on sharp edges and corners (and the mesh's fixed points) stay put.
+Moved boundary vertices are put back on the surface by Newton projection.
+"""
+
+from itertools import combinations
+
+import numpy as np
+
+from ..simplices import boundary_facets, cell_neighbors
+
+SMOOTH_COS = np.cos(np.radians(25.0))  # facets within 25° of the normal: a smooth spot
+KEEP_NORMAL_COS = np.cos(np.radians(15.0))  # a slide may turn the normal by at most 15°
+PROJECTION_STEPS = 4
+
+
+def facet_normals(points, facets):
+    """Unit normals ``(b, d)`` of facets ``(b, d) int`` (generalised cross product)."""
+    X = points[facets]
+    E = X[:, 1:] - X[:, :1]  # (b, d - 1, d)
+    d = points.shape[1]
+    n = np.empty((len(facets), d))
+    for k in range(d):
+        minor = np.delete(E, k, axis=2)
+        n[:, k] = (-1) ** k * np.linalg.det(minor)
+    norm = np.sqrt((n**2).sum(axis=1))
+    return n / np.where(norm > 0, norm, 1.0)[:, None]
+
+
+def unit_gradient(domain, x):
+    """Unit surface normals ``(s, d)`` from the distance gradient at ``x (s, d)``."""
+    g = domain.gradient(x)
+    norm = np.sqrt((g**2).sum(axis=1))
+    return g / np.where(norm > 0, norm, 1.0)[:, None]
+
+
+def classify(points, cells, domain, n_fixed):
+    """Boundary mask and movable-boundary mask of the points, two ``(n,)`` bool.
+
+    Parameters
+    ----------
+    points : (n, d) float
+    cells : (m, d + 1) int
+    domain : Geometry
+    n_fixed : int
+        The first ``n_fixed`` points never move.
+    """
+    n = len(points)
+    bf = boundary_facets(cells)
+    boundary = np.zeros(n, dtype=bool)
+    boundary[bf] = True
+    verts = np.flatnonzero(boundary)
+    normal = np.zeros((n, points.shape[1]))
+    normal[verts] = unit_gradient(domain, points[verts])
+    fn = facet_normals(points, bf)
+    worst = np.ones(n)
+    for k in range(bf.shape[1]):
+        c = np.abs((fn * normal[bf[:, k]]).sum(axis=1))
+        np.minimum.at(worst, bf[:, k], c)
+    movable = boundary & (worst > SMOOTH_COS)
+    movable[:n_fixed] = False
+    return boundary, movable
+
+
+def project(domain, x):
+    """Newton-project points ``(s, d)`` onto the zero level set; returns a copy."""
+    x = np.array(x, dtype=np.float64)
+    for _ in range(PROJECTION_STEPS):
+        dist = domain.distance(x)
+        g = domain.gradient(x)
+        g2 = (g**2).sum(axis=1)
+        ok = g2 > 1e-12
+        x[ok] -= (dist[ok] / g2[ok])[:, None] * g[ok]
+    return x
+
+
+def tangent_frames(normals):
+    """Orthonormal bases ``(s, d - 1, d)`` of the planes orthogonal to ``normals (s, d)``."""
+    _, _, vt = np.linalg.svd(normals[:, None, :])
+    return vt[:, 1:, :]
+
+
+def _keys(rows, n):
+    """One int64 key per sorted vertex row of at most 3 vertices (n below 2·10^6)."""
+    key = np.zeros(len(rows), dtype=np.int64)
+    for j in range(rows.shape[1]):
+        key = key * n + rows[:, j]
+    return key
+
+
+def _boundary_face_keys(cells, nbr, size):
+    """Keys of all ``size``-vertex faces of the boundary facets."""
+    c, i = np.nonzero(nbr < 0)
+    k = cells.shape[1]
+    facets = cells[c][np.arange(k)[None, :] != i[:, None]].reshape(len(c), k - 1)
+    combos = np.array(list(combinations(range(k - 1), size)))
+    rows = np.sort(facets[:, combos].reshape(-1, size), axis=1)
+    return np.unique(_keys(rows, int(cells.max()) + 1))
+
+
+def peeled(points, cells, bad, *, boundary, fixed, domain):
+    """Remove flat cells that lie on the surface, keeping the boundary a manifold.
+
+    A cell is peeled when it is ``bad``, all its vertices are on the boundary in
+    a smooth spot (their surface normals agree), at least two of its facets are
+    boundary facets, and the face spanned by the vertices opposite those facets
+    is not on the boundary yet (otherwise the boundary would pinch). A cell
+    that would take a fixed vertex with it is kept.
+
+    Parameters
+    ----------
+    points : (n, d) float
+    cells : (m, d + 1) int
+    bad : (m,) bool
+    boundary, fixed : (n,) bool
+    domain : Geometry
+
+    Returns
+    -------
+    (m,) bool
+        The cells to keep.
+    """
+    d = points.shape[1]
+    nbr = cell_neighbors(cells)
+    open_ = nbr < 0
+    k = open_.sum(axis=1)
+    cand = np.flatnonzero(bad & (k >= 2) & boundary[cells].all(axis=1))
+    out = np.ones(len(cells), dtype=bool)
+    if len(cand) == 0:
+        return out
+    normals = unit_gradient(domain, points[cells[cand]].reshape(-1, d)).reshape(
+        len(cand), -1, d
+    )
+    mean = normals.sum(axis=1)
+    mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
+    smooth = (np.einsum("cvd,cd->cv", normals, mean) > SMOOTH_COS).all(axis=1)
+    cand = cand[smooth]
+    if len(cand) == 0:
+        return out
+    keep = np.ones(len(cand), dtype=bool)
+    n = int(cells.max()) + 1
+    for size in range(2, d):  # the opposite face must not be on the boundary yet
+        sel = k[cand] == size
+        if sel.any():
+            rows = np.sort(cells[cand[sel]][open_[cand[sel]]].reshape(-1, size), axis=1)
+            taken = np.isin(_keys(rows, n), _boundary_face_keys(cells, nbr, size))
+            keep[np.flatnonzero(sel)[taken]] = False
+    # With d boundary facets, the vertex they share leaves the mesh: never a fixed one.
+    lone = np.where(open_[cand], -1, cells[cand]).max(axis=1)
+    keep &= ~((k[cand] == d) & fixed[lone])
+    cand = cand[keep]
+    # One cell per vertex per round: the conditions were checked on the old boundary.
+    claim = np.full(len(points), len(cand))
+    np.minimum.at(claim, cells[cand].ravel(), np.repeat(np.arange(len(cand)), d + 1))
+    won = cand[(claim[cells[cand]] == np.arange(len(cand))[:, None]).all(axis=1)]
+    out[won] = False
+    return out
