@@ -9,7 +9,6 @@ name in the target folder and then renamed, so no half-written file remains.
 import contextlib
 import json
 import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -131,6 +130,30 @@ def _name(key, dim):
     return name.replace("dihedral", "angle") if dim == 2 else name
 
 
+def _facts(r):
+    """Mesh counts and threshold counts as a few short lines."""
+    angle = "angle" if r.dim == 2 else "dihedral"
+    small = [
+        f"< {k.split('< ')[1]}: {v:,}" for k, v in r.counts.items() if "dihedral <" in k
+    ]
+    large = [
+        f"> {k.split('> ')[1]}: {v:,}" for k, v in r.counts.items() if "dihedral >" in k
+    ]
+    q = [f"{k}: {v:,}" for k, v in r.counts.items() if k.startswith("q ")]
+    return [
+        (
+            f"{r.dim}-D mesh: {r.n_vertices:,} vertices, {r.n_cells:,} cells, "
+            f"{r.n_boundary_facets:,} boundary facets"
+        ),
+        (
+            f"total volume {_fmt(r.total_volume)}, target h {_fmt(r.h)}; "
+            f"{r.n_inverted:,} inverted, {r.n_zero_volume:,} zero-volume cells"
+        ),
+        f"cells with {', '.join(q)}",
+        f"cells with {angle} {', '.join(small + large)}",
+    ]
+
+
 def text_table(report):
     """A plain-text table of one report (what ``str(report)`` shows)."""
     width = 20
@@ -138,19 +161,8 @@ def text_table(report):
     for key, st in _metric_rows(report):
         vals = "".join(f"{_fmt(st[s]):>10}" for s in STATS)
         lines.append(f"{_name(key, report.dim):<{width}}{vals}")
-    facts = [f"{label}: {_fmt(v)}" for _, label, v in _header(report)]
     rule = "-" * len(lines[0])
-    return "\n".join([rule, *_wrap(facts, len(rule)), rule, *lines, rule])
-
-
-def _wrap(items, width):
-    out, cur = [], ""
-    for item in items:
-        if cur and len(cur) + 3 + len(item) > width:
-            out.append(cur)
-            cur = ""
-        cur = f"{cur}   {item}" if cur else item
-    return out + [cur] if cur else out
+    return "\n".join([rule, *_facts(report), rule, *lines, rule])
 
 
 def rich_table(reports, labels=None):
@@ -190,7 +202,8 @@ def rich_table(reports, labels=None):
 def _rich_single(Table, report, label):
     table = Table(
         title=f"ndmesh quality: {label}",
-        caption="   ".join(f"{name} {_fmt(v)}" for _, name, v in _header(report)),
+        caption="\n".join(_facts(report)),
+        caption_justify="left",
     )
     table.add_column("metric")
     for s in STATS:
@@ -201,18 +214,11 @@ def _rich_single(Table, report, label):
 
 
 def _atomic(path, save):
-    """Call ``save(tmp_path)`` and rename the result to ``path``."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    suffix = os.path.splitext(path)[1]
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=suffix, prefix=".ndmesh-")
-    os.close(fd)
-    try:
+    """Call ``save(tmp_path)`` on a temp file beside ``path``, then rename it."""
+    from .io.atomic import atomic_path
+
+    with atomic_path(os.fspath(path)) as tmp:
         save(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def write_text(path, text):
@@ -238,7 +244,7 @@ def histograms(path, arrays, labels=None, *, bins=50):
     labels : list of str, optional
     bins : int
         Bins per histogram. The count axis is logarithmic so that a handful of
-        slivers stays visible.
+        slivers stays visible; dotted lines mark q = 0.1, 0.3 and 10°, 165°.
     """
     require("matplotlib", "viz")
     from matplotlib.figure import Figure
@@ -261,7 +267,10 @@ def histograms(path, arrays, labels=None, *, bins=50):
                 linewidth=1.5,
                 label=f"{label} (n={len(a[key]):,})",
             )
+        for t in THRESHOLDS["q"] if key == "radius_ratio" else (10, 165):
+            ax.axvline(t, color="0.6", linestyle=":", linewidth=1)
         ax.set_yscale("log")
+        ax.set_ylim(bottom=0.5)  # a single cell still shows
         ax.set_xlim(*span)
         ax.set_xlabel(title)
         ax.set_ylabel("cells")
@@ -305,7 +314,9 @@ def picture(path, mesh, arrays=None, *, worst=0.002, window_size=(1200, 900)):
     quiet = getattr(pv, "vtk_verbosity", None)  # pyvista >= 0.45
     # VTK logs a harmless "bad X server connection" before it falls back to EGL.
     with quiet("off") if quiet else contextlib.nullcontext():
-        plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+        plotter = pv.Plotter(
+            off_screen=True, window_size=list(window_size), lighting="three lights"
+        )
         shown = grid
         if mesh.dim == 3:
             shown = grid.clip(normal="x", origin=mesh.points.mean(axis=0), crinkle=True)
@@ -319,7 +330,12 @@ def picture(path, mesh, arrays=None, *, worst=0.002, window_size=(1200, 900)):
             show_edges=True,
             edge_color="#303030",
             line_width=0.5,
-            scalar_bar_args={"title": "radius ratio q"},
+            scalar_bar_args={
+                "title": "radius ratio q",
+                "vertical": True,
+                "position_x": 0.86,
+                "position_y": 0.2,
+            },
         )
         plotter.add_mesh(
             bad,
@@ -327,14 +343,15 @@ def picture(path, mesh, arrays=None, *, worst=0.002, window_size=(1200, 900)):
             show_edges=True,
             edge_color="black",
             line_width=2,
-            label=f"worst {n_bad} cells (q <= {q[order[n_bad - 1]]:.2f})",
+            label=f"worst {n_bad} {'cell' if n_bad == 1 else 'cells'} (q <= {q[order[n_bad - 1]]:.2f})",
         )
         plotter.add_legend(bcolor="white", size=(0.3, 0.06), loc="upper left")
         plotter.view_xy()
         if mesh.dim == 3:
-            plotter.camera.azimuth = 55
+            plotter.camera.azimuth = 40
             plotter.camera.elevation = 25
         plotter.reset_camera()
+        plotter.camera.zoom(1.25)
         try:
             _atomic(path, plotter.screenshot)
         finally:

@@ -57,7 +57,8 @@ def test_str_is_a_table_with_every_metric():
         assert len(line.split()) >= 7  # a value in every statistic column
     header = next(row for row in rows if row.startswith("metric"))
     assert header.split() == ["metric", *report.STATS]
-    assert f"cells: {r.n_cells:,}" in text and "inverted: 0" in text
+    assert f"{r.n_cells:,} cells" in text and "0 inverted" in text
+    assert f"q < 0.3: {r.counts['q < 0.3']}" in text
 
 
 def test_line_has_the_summary_numbers():
