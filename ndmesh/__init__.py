@@ -28,6 +28,10 @@ def __getattr__(name):
         from . import io
 
         return getattr(io, name)
+    if name in ("quality", "report"):  # submodules: ndmesh.quality.summary(mesh)
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'ndmesh' has no attribute {name!r}")
 
 
