@@ -31,9 +31,8 @@ from .errors import NdmeshError
 from .report import THRESHOLDS, QualityReport, stats
 
 ZERO_VOLUME = 1e-12  # |V| / (V_d l_max^d) at or below this: a zero-volume cell
-RATIO_CAP = (
-    1e6  # edge ratio and radius–edge ratio of zero-volume cells, and their ceiling
-)
+# Edge ratio and radius–edge ratio of zero-volume cells, and the ceiling of both.
+RATIO_CAP = 1e6
 _CHUNK_FLOATS = 2**22  # about 32 MB per (chunk, d+1, d+1) temporary
 _MIN_CHUNK = 1024
 
@@ -368,10 +367,12 @@ def summary(mesh, *, h=None):
     e = mesh.edges()
     lengths = np.sqrt(((mesh.points[e[:, 0]] - mesh.points[e[:, 1]]) ** 2).sum(axis=1))
     if h is None:
-        info_h = mesh.info.get("h")
-        is_number = isinstance(info_h, Real) and not isinstance(info_h, bool)
-        h = float(info_h) if is_number and info_h > 0 else float(lengths.mean())
-    elif not (np.isfinite(h) and h > 0):
+        h = mesh.info.get("h")
+        usable = (
+            isinstance(h, Real) and not isinstance(h, bool) and np.isfinite(h) and h > 0
+        )
+        h = float(h) if usable else float(lengths.mean())
+    elif not (isinstance(h, Real) and np.isfinite(h) and h > 0):
         raise NdmeshError(f"h must be a positive number, got {h!r}")
     q, lo, hi = m["radius_ratio"], m["min_dihedral_deg"], m["max_dihedral_deg"]
     counts = {f"q < {t:g}": int((q < t).sum()) for t in THRESHOLDS["q"]}

@@ -28,6 +28,12 @@ _NAMES = {
     "edge_length": "edge length / h",
 }
 
+# Side-by-side tables show the tail that matters: large values are bad for these.
+_SIDE_STATS = {
+    key: ("min", "mean", "p95", "p99", "max")
+    for key in ("max_dihedral_deg", "edge_ratio", "radius_edge_ratio")
+} | {"edge_length": ("min", "p5", "mean", "p95", "max")}
+
 
 def stats(values):
     """``min, p1, p5, mean, p95, p99, max`` of a non-empty array, as a dict of floats."""
@@ -184,17 +190,18 @@ def rich_table(reports, labels=None):
     for i, (section, name, _) in enumerate(head[0]):
         table.add_row(
             name,
-            *(_fmt(h[i][2]) if i < len(h) else "" for h in head),
+            *(_fmt(h[i][2]) for h in head),
             end_section=i + 1 < len(head[0]) and head[0][i + 1][0] != section,
         )
     table.add_section()
     rows = [_metric_rows(r) for r in reports]
     for i, (key, _) in enumerate(rows[0]):
-        for j, s in enumerate(("min", "p1", "p5", "mean", "max")):
+        shown = _SIDE_STATS.get(key, ("min", "p1", "p5", "mean", "max"))
+        for j, s in enumerate(shown):
             table.add_row(
                 f"{_name(key, reports[0].dim)} {s}",
                 *(_fmt(r[i][1][s]) for r in rows),
-                end_section=j == 4,
+                end_section=j == len(shown) - 1,
             )
     return table
 

@@ -493,7 +493,10 @@ def test_summary_h_defaults_and_inverted_counts():
     assert quality.summary(plain, h=2.0).edge_length["max"] == pytest.approx(
         lengths.max() / 2
     )
-    assert quality.summary(mesh.with_info(h="auto")).h == pytest.approx(lengths.mean())
+    for unusable in ("auto", float("nan"), float("inf"), -1.0, None):
+        assert quality.summary(mesh.with_info(h=unusable)).h == pytest.approx(
+            lengths.mean()
+        )
     c = np.array(mesh.cells)
     c[:3] = c[:3, [1, 0, 2]]  # three inverted cells
     a, b = c[5, 0], c[5, 1]
@@ -508,8 +511,9 @@ def test_summary_h_defaults_and_inverted_counts():
 def test_summary_bad_input():
     with pytest.raises(NdmeshError, match="no cells"):
         quality.summary(Mesh(np.zeros((3, 2)), np.zeros((0, 3), dtype=int)))
-    with pytest.raises(NdmeshError, match="positive"):
-        quality.summary(lattice_mesh(2), h=-1.0)
+    for h in (-1.0, 0.0, float("nan"), "0.1"):
+        with pytest.raises(NdmeshError, match="positive"):
+            quality.summary(lattice_mesh(2), h=h)
     with pytest.raises(NdmeshError, match="Mesh"):
         quality.summary(np.zeros((3, 2)))
 
