@@ -89,20 +89,27 @@ QUICK = (Case("ball", 0.2), Case("cube", 0.25), Case("disk", 0.1), Case("ball4",
 
 
 def select(names, *, quick=False):
-    """The cases to run: by name (``ball-h0.1``) or shape (``ball``), else all."""
+    """The cases to run: by name (``ball-h0.1``, any h) or by shape (``ball``), else all."""
     pool = QUICK if quick else FULL
     if not names:
         return list(pool)
-    every = {c.name: c for c in (*FULL, *QUICK)}
     chosen = []
     for n in names:
-        if n in every:
-            chosen.append(every[n])
-        elif n in SHAPES:
+        shape, _, h = n.rpartition("-h")
+        if n in SHAPES:
             chosen.extend(c for c in pool if c.shape == n)
+        elif shape in SHAPES and _positive_number(h):
+            chosen.append(Case(shape, float(h)))
         else:
-            raise ValueError(f"unknown case {n!r}; choose from {sorted(every)} or {SHAPES}")
+            raise ValueError(f"unknown case {n!r}: give a shape {SHAPES} or SHAPE-hSIZE such as ball-h0.1")
     return chosen
+
+
+def _positive_number(text):
+    try:
+        return float(text) > 0
+    except ValueError:
+        return False
 
 
 def nut_path():

@@ -1,6 +1,8 @@
-"""``python -m validation`` (and ``ndmesh compare``): run the cases, write the report.
+"""Mesh the validation cases with ndmesh and its peers; write REPORT.md, results.json, PNGs.
 
-Options: ``--quick`` (the small CI cases), ``--cases NAME ...`` (``ball-h0.1``
+``python -m validation`` and ``ndmesh compare`` share these options:
+
+``--quick`` (the small CI cases), ``--cases NAME ...`` (``ball-h0.1``
 or a shape such as ``torus``), ``--tools NAME ...``, ``--out FOLDER``,
 ``--timeout SECONDS`` per run, ``--report-only`` (redraw REPORT.md and the
 PNGs from ``results.json``).
@@ -26,7 +28,7 @@ def add_args(parser):
     parser.add_argument("--cases", nargs="+", metavar="NAME", help="case names (ball-h0.1) or shapes (torus)")
     parser.add_argument("--tools", nargs="+", metavar="NAME", help="peers to run (ndmesh always runs)")
     parser.add_argument("--out", default=DEFAULT_OUT, help="folder for REPORT.md, results.json and PNGs")
-    parser.add_argument("--timeout", type=float, help="seconds per tool run (default 300, quick 60)")
+    parser.add_argument("--timeout", type=float, help="seconds per tool run (default 600, quick 60)")
     parser.add_argument("--report-only", action="store_true", help="redraw the report from results.json")
     return parser
 
@@ -63,6 +65,7 @@ def _machine():
 def run_args(args, *, command):
     """Run the validation for parsed ``args``; returns the exit status."""
     from . import cases, harness, report
+    from .tools import TOOLS
 
     out = os.path.abspath(args.out)
     if args.report_only:
@@ -71,7 +74,10 @@ def run_args(args, *, command):
         print(report.write(results, out))
         return 0
     selected = cases.select(args.cases, quick=args.quick)
-    timeout = args.timeout or (60.0 if args.quick else 300.0)
+    unknown = sorted(set(args.tools or ()) - set(TOOLS))
+    if unknown:
+        raise ValueError(f"unknown tools {unknown}; choose from {sorted(TOOLS)}")
+    timeout = args.timeout or (60.0 if args.quick else 600.0)
     max_runs = 2 if args.quick else 3
     t0 = time.perf_counter()
     rows = harness.run_all(

@@ -14,7 +14,7 @@ def add_args(parser):
     parser.add_argument("--cases", nargs="+", metavar="NAME", help="case names (ball-h0.1) or shapes (torus)")
     parser.add_argument("--tools", nargs="+", metavar="NAME", help="peers to run (ndmesh always runs)")
     parser.add_argument("--out", default=os.path.join(os.getcwd(), "validation"), help="folder for the report")
-    parser.add_argument("--timeout", type=float, help="seconds per tool run (default 300, quick 60)")
+    parser.add_argument("--timeout", type=float, help="seconds per tool run (default 600, quick 60)")
     parser.add_argument("--report-only", action="store_true", help="redraw the report from results.json")
 
 
