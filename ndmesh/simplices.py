@@ -38,7 +38,8 @@ def edges(cells):
     a, b = c[:, pairs[:, 0]].ravel(), c[:, pairs[:, 1]].ravel()
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     n = int(c.max()) + 1
-    keys = np.unique(lo * n + hi)
+    keys = np.sort(lo * n + hi)
+    keys = keys[np.append(True, keys[1:] != keys[:-1])]  # cheaper than np.unique
     return np.stack([keys // n, keys % n], axis=1)
 
 
@@ -61,8 +62,21 @@ def facets(cells):
 
 
 def _row_groups(rows):
-    """Sort key and group starts of the sorted-vertex rows (for counting)."""
-    s = np.sort(rows, axis=1)
+    """Sort order and group starts of the rows taken as vertex sets.
+
+    Rows become single int64 keys when ``n ** k`` fits (a stable argsort of
+    one array is much cheaper than ``lexsort`` of k); otherwise lexsort.
+    """
+    s = np.sort(rows, axis=1).astype(np.int64)
+    n = int(s.max()) + 1 if len(s) else 1
+    if n ** s.shape[1] < 2**62:
+        keys = s[:, 0]
+        for k in range(1, s.shape[1]):
+            keys = keys * n + s[:, k]
+        order = np.argsort(keys, kind="stable")
+        keys = keys[order]
+        new = np.append(True, keys[1:] != keys[:-1])
+        return order, new
     order = np.lexsort(s.T[::-1])
     s = s[order]
     new = np.ones(len(s), dtype=bool)

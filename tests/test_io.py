@@ -344,3 +344,17 @@ def test_reads_gmsh_41(tmp_path, dim):
     back = nio.read(path)
     np.testing.assert_array_equal(back.points, mesh.points)
     np.testing.assert_array_equal(back.cells, mesh.cells)
+
+
+def test_vtu_carries_the_radius_ratio_convention_note(tmp_path):
+    import meshio
+
+    from ndmesh.io.meshio_io import QUALITY_NOTE
+
+    mesh = ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.4, slivers=False)
+    path = tmp_path / "note.vtu"
+    mesh.write(path)
+    assert QUALITY_NOTE in meshio.read(path).field_data
+    assert "1/q" in QUALITY_NOTE
+    back = ndmesh.read(path)
+    assert np.array_equal(back.cells, mesh.cells)

@@ -132,6 +132,32 @@ def write(path, mesh, cell_data, *, file_format, **options):
         _require_h5py()
     with quiet_meshio():
         meshio.write(path, m, **opts)
+    if file_format == "vtu" and "radius_ratio" in cell_data:
+        _add_vtu_note(path, QUALITY_NOTE)
+
+
+QUALITY_NOTE = "ndmesh radius_ratio = d*r_in/R_circ in [0,1], 1 = regular; VTK radius_ratio = 1/q"
+
+
+def _add_vtu_note(path, note):
+    """Add a field-data array whose *name* is ``note`` to a VTU that meshio wrote.
+
+    meshio's VTU writer drops field data, and its reader rejects string
+    arrays, so the note is the name of a one-value Int8 array: ParaView lists
+    it with the field data and meshio reads it back.
+    """
+    with open(path, "rb") as f:
+        text = f.read()
+    tag = text.find(b"<UnstructuredGrid>")
+    if tag < 0:
+        return
+    end = tag + len(b"<UnstructuredGrid>")
+    block = (
+        f'\n<FieldData>\n<DataArray type="Int8" Name="{note}" NumberOfTuples="1" '
+        'format="ascii">1</DataArray>\n</FieldData>'
+    ).encode("ascii")
+    with open(path, "wb") as f:
+        f.write(text[:end] + block + text[end:])
 
 
 def _require_h5py():
