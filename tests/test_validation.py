@@ -134,7 +134,7 @@ def test_ndmesh_volume_error_within_twice_the_best_peer(quick):
         rows = _rows(case)
         peers = [abs(r["volume_error"]) for t, r in rows.items() if t != "ndmesh" and r["status"] == "ok"]
         if peers:
-            assert abs(_ndmesh(case)["volume_error"]) <= 2 * min(peers), case["name"]
+            assert abs(_ndmesh(case)["volume_error"]) <= 2 * min(peers) + 1e-12, case["name"]
 
 
 def test_4d_sliver_removal_does_not_worsen_the_worst_cell(quick):

@@ -11,6 +11,7 @@ import numpy as np
 
 Q_BINS = np.linspace(0.0, 1.0, 51)
 ANGLE_BINS = np.linspace(0.0, 90.0, 91)
+ROUND_OFF = 1e-12  # relative volume errors below this are summation round-off: 0
 
 
 def prepared(points, cells):
@@ -46,6 +47,7 @@ def row(points, cells, *, h, exact_volume, fidelity_args):
     s = quality.summary(mesh, h=h)
     q, lo, hi = (s.metrics[k] for k in ("radius_ratio", "min_dihedral_deg", "max_dihedral_deg"))
     volume = float(quality.signed_volume(mesh).sum())
+    error = (volume - exact_volume) / exact_volume
     fid = hausdorff(mesh.points, mesh.boundary_facets(), **fidelity_args)
     q_cells = quality.radius_ratio(mesh)
     lo_cells, _ = quality.min_max_dihedral(mesh)
@@ -59,7 +61,7 @@ def row(points, cells, *, h, exact_volume, fidelity_args):
         "dihedral_min": lo["min"],
         "dihedral_max": hi["max"],
         "below_10": s.counts["dihedral < 10°"],
-        "volume_error": (volume - exact_volume) / exact_volume,
+        "volume_error": error if abs(error) > ROUND_OFF else 0.0,
         "hausdorff": fid["hausdorff"],
         "hausdorff_parts": fid,
         "inverted_after_orienting": s.n_inverted,

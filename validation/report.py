@@ -40,6 +40,12 @@ def _plain(x):
     return str(x)
 
 
+_STYLE = {  # ndmesh stands out: thick black; its sliver-free baseline dashed
+    "ndmesh": {"color": "black", "linewidth": 2.4, "zorder": 5},
+    "ndmesh-baseline": {"color": "0.45", "linewidth": 1.8, "linestyle": "--"},
+}
+
+
 def histogram_png(case, path):
     """Overlaid histograms of q and of the minimum dihedral angle, log count axis."""
     import matplotlib
@@ -56,7 +62,8 @@ def histogram_png(case, path):
         for r in case["rows"]:
             if r.get("status") == "ok":
                 counts = np.asarray(r["hist"][key], float)
-                ax.stairs(np.where(counts > 0, counts, np.nan), bins, label=r["label"], linewidth=1.4, baseline=None)
+                style = _STYLE.get(r["tool"], {"linewidth": 1.3})
+                ax.stairs(np.where(counts > 0, counts, np.nan), bins, label=r["label"], baseline=None, **style)
         ax.set_yscale("log")
         ax.set_xlabel(xlabel)
         ax.set_ylabel("cells")
