@@ -116,11 +116,20 @@ def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0)
     stats = {"peeled": 0, "flips": 0, "moves": 0, "passes": 0}
 
     boundary, slide = surface.classify(p, t, domain, n_fixed)
+    sign = smoothing.volume_error_sign(p, t, domain)
+    volume0 = float(signed_volumes(p, t).sum())
     s = scores(p, t, RATIO)
-    t, stats["peeled"] = _peel(p, t, s, target, boundary, fixed, domain)
+    t, s, stats["peeled"] = _peel(p, t, s, target, boundary, fixed, domain)
     interior = ~boundary & ~fixed
     for _ in range(RELAX_SWEEPS):
-        p = smoothing.relaxed(p, t, interior, ratio=RATIO, floor=target, domain=domain)
+        p, s = smoothing.relaxed(
+            p, t, interior, ratio=RATIO, floor=target, domain=domain, score=s
+        )
+    common = {"domain": domain, "size": size, "ratio": RATIO, "rng": rng, "sign": sign}
+    p, n_uni, _ = smoothing.uniformized(
+        p, t, np.flatnonzero(slide), floor=target, **common
+    )
+    stats["moves"] += n_uni
     free = slide | interior
     best, stall = (-np.inf, np.inf), 0
     for _ in range(max_passes):
@@ -138,19 +147,20 @@ def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0)
         stats["flips"] += n_flip
         if n_flip:
             s = scores(p, t, RATIO)
-            bad = s < target
+        t, s, n_peel = _peel(p, t, s, target, boundary, fixed, domain)
+        stats["peeled"] += n_peel
+        bad = s < target
         verts = np.unique(t[bad])
-        p, moved = smoothing.improve(
-            p,
-            t,
-            verts[free[verts]],
-            boundary=boundary,
-            domain=domain,
-            size=size,
-            ratio=RATIO,
-            rng=rng,
+        slack = -(float(signed_volumes(p, t).sum()) - volume0) * sign
+        p, moved, _ = smoothing.improve(
+            p, t, verts[free[verts]], boundary=boundary, budget=slack, **common
         )
         stats["moves"] += moved
+    p, n_uni, _ = smoothing.uniformized(
+        p, t, np.flatnonzero(slide), floor=target, **common
+    )
+    stats["moves"] += n_uni
+    stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
     p, t = compacted(p, t)
     after = _angles(p, t)
     s = scores(p, t, RATIO)
@@ -169,7 +179,7 @@ def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0)
 
 
 def _peel(p, t, s, target, boundary, fixed, domain, rounds=200):
-    """Peel flat surface cells round by round; returns the cells and the number removed."""
+    """Peel flat surface cells round by round; returns cells, scores and the number removed."""
     m = len(t)
     for _ in range(rounds):
         keep = surface.peeled(
@@ -178,4 +188,4 @@ def _peel(p, t, s, target, boundary, fixed, domain, rounds=200):
         if keep.all():
             break
         t, s = t[keep], s[keep]
-    return t, m - len(t)
+    return t, s, m - len(t)

@@ -8,11 +8,13 @@ search in their tangent plane and every trial position is projected back onto
 the surface, so each score is that of a cell that could really exist.
 """
 
+from math import factorial
+
 import numpy as np
 
-from ..simplices import cell_neighbors
+from ..simplices import boundary_facets
 from . import surface
-from .stars import Stars, independent, simplex_scores
+from .stars import Stars, independent, scores, simplex_scores
 
 ALPHAS = (0.3, 0.15, 0.075, 0.0375, 0.019, 0.0095)  # line-search steps, times h
 PROBE = 0.01  # finite-difference step, times h
@@ -71,28 +73,13 @@ def _admissible(domain, trial, boundary, normal, h):
     return ok
 
 
-def _error_sign(points, cells, nbr, stars, verts, domain):
-    """Sign ``(s,)`` of the local volume error at boundary vertices.
+def _moves(points, cells, stars, verts, boundary, domain, h, ratio, sign):
+    """Trial positions of each vertex: ``(positions (s, K, d), scores, volume costs)``.
 
-    Negative where the centroids of the boundary facets around the vertex lie
-    inside the domain (the mesh misses volume there: the star may only grow),
-    positive where they lie outside (the star may only shrink).
+    Scores are the star's worst score (``-inf`` if inadmissible); the cost of a
+    trial is its change of mesh volume times ``sign`` (positive: the volume
+    error grows). Column 0 is the current position.
     """
-    owner, c, slot = stars.gather(verts)
-    d = points.shape[1]
-    j = np.arange(d + 1)
-    hit = (nbr[c] < 0) & (
-        j[None, :] != slot[:, None]
-    )  # boundary facets through the vertex
-    e, jj = np.nonzero(hit)
-    total = points[cells[c[e]]].sum(axis=1)
-    centroid = (total - points[cells[c[e], jj]]) / d
-    err = np.bincount(owner[e], domain.distance(centroid), minlength=len(verts))
-    return np.sign(err)
-
-
-def _moves(points, cells, stars, verts, boundary, domain, h, ratio, nbr):
-    """Best admissible position ``(s, d)`` of each vertex, and whether it is a gain."""
     x = points[verts]
     s, d = x.shape
     bnd = boundary[verts]
@@ -109,15 +96,7 @@ def _moves(points, cells, stars, verts, boundary, domain, h, ratio, nbr):
     probes = _prepare(domain, probes, bnd, normal)
     hard, soft, vol = _star_eval(points, cells, stars, verts, probes, ratio)
     ok = _admissible(domain, probes[:, 1:], bnd, normal, h)
-    sign = np.zeros(s)
-    if bnd.any():
-        sign[bnd] = _error_sign(points, cells, nbr, stars, verts[bnd], domain)
-    tol = (VOLUME_TOL * h**d)[:, None]
-
-    def volume_ok(v):  # the local volume error must not grow
-        return (v - vol[:, :1]) * sign[:, None] <= tol
-
-    hard[:, 1:] = np.where(ok & volume_ok(vol[:, 1:]), hard[:, 1:], -np.inf)
+    hard[:, 1:] = np.where(ok, hard[:, 1:], -np.inf)
     grad = (soft[:, 1 : d + 1] - soft[:, d + 1 :]) / (2 * PROBE * h)[:, None]
     g = np.einsum("sj,sjd->sd", grad, U)
     gn = np.sqrt((g**2).sum(axis=1))
@@ -125,17 +104,35 @@ def _moves(points, cells, stars, verts, boundary, domain, h, ratio, nbr):
     alphas = np.asarray(ALPHAS)[None, :, None] * h[:, None, None]
     line = _prepare(domain, x[:, None] + alphas * g[:, None], bnd, normal)
     lhard, _, lvol = _star_eval(points, cells, stars, verts, line, ratio)
-    lhard = np.where(
-        _admissible(domain, line, bnd, normal, h) & volume_ok(lvol), lhard, -np.inf
-    )
-    allpos = np.concatenate([probes, line], axis=1)
-    allsc = np.concatenate([hard, lhard], axis=1)
-    best = allsc.argmax(axis=1)
-    gain = allsc[np.arange(s), best] > hard[:, 0] + GAIN
-    return allpos[np.arange(s), best], gain
+    lhard = np.where(_admissible(domain, line, bnd, normal, h), lhard, -np.inf)
+    pos = np.concatenate([probes, line], axis=1)
+    score = np.concatenate([hard, lhard], axis=1)
+    cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign / factorial(d)
+    return pos, score, np.where(bnd[:, None], cost, 0.0)
 
 
-def improve(points, cells, verts, *, boundary, domain, size, ratio, rng, sweeps=1):
+def _choose(score, cost, budget, tol):
+    """One trial per vertex: the best free one if it gains, else the best within budget.
+
+    Returns ``(column (s,), accepted (s,) bool)``.
+    """
+    rows = np.arange(len(score))
+    free = np.where(cost <= tol[:, None], score, -np.inf)
+    col = free.argmax(axis=1)
+    ok = free[rows, col] > score[:, 0] + GAIN
+    best = score.argmax(axis=1)
+    gain = score[rows, best] - score[:, 0]
+    need = np.flatnonzero(~ok & (gain > GAIN))
+    if len(need) and budget > 0:
+        need = need[np.argsort(-gain[need], kind="stable")]
+        take = need[np.cumsum(cost[need, best[need]]) <= budget]
+        col[take], ok[take] = best[take], True
+    return col, ok
+
+
+def improve(
+    points, cells, verts, *, boundary, domain, size, ratio, rng, sign=0.0, budget=0.0
+):
     """Smooth ``verts`` so that the worst score around each one rises.
 
     Parameters
@@ -152,8 +149,11 @@ def improve(points, cells, verts, *, boundary, domain, size, ratio, rng, sweeps=
     ratio : float
         Score weight of large angles (see :func:`.stars.scores`).
     rng : numpy.random.Generator
-    sweeps : int
-        Passes over ``verts``.
+    sign : float
+        Sign of the mesh volume error (``+1``: the mesh holds too much volume,
+        ``-1``: too little, ``0``: ignore the volume).
+    budget : float
+        How much the volume error may grow; moves that shrink it are free.
 
     Returns
     -------
@@ -161,27 +161,94 @@ def improve(points, cells, verts, *, boundary, domain, size, ratio, rng, sweeps=
         A new array.
     moved : int
         Number of accepted moves.
+    spent : float
+        Growth of the volume error (negative if it shrank).
     """
     p = np.array(points, dtype=np.float64, copy=True)
     stars = Stars(cells, len(p))
-    nbr = cell_neighbors(cells)
-    moved = 0
-    for _ in range(sweeps):
-        todo = np.unique(np.asarray(verts, dtype=np.int64))
-        while len(todo):
-            sel = independent(todo, stars, cells, rng)
-            if len(sel) == 0:
-                break
-            pos, gain = _moves(
-                p, cells, stars, sel, boundary, domain, size(p[sel]), ratio, nbr
-            )
-            p[sel[gain]] = pos[gain]
-            moved += int(gain.sum())
-            todo = np.setdiff1d(todo, sel, assume_unique=True)
-    return p, moved
+    moved, spent = 0, 0.0
+    todo = np.unique(np.asarray(verts, dtype=np.int64))
+    while len(todo):
+        sel = independent(todo, stars, cells, rng)
+        if len(sel) == 0:
+            break
+        h = size(p[sel])
+        pos, score, cost = _moves(
+            p, cells, stars, sel, boundary, domain, h, ratio, sign
+        )
+        col, ok = _choose(score, cost, budget - spent, VOLUME_TOL * h ** p.shape[1])
+        rows = np.flatnonzero(ok)
+        p[sel[rows]] = pos[rows, col[rows]]
+        moved += len(rows)
+        spent += float(cost[rows, col[rows]].sum())
+        todo = np.setdiff1d(todo, sel, assume_unique=True)
+    return p, moved, spent
 
 
-def relaxed(points, cells, movable, *, ratio, floor, domain, omega=0.5):
+def volume_error_sign(points, cells, domain):
+    """``+1`` if the mesh holds more volume than the domain, ``-1`` if less (estimated).
+
+    A boundary facet ``F`` misses ``∫_F d ≈ (k+1)/(k+2)·|F|·d(centroid)`` of
+    volume (``k = d - 1``; exact for a quadratic surface through its vertices).
+    """
+    bf = boundary_facets(cells)
+    X = points[bf]
+    E = X[:, 1:] - X[:, :1]
+    area = np.sqrt(np.abs(np.linalg.det(np.einsum("fik,fjk->fij", E, E))))
+    return float(np.sign((area * domain.distance(X.mean(axis=1))).sum()))
+
+
+def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
+    """Slide boundary vertices toward the mean of their boundary neighbours.
+
+    Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
+    (projected onto the surface) that does not grow the volume error (``sign``
+    as in :func:`improve`) and keeps the cells around it at or above
+    ``min(their worst score, floor)``. Returns ``(points, moved, spent)`` like
+    :func:`improve`, with ``spent <= 0`` up to round-off.
+    """
+    n, d = points.shape
+    p = np.array(points, dtype=np.float64, copy=True)
+    bf = boundary_facets(cells)
+    a, b = np.nonzero(~np.eye(d, dtype=bool))
+    src, dst = bf[:, a].ravel(), bf[:, b].ravel()
+    count = np.maximum(np.bincount(src, minlength=n), 1)
+    stars = Stars(cells, n)
+    moved, spent = 0, 0.0
+    todo = np.unique(np.asarray(verts, dtype=np.int64))
+    steps = np.array([0.0, 1.0, 0.5, 0.25])
+    while len(todo):
+        sel = independent(todo, stars, cells, rng)
+        if len(sel) == 0:
+            break
+        x = p[sel]
+        mean = np.stack([np.bincount(src, p[dst, k], n)[sel] for k in range(d)], 1)
+        mean /= count[sel][:, None]
+        h = size(x)
+        everywhere = np.ones(len(sel), dtype=bool)
+        normal = surface.unit_gradient(domain, x)
+        trial = _prepare(
+            domain,
+            x[:, None] + steps[None, :, None] * (mean - x)[:, None],
+            everywhere,
+            normal,
+        )
+        hard, _, vol = _star_eval(p, cells, stars, sel, trial, ratio)
+        ok = _admissible(domain, trial, everywhere, normal, h)
+        ok &= hard >= np.minimum(hard[:, :1], floor)
+        cost = (vol - vol[:, :1]) * sign / factorial(d)
+        ok[:, 1:] &= cost[:, 1:] <= VOLUME_TOL * h[:, None] ** d
+        ok[:, 0] = False
+        col = ok.argmax(axis=1)  # the longest admissible step
+        rows = np.flatnonzero(ok.any(axis=1))
+        p[sel[rows]] = trial[rows, col[rows]]
+        moved += len(rows)
+        spent += float(cost[rows, col[rows]].sum())
+        todo = np.setdiff1d(todo, sel, assume_unique=True)
+    return p, moved, spent
+
+
+def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0.5):
     """One Jacobi sweep of volume-weighted centroid smoothing of interior vertices.
 
     Every movable vertex steps ``omega`` of the way to the volume-weighted mean
@@ -198,15 +265,21 @@ def relaxed(points, cells, movable, *, ratio, floor, domain, omega=0.5):
     ratio, floor : float
         Score weight of large angles, and the score no cell may newly drop below.
     domain : Geometry
+    score : (m,) float, optional
+        The cells' current scores, if known.
     omega : float
         Relaxation factor.
 
     Returns
     -------
-    (n, d) float
+    points : (n, d) float
         A new array.
+    score : (m,) float
+        The cells' scores at the new points.
     """
     n, d = points.shape
+    if score is None:
+        score = scores(points, cells, ratio)
     vol = np.abs(np.linalg.det(points[cells[:, 1:]] - points[cells[:, :1]]))
     w = np.repeat(vol, d + 1)
     centre = np.repeat(points[cells].mean(axis=1), d + 1, axis=0)
@@ -218,14 +291,14 @@ def relaxed(points, cells, movable, *, ratio, floor, domain, omega=0.5):
     new[movable] += omega * (goal[movable] - points[movable])
     out = movable & (domain.distance(new) >= 0)
     new[out] = points[out]
-    from .stars import scores
-
-    before = scores(points, cells, ratio)
-    limit = np.minimum(before, floor)
-    for _ in range(50):
-        damaged = scores(new, cells, ratio) < limit
-        if not damaged.any():
-            break
+    limit = np.minimum(score, floor)
+    now = scores(new, cells, ratio)
+    stars = Stars(cells, n)
+    damaged = np.flatnonzero(now < limit)
+    while len(damaged):
         back = np.unique(cells[damaged])
         new[back] = points[back]
-    return new
+        near = stars.cells_of(back)
+        now[near] = scores(new, cells[near], ratio)
+        damaged = near[now[near] < limit[near]]
+    return new, now

@@ -1,0 +1,224 @@
+"""Properties of sliver removal: quality floor, validity, fidelity, no mutation."""
+
+import warnings
+from math import gamma, pi
+
+import numpy as np
+import pytest
+
+import ndmesh
+from ndmesh import quality
+from ndmesh.errors import ConvergenceWarning, NdmeshError
+from ndmesh.mesh import Mesh
+from ndmesh.simplices import boundary_facets, cell_neighbors, facets, signed_volumes
+from ndmesh.slivers import RATIO, TARGET, remove
+from ndmesh.slivers.flips import flipped, polygon_triangulations
+from ndmesh.slivers.stars import scores
+
+
+def ball_volume(d, r=1.0):
+    return pi ** (d / 2) / gamma(d / 2 + 1) * r**d
+
+
+def raw(domain, h, seed=0):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        return ndmesh.generate(domain, h, seed=seed, slivers=False)
+
+
+BALL3, BALL4 = ndmesh.Ball([0, 0, 0], 1.0), ndmesh.Ball([0, 0, 0, 0], 1.0)
+CUBE = ndmesh.Box([0, 0, 0], [1, 1, 1])
+CASES = {
+    "ball3-h0.3-s0": (BALL3, 0.3, 0),
+    "ball3-h0.25-s1": (BALL3, 0.25, 1),
+    "ball3-h0.2-s2": (BALL3, 0.2, 2),
+    "cube-h0.25-s0": (CUBE, 0.25, 0),
+    "cube-h0.2-s1": (CUBE, 0.2, 1),
+    "shell3-h0.25-s0": (BALL3 - ndmesh.Ball([0, 0, 0], 0.5), 0.25, 0),
+    "ball4-h0.4-s0": (BALL4, 0.4, 0),
+    "ball4-h0.45-s1": (BALL4, 0.45, 1),
+}
+
+
+@pytest.fixture(scope="module", params=list(CASES), ids=list(CASES))
+def case(request):
+    domain, h, seed = CASES[request.param]
+    before = raw(domain, h, seed)
+    points, cells, info = before.points.copy(), before.cells.copy(), dict(before.info)
+    after = remove(before, domain, h=h)
+    assert np.array_equal(before.points, points) and np.array_equal(before.cells, cells)
+    assert before.info.keys() == info.keys()  # the input mesh is not touched
+    return domain, h, before, after
+
+
+# The issue's floors: 3-D min dihedral >= 25°, max <= 150°, no q < 0.3; 4-D min >= 10°.
+FLOOR = {3: (25.0, 150.0, 0.3), 4: (10.0, 180.0, 0.1)}
+
+
+def test_quality_floor_reached(case):
+    _, _, before, after = case
+    lo, hi = quality.min_max_dihedral(after)
+    floor, ceiling, qmin = FLOOR[after.dim]
+    assert lo.min() >= floor
+    assert hi.max() <= ceiling
+    assert quality.radius_ratio(after).min() >= qmin
+    report = after.info["slivers"]
+    assert report["below_target"] == int(
+        (scores(after.points, after.cells, RATIO) < TARGET[after.dim]).sum()
+    )
+    assert report["min_dihedral_after"] == pytest.approx(lo.min())
+    assert report["min_dihedral_before"] == pytest.approx(
+        quality.min_max_dihedral(before)[0].min()
+    )
+
+
+def test_every_cell_valid(case):
+    after = case[3]
+    assert (after.volumes() > 0).all()
+    assert (quality.radius_ratio(after) > 0.1).all()
+    used = np.zeros(len(after.points), dtype=bool)
+    used[after.cells] = True
+    assert used.all()
+
+
+def test_conforming_closed_boundary(case):
+    after = case[3]
+    nbr = cell_neighbors(after.cells)
+    f = np.sort(facets(after.cells), axis=1)
+    _, counts = np.unique(f, axis=0, return_counts=True)
+    assert counts.max() == 2  # no facet is shared by three cells
+    assert (nbr < 0).sum() == len(after.boundary_facets())
+    bf = boundary_facets(after.cells)
+    k = bf.shape[1]
+    ridges = np.sort(
+        np.concatenate([np.delete(bf, i, axis=1) for i in range(k)]), axis=1
+    )
+    assert (np.unique(ridges, axis=0, return_counts=True)[1] == 2).all()
+    # No overlaps or holes: the volume the boundary encloses (cones from the
+    # origin over the outward facets) equals the sum of the cell volumes.
+    d = after.dim
+    cones = np.hstack([np.full((len(bf), 1), len(after.points)), bf])
+    enclosed = signed_volumes(np.vstack([after.points, np.zeros(d)]), cones).sum()
+    assert enclosed == pytest.approx(after.volumes().sum(), rel=1e-9)
+
+
+def test_boundary_on_surface(case):
+    domain, h, _, after = case
+    bv = np.unique(after.boundary_facets())
+    assert np.abs(domain(after.points[bv])).max() <= 1e-3 * h
+    assert domain(after.points).max() <= 1e-3 * h
+
+
+def test_volume_error_not_worse(case):
+    domain, _, before, after = case
+    if domain is CUBE:
+        exact = 1.0
+    elif domain in (BALL3, BALL4):
+        exact = ball_volume(domain.dim)
+    else:
+        exact = ball_volume(3) - ball_volume(3, 0.5)
+    err0 = abs(before.volumes().sum() - exact)
+    err1 = abs(after.volumes().sum() - exact)
+    assert err1 <= err0 * (1 + 1e-9) + 1e-12
+
+
+def test_fixed_points_stay(case):
+    domain, _, before, after = case
+    k = before.info["n_fixed"]
+    assert np.array_equal(after.points[:k], before.points[:k])
+    if domain is CUBE:
+        corners = domain.corners()
+        dist = np.abs(after.points[:, None] - corners[None]).max(axis=2).min(axis=0)
+        assert (dist == 0).all()
+
+
+def test_never_worse_even_when_target_unreachable():
+    before = raw(BALL3, 0.3, seed=3)
+    s0 = scores(before.points, before.cells, RATIO).min()
+    after = remove(before, BALL3, h=0.3, min_dihedral=60, max_passes=2)
+    assert scores(after.points, after.cells, RATIO).min() >= s0
+    assert after.info["slivers"]["below_target"] > 0
+    assert (after.volumes() > 0).all()
+
+
+def test_deterministic():
+    before = raw(BALL3, 0.3)
+    a, b = remove(before, BALL3, h=0.3), remove(before, BALL3, h=0.3)
+    assert np.array_equal(a.points, b.points) and np.array_equal(a.cells, b.cells)
+
+
+def test_callable_size():
+    size = lambda p: 0.25 + 0.1 * p[:, 0]
+    before = raw(BALL3, size)
+    after = remove(before, BALL3, h=size)
+    assert after.info["slivers"]["below_target"] == 0
+    assert (after.volumes() > 0).all()
+
+
+def test_generate_runs_the_stage_by_default():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        on = ndmesh.generate(BALL3, 0.3)
+        off = ndmesh.generate(BALL3, 0.3, slivers=False)
+        low = ndmesh.generate(BALL3, 0.3, min_dihedral=12)
+    assert "slivers" in on.info and "slivers" in on.info["timings"]
+    assert "slivers" not in off.info
+    assert low.info["slivers"]["target"] == 12
+    assert quality.min_max_dihedral(on)[0].min() >= TARGET[3]
+
+
+def test_bad_input():
+    mesh2 = raw(ndmesh.Ball([0, 0], 1.0), 0.3)
+    with pytest.raises(NdmeshError):
+        remove(mesh2, ndmesh.Ball([0, 0], 1.0), h=0.3)
+    mesh3 = raw(BALL3, 0.3)
+    with pytest.raises(NdmeshError):
+        remove(mesh3, BALL4, h=0.3)
+    with pytest.raises(NdmeshError):
+        remove(mesh3, BALL3, h=0.3, min_dihedral=80)
+    flipped_cells = mesh3.cells[:, [1, 0, 2, 3]]
+    with pytest.raises(NdmeshError):
+        remove(Mesh(mesh3.points, flipped_cells), BALL3, h=0.3)
+
+
+@pytest.mark.parametrize("m, catalan", [(3, 1), (4, 2), (5, 5), (6, 14), (7, 42)])
+def test_polygon_triangulations_are_catalan(m, catalan):
+    tri = polygon_triangulations(m)
+    assert tri.shape == (catalan, m - 2, 3)
+    # Each triangulation uses every polygon edge exactly once.
+    for t in tri:
+        e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [0, 2]]]), axis=1)
+        keys, counts = np.unique(e, axis=0, return_counts=True)
+        sides = {(i, (i + 1) % m) if i + 1 < m else (0, m - 1) for i in range(m)}
+        outer = {tuple(k) for k, c in zip(keys, counts) if c == 1}
+        assert outer == {tuple(sorted(s)) for s in sides}
+
+
+def test_two_three_flip_kills_a_flat_pair():
+    # Two tets on a nearly flat shared face; the 3 tets around the apex-apex
+    # edge are far better, the union is convex, and the volume is kept.
+    p = np.array(
+        [[1, 0, 0], [-0.5, 0.87, 0], [-0.5, -0.87, 0], [0, 0, 0.3], [0, 0, -0.3]]
+    )
+    cells = np.array([[0, 1, 2, 3], [0, 2, 1, 4]])
+    assert (signed_volumes(p, cells) > 0).all()
+    s = scores(p, cells, RATIO)
+    new, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
+    assert count == 1 and len(new) == 3
+    assert (signed_volumes(p, new) > 0).all()
+    assert signed_volumes(p, new).sum() == pytest.approx(signed_volumes(p, cells).sum())
+    assert scores(p, new, RATIO).min() > s.min()
+
+
+def test_flip_rejected_when_union_not_convex():
+    # The apex-apex segment misses the shared face: a 2-3 flip would overlap.
+    p = np.array(
+        [[1, 0, 0], [-0.5, 0.87, 0], [-0.5, -0.87, 0], [2, 0, 0.3], [2, 0, -0.3]]
+    )
+    cells = np.array([[0, 1, 2, 3], [0, 2, 1, 4]])
+    cells = np.where(
+        signed_volumes(p, cells)[:, None] < 0, cells[:, [1, 0, 2, 3]], cells
+    )
+    s = scores(p, cells, RATIO)
+    new, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
+    assert count == 0 and np.array_equal(new, cells)
