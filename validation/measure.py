@@ -11,7 +11,7 @@ import numpy as np
 
 Q_BINS = np.linspace(0.0, 1.0, 51)
 ANGLE_BINS = np.linspace(0.0, 90.0, 91)
-ROUND_OFF = 1e-12  # relative volume errors below this are summation round-off: 0
+ROUND_OFF = 1e-12  # relative errors below this are round-off and count as 0
 
 
 def prepared(points, cells):
@@ -49,6 +49,8 @@ def row(points, cells, *, h, exact_volume, fidelity_args):
     volume = float(quality.signed_volume(mesh).sum())
     error = (volume - exact_volume) / exact_volume
     fid = hausdorff(mesh.points, mesh.boundary_facets(), **fidelity_args)
+    scale = float(np.abs(mesh.points).max())
+    fid = {k: (v if v > ROUND_OFF * scale else 0.0) for k, v in fid.items()}
     q_cells = quality.radius_ratio(mesh)
     lo_cells, _ = quality.min_max_dihedral(mesh)
     return {

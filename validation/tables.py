@@ -24,12 +24,12 @@ def _formatted(row, key, fmt):
     v = row.get(key)
     if key == "cells" and row.get("cells_ratio") is not None and row["tool"] != "ndmesh":
         return f"{v:,} ({row['cells_ratio'] - 1:+.0%})"
-    return fmt.format(v)
+    return "0" if v == 0 and "e" in fmt else fmt.format(v)
 
 
 def _shown(row, key, fmt):
     """The value as displayed (rounded), so that ties in the table are ties here."""
-    return float(fmt.format(row[key]).replace(",", ""))
+    return float(_formatted(row, key, fmt).split(" ")[0].replace(",", ""))
 
 
 def best_values(rows):
