@@ -14,7 +14,7 @@ from .errors import GeometryError
 from .simplices import signed_volumes
 
 
-def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8):
+def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None):
     """Delaunay cells of ``points`` that lie inside the domain.
 
     Parameters
@@ -28,6 +28,11 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8):
         Typical edge length, to scale the zero-volume test.
     vol_tol : float
         Cells with ``|V| < vol_tol * V_regular(h)`` are dropped.
+    on_boundary : (n,) bool, optional
+        Points known to lie on the boundary. A cell whose vertices all do must
+        pass the stricter test ``distance(centroid) < -flat_geps``: this drops
+        the flat cells that co-planar boundary points make, and keeps corner
+        and edge cells, whose centroids lie deep inside.
 
     Returns
     -------
@@ -41,7 +46,11 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8):
             f"Delaunay triangulation failed on {len(points)} points: the domain may be "
             "too small for h (fewer than d + 1 points inside)"
         ) from exc
-    t = t[distance(points[t].mean(axis=1)) < -geps]
+    dc = distance(points[t].mean(axis=1))
+    keep = dc < -geps
+    if on_boundary is not None:
+        keep &= ~on_boundary[t].all(axis=1) | (dc < -flat_geps)
+    t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)
     t, neg = t[keep].astype(np.int64), v[keep] < 0

@@ -30,14 +30,18 @@ log = logging.getLogger(__name__)
 # paper's 0.1 is kept in 2-D; in 3-D and 4-D 0.3 gives the same quality with a
 # third of the Qhull calls, which dominate the run time.
 TTOL = {2: 0.1, 3: 0.3, 4: 0.3}
-DPTOL = 1e-3  # converged when every interior point moves less than DPTOL·h per step
+# Converged when every interior point moves less than DPTOL·h in a step of the
+# paper's size 0.2; with a smaller step the bound shrinks in proportion, so the
+# test measures the force, not the step (else small steps stop too early).
+DPTOL = 1e-3
 DELTAT = {2: 0.2, 3: 0.1, 4: 0.1}  # forward-Euler step (distmesh2d / distmeshnd)
 GEPS = {2: 1e-3}  # "inside" tolerance, times h (0.1·h in n-D, 0.001·h in 2-D)
 GEPS_ND = 0.1
 # The final triangulation keeps every cell whose centroid is inside by more than
 # GEPS_FINAL·h: with the loop's 0.1·h, valid boundary cells would be dropped and
-# interior points exposed as boundary vertices. Flat boundary cells that this
-# keeps are the sliver stage's job.
+# interior points exposed as boundary vertices. Cells with all vertices on the
+# boundary still need the loop's geps, which drops flat cells of co-planar
+# boundary points.
 GEPS_FINAL = 1e-3
 MAX_ITER = {2: 1000, 3: 300, 4: 300}
 # 3-D and 4-D: after WARMUP iterations, measure the mean quality every CHECK
@@ -251,7 +255,7 @@ def generate(
         # 3. Retriangulate when some point moved more than TTOL·h since the last time.
         tic = time.perf_counter()
         moved = np.sqrt(((p - pold) ** 2).sum(axis=1))
-        retriangulated = (moved / (h0 if uniform else hp)).max() > TTOL[d]
+        retriangulated = (moved / (h0 if uniform else hp)).max() > (TTOL[2] if retri < 2 else TTOL[d])
         if retriangulated:
             pold = p.copy()
             t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
@@ -305,7 +309,7 @@ def generate(
             if callback(state):
                 stopped = True
                 break
-        if move < DPTOL:
+        if move < DPTOL * deltat / 0.2 and (d == 2 or it > WARMUP):
             converged = True
             break
         if d > 2 and it > WARMUP and it % CHECK == 0:
@@ -378,7 +382,10 @@ def _finish(domain, p, t, nfix, geps, h0):
     for _ in range(3):
         move[:nfix] = False  # fixed points stay exactly where they are
         p = _project(domain, p, move, steps=6)
-        t = delaunay.inside_simplices(p, domain.distance, GEPS_FINAL * h0, h=h0)
+        on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
+        t = delaunay.inside_simplices(
+            p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps
+        )
         move[:] = False
         move[boundary_facets(t)] = True
         move[:nfix] = False
