@@ -28,8 +28,11 @@ log = logging.getLogger(__name__)
 # The constants, each stated once (distmeshnd values unless noted).
 # Retriangulate when a point moved more than TTOL·h since the last time. The
 # paper's 0.1 is kept in 2-D; in 3-D and 4-D 0.3 gives the same quality with a
-# third of the Qhull calls, which dominate the run time.
+# third of the Qhull calls, which dominate the run time. The first time after
+# the start uses TTOL_FIRST everywhere: the lattice's own Delaunay is a spring
+# equilibrium, and an early second one lets the points leave it.
 TTOL = {2: 0.1, 3: 0.3, 4: 0.3}
+TTOL_FIRST = 0.1
 # Converged when every interior point moves less than DPTOL·h in a step of the
 # paper's size 0.2; with a smaller step the bound shrinks in proportion, so the
 # test measures the force, not the step (else small steps stop too early).
@@ -255,7 +258,7 @@ def generate(
         # 3. Retriangulate when some point moved more than TTOL·h since the last time.
         tic = time.perf_counter()
         moved = np.sqrt(((p - pold) ** 2).sum(axis=1))
-        retriangulated = (moved / (h0 if uniform else hp)).max() > (TTOL[2] if retri < 2 else TTOL[d])
+        retriangulated = (moved / (h0 if uniform else hp)).max() > (TTOL_FIRST if retri < 2 else TTOL[d])
         if retriangulated:
             pold = p.copy()
             t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
