@@ -168,6 +168,8 @@ def best_of_pairs(p, owner, faces_of_pairs, corners):
         Unsigned distance, closest point, its face and Voronoi region.
     """
     k = len(owner)
+    if k == 0:
+        return np.empty(0), np.empty((0, 3)), np.empty(0, dtype=np.int64), np.empty(0, np.int8)
     d2 = np.empty(k)
     q = np.empty((k, 3))
     region = np.empty(k, dtype=np.int8)
@@ -177,9 +179,11 @@ def best_of_pairs(p, owner, faces_of_pairs, corners):
         pp = p[owner[sl]]
         q[sl], region[sl] = closest_on_triangles(pp, tri[:, 0], tri[:, 1], tri[:, 2])
         d2[sl] = ((pp - q[sl]) ** 2).sum(axis=1)
-    # The first pair of each point after sorting by (point, distance) wins.
-    order = np.lexsort((d2, owner))
-    first = order[np.flatnonzero(np.r_[True, owner[order][1:] != owner[order][:-1]])]
+    # owner is sorted: the pairs of each point are one run; pick its minimum.
+    starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+    best = np.minimum.reduceat(d2, starts)
+    hit = np.flatnonzero(d2 == best[owner])
+    first = hit[np.r_[True, owner[hit][1:] != owner[hit][:-1]]]
     return np.sqrt(d2[first]), q[first], faces_of_pairs[first], region[first]
 
 

@@ -1,0 +1,304 @@
+"""Surface geometry: reading, checking, orientation, exact distance, features, meshing."""
+
+import os
+
+import meshio
+import numpy as np
+import pytest
+from surface_shapes import cube, icosphere, torus
+
+import ndmesh
+from ndmesh.errors import GeometryError, MeshIOError, NdmeshError
+from ndmesh.geometry.surface_distance import closest_on_triangles
+from ndmesh.geometry.surface_topology import winding_numbers
+
+pv = pytest.importorskip("pyvista")
+NUT = os.path.join(os.path.dirname(pv.examples.__file__), "nut.ply")
+
+
+def brute_distance(points, vertices, faces):
+    """Exact signed distance by checking every triangle, sign by winding number."""
+    t = vertices[faces]
+    n, m = len(points), len(faces)
+    p = np.repeat(points, m, axis=0)
+    q, _ = closest_on_triangles(p, *(np.tile(t[:, k], (n, 1)) for k in range(3)))
+    d = np.linalg.norm(p - q, axis=1).reshape(n, m).min(axis=1)
+    inside = winding_numbers(points, vertices, faces) > 0.5
+    return np.where(inside, -d, d)
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return ndmesh.Surface(*icosphere(3))
+
+
+@pytest.fixture(scope="module")
+def box():
+    return ndmesh.Surface(*cube(4))
+
+
+# -- point-triangle distance --------------------------------------------------------
+def test_closest_point_on_triangle_beats_every_sample_of_the_triangle():
+    rng = np.random.default_rng(1)
+    n = 400
+    a, b, c = (rng.normal(size=(n, 3)) for _ in range(3))
+    p = 2 * rng.normal(size=(n, 3))
+    q, region = closest_on_triangles(p, a, b, c)
+    # q lies on the triangle: barycentric weights in [0, 1] that reproduce it.
+    w = np.linalg.solve(np.stack([b - a, c - a, np.cross(b - a, c - a)], axis=2), (q - a)[..., None])[..., 0]
+    assert np.all(w[:, :2] >= -1e-9) and np.all(w[:, :2].sum(axis=1) <= 1 + 1e-9)
+    assert np.abs(w[:, 2]).max() < 1e-9
+    s = np.linspace(0, 1, 41)
+    u, v = np.meshgrid(s, s)
+    keep = u + v <= 1
+    u, v = u[keep], v[keep]
+    samples = a[:, None] + u[None, :, None] * (b - a)[:, None] + v[None, :, None] * (c - a)[:, None]
+    best = np.linalg.norm(samples - p[:, None], axis=2).min(axis=1)
+    assert np.all(np.linalg.norm(p - q, axis=1) <= best + 1e-12)
+    assert set(np.unique(region)) == set(range(7))  # every Voronoi region is met
+
+
+# -- distance, gradient, projection ----------------------------------------------------
+def test_distance_is_exact_near_and_close_far(sphere):
+    rng = np.random.default_rng(2)
+    near = rng.normal(size=(300, 3))
+    near = near / np.linalg.norm(near, axis=1)[:, None] * rng.uniform(0.97, 1.03, (300, 1))
+    far = rng.uniform(-1.2, 1.2, (300, 3))
+    v, f = sphere.vertices, sphere.faces
+    d_near, d_far = sphere.distance(near), sphere.distance(far)
+    ref_near, ref_far = brute_distance(near, v, f), brute_distance(far, v, f)
+    exact = np.abs(ref_near) < 0.6 * sphere.spacing  # the band with exact distances
+    assert exact.sum() > 150
+    assert np.abs(d_near - ref_near)[exact].max() < 1e-12
+    assert np.abs(d_far - ref_far).max() < 0.5 * sphere.spacing
+    clear = np.abs(ref_far) > 1e-9
+    assert np.array_equal(d_far[clear] < 0, ref_far[clear] < 0)
+
+
+def test_gradient_is_the_unit_normal_near_the_surface(sphere):
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(200, 3))
+    p = p / np.linalg.norm(p, axis=1)[:, None] * rng.uniform(0.98, 1.02, (200, 1))
+    g = sphere.gradient(p)
+    assert np.allclose(np.linalg.norm(g, axis=1), 1.0)
+    eps = 1e-6
+    fd = np.column_stack([
+        (sphere.distance(p + eps * e) - sphere.distance(p - eps * e)) / (2 * eps) for e in np.eye(3)
+    ])
+    assert np.abs(g - fd).max() < 1e-4
+
+
+def test_newton_and_exact_projection_land_on_the_triangles(sphere):
+    rng = np.random.default_rng(4)
+    p = rng.normal(size=(300, 3))
+    p = p / np.linalg.norm(p, axis=1)[:, None] * rng.uniform(0.9, 1.1, (300, 1))
+    for q in (sphere.project(p), ndmesh.Geometry.project(sphere, p, steps=2)):
+        assert np.abs(brute_distance(q, sphere.vertices, sphere.faces)).max() < 1e-12
+    q, face = sphere.closest_points(p)
+    assert np.allclose(np.abs(brute_distance(p, sphere.vertices, sphere.faces)),
+                       np.linalg.norm(p - q, axis=1), atol=1e-12)
+    assert face.shape == (300,)
+
+
+def test_csg_with_a_primitive(box):
+    hollow = box - ndmesh.Ball([0.5, 0.5, 0.5], 0.3)
+    d = hollow(np.array([[0.5, 0.5, 0.5], [0.5, 0.5, 0.1], [1.5, 0.5, 0.5]]))
+    assert d[0] > 0 and d[1] < 0 and d[2] > 0
+    assert np.isclose(d[1], -0.1)
+
+
+# -- orientation and nesting ------------------------------------------------------------
+def test_inside_out_and_mixed_orientation_are_fixed():
+    v, f = icosphere(2)
+    ref = ndmesh.Surface(v, f).volume
+    assert ref > 0
+    flipped = ndmesh.Surface(v, f[:, ::-1])
+    assert np.isclose(flipped.volume, ref)
+    mixed = f.copy()
+    mixed[::3] = mixed[::3, ::-1]
+    s = ndmesh.Surface(v, mixed)
+    assert np.isclose(s.volume, ref)
+    assert s(np.zeros((1, 3)))[0] < 0
+
+
+def test_a_nested_shell_is_a_cavity():
+    v1, f1 = icosphere(2)
+    v2, f2 = icosphere(2, radius=0.5)
+    s = ndmesh.Surface(np.vstack([v1, v2]), np.vstack([f1, f2 + len(v1)]))
+    assert s.n_shells == 2
+    outer, inner = ndmesh.Surface(v1, f1).volume, ndmesh.Surface(v2, f2).volume
+    assert np.isclose(s.volume, outer - inner)
+    d = s(np.array([[0, 0, 0], [0.75, 0, 0]], dtype=float))
+    assert d[0] > 0 and d[1] < 0
+
+
+def test_input_arrays_are_not_changed():
+    v, f = icosphere(1)
+    v0, f0 = v.copy(), f[:, ::-1].copy()
+    fr = f0.copy()
+    ndmesh.Surface(v, fr)
+    assert np.array_equal(v, v0) and np.array_equal(fr, f0)
+
+
+# -- bad input ------------------------------------------------------------------------
+def test_open_surface_is_refused_with_count_and_location():
+    v, f = icosphere(2)
+    with pytest.raises(GeometryError, match=r"3 open \(boundary\) edges, e\.g\. at \("):
+        ndmesh.Surface(v, f[1:])
+
+
+def test_non_manifold_edge_is_refused():
+    # Two tetrahedra sharing one edge: that edge has four faces.
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0], [0, 0, -1]], float)
+    tet = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    other = np.array([[0, 4, 1], [0, 1, 5], [0, 5, 4], [1, 4, 5]])
+    with pytest.raises(GeometryError, match="1 non-manifold edges"):
+        ndmesh.Surface(v, np.vstack([tet, other]))
+
+
+def test_nan_coordinates_are_refused(tmp_path):
+    v, f = icosphere(1)
+    v[5] = np.nan
+    with pytest.raises(GeometryError, match="NaN"):
+        ndmesh.Surface(v, f)
+    path = tmp_path / "nan.obj"
+    meshio.write(path, meshio.Mesh(v, [("triangle", f)]))
+    with pytest.raises(NdmeshError, match="NaN"):
+        ndmesh.Surface.from_file(path)
+
+
+@pytest.mark.parametrize("suffix", [".stl", ".ply", ".obj", ".off", ".vtp"])
+def test_empty_file_is_refused(tmp_path, suffix):
+    path = tmp_path / f"empty{suffix}"
+    path.write_bytes(b"")
+    with pytest.raises(MeshIOError, match="empty"):
+        ndmesh.Surface.from_file(path)
+
+
+def test_garbage_and_unknown_files_are_refused(tmp_path):
+    bad = tmp_path / "bad.ply"
+    bad.write_bytes(b"this is not a ply file\n")
+    with pytest.raises(MeshIOError, match="could not read"):
+        ndmesh.Surface.from_file(bad)
+    with pytest.raises(MeshIOError, match="unknown surface file suffix"):
+        ndmesh.Surface.from_file(tmp_path / "x.step")
+    with pytest.raises(MeshIOError, match="no such file"):
+        ndmesh.Surface.from_file(tmp_path / "missing.stl")
+
+
+def test_bad_arrays_are_refused():
+    v, f = icosphere(1)
+    with pytest.raises(GeometryError, match=r"\(n, 3\)"):
+        ndmesh.Surface(v[:, :2], f)
+    with pytest.raises(GeometryError, match="refer to vertex"):
+        ndmesh.Surface(v, f + 1)
+    with pytest.raises(GeometryError, match="feature_angle"):
+        ndmesh.Surface(v, f, feature_angle=200)
+
+
+def test_repair_merges_near_duplicates_and_drops_degenerate_faces():
+    v, f = icosphere(2)
+    soup = v[f].reshape(-1, 3)  # per-face vertices, as in STL
+    soup = soup + 1e-10 * np.random.default_rng(5).normal(size=soup.shape)
+    faces = np.arange(len(soup)).reshape(-1, 3)
+    with pytest.raises(GeometryError, match="open"):
+        ndmesh.Surface(soup, faces)
+    faces = np.vstack([faces, [[0, 0, 1]], faces[:1]])  # a degenerate and a duplicate face
+    s = ndmesh.Surface(soup, faces, repair=True)
+    assert len(s.faces) == len(f) and len(s.vertices) == len(v)
+    assert np.isclose(s.volume, ndmesh.Surface(v, f).volume, rtol=1e-8)
+
+
+# -- files -----------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "suffix, options",
+    [(".stl", {"binary": True}), (".stl", {"binary": False}), (".ply", {}), (".obj", {}),
+     (".off", {}), (".vtk", {}), (".vtp", None)],
+    ids=["stl-binary", "stl-ascii", "ply", "obj", "off", "vtk", "vtp"],
+)
+def test_every_format_reads_back(tmp_path, suffix, options):
+    v, f = torus(nu=24, nv=12)
+    ref = ndmesh.Surface(v, f)
+    path = tmp_path / f"torus{suffix}"
+    if options is None:
+        pv.PolyData(v, np.c_[np.full(len(f), 3), f].ravel()).save(path)
+    else:
+        meshio.write(path, meshio.Mesh(v, [("triangle", f)]), **options)
+    s = ndmesh.Surface.from_file(path)
+    assert len(s.faces) == len(f) and len(s.vertices) == len(v)
+    assert np.isclose(s.volume, ref.volume, rtol=1e-6)  # STL stores float32
+
+
+def test_quads_are_split_into_triangles(tmp_path):
+    s = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                  [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    quads = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4],
+                      [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+    path = tmp_path / "cube.obj"
+    meshio.write(path, meshio.Mesh(s, [("quad", quads)]))
+    surf = ndmesh.Surface.from_file(path)
+    assert len(surf.faces) == 12 and np.isclose(surf.volume, 1.0)
+
+
+def test_errors_name_the_file(tmp_path):
+    v, f = icosphere(1)
+    path = tmp_path / "open.stl"
+    meshio.write(path, meshio.Mesh(v, [("triangle", f[1:])]))
+    with pytest.raises(GeometryError, match="open.stl: the surface must be closed"):
+        ndmesh.Surface.from_file(path)
+
+
+# -- features and patches ---------------------------------------------------------------
+def test_cube_features(box):
+    assert len(box.feature_edges) == 12 * 4  # 12 edges of 4 segments
+    assert len(box.corners()) == 8
+    assert box.n_patches == 6
+    assert len(box.feature_curves) == 12
+    pts = box.feature_points(0.1)
+    assert len(pts) == 8 + 12 * 9
+    assert np.abs(box.distance(pts)).max() < 1e-12
+    # Every feature point lies on an edge of the cube: two coordinates are 0 or 1.
+    assert np.all((np.isclose(pts, 0) | np.isclose(pts, 1)).sum(axis=1) >= 2)
+
+
+def test_feature_angle_and_smooth_shapes():
+    assert len(ndmesh.Surface(*icosphere(2)).feature_edges) == 0
+    assert len(ndmesh.Surface(*torus()).corners()) == 0
+    # The cube's 90° edges stop being features above 90°.
+    assert len(ndmesh.Surface(*cube(2), feature_angle=95).feature_edges) == 0
+
+
+def test_a_size_function_grades_the_feature_points(box):
+    fine = box.feature_points(lambda p: np.where(p[:, 0] < 0.5, 0.05, 0.25))
+    on_x_edge = fine[(np.isclose(fine[:, 1], 0) & np.isclose(fine[:, 2], 0))]
+    assert (on_x_edge[:, 0] < 0.5).sum() > 2 * (on_x_edge[:, 0] > 0.5).sum()
+
+
+def test_patch_ids_of_cube_faces(box):
+    pts = np.array([[0.5, 0.5, 0.0], [0.5, 0.5, 1.0], [0.0, 0.3, 0.6], [0.999, 0.2, 0.4]])
+    ids = box.patch_ids(pts)
+    assert len(set(ids.tolist())) == 4
+
+
+# -- meshing ----------------------------------------------------------------------------
+def test_cube_surface_meshes_with_sharp_corners(box):
+    mesh = ndmesh.generate(box, 0.2, slivers=False)
+    assert (mesh.volumes() > 0).all()
+    assert abs(mesh.volumes().sum() - 1.0) < 0.01
+    corners = np.array(list(np.ndindex(2, 2, 2)), dtype=float)
+    gap = np.linalg.norm(mesh.points[:, None] - corners[None], axis=2).min(axis=0)
+    assert gap.max() < 1e-12
+    b = np.unique(mesh.boundary_facets())
+    assert np.abs(box.distance(mesh.points[b])).max() < 1e-9 * 0.2
+
+
+def test_nut_reads_and_meshes_coarsely():
+    nut = ndmesh.Surface.from_file(NUT)
+    assert len(nut.faces) == 1046 and nut.n_shells == 1 and nut.volume > 0
+    assert len(nut.feature_edges) > 0 and len(nut.corners()) > 0
+    h = 4.0
+    mesh = ndmesh.generate(nut, h, slivers=False)
+    assert (mesh.volumes() > 0).all()
+    assert abs(mesh.volumes().sum() / nut.volume - 1) < 0.02
+    b = np.unique(mesh.boundary_facets())
+    assert np.abs(nut.distance(mesh.points[b])).max() < 1e-3 * h
