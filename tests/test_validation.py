@@ -174,7 +174,7 @@ def test_hausdorff_of_inscribed_octahedron():
     assert out["hausdorff"] == max(out["mesh_to_exact"], out["exact_to_mesh"])
 
 
-@pytest.mark.parametrize("shape", ["ball", "cube", "cube-minus-ball", "torus", "disk", "square-hole", "ball4"])
+@pytest.mark.parametrize("shape", ["ball", "cube", "cube-minus-ball", "torus", "disk", "square-hole", "ball4", "ball4-minus-ball"])
 def test_exact_surface_samples_lie_on_the_surface(shape):
     case = cases.Case(shape, 0.2)
     x = cases.exact_surface_samples(case, 0.1)
@@ -255,3 +255,20 @@ def test_compare_has_the_same_options_as_python_m_validation():
     compare.add_args(a)
     cli.add_args(b)
     assert {x.dest for x in a._actions} == {x.dest for x in b._actions}
+
+
+def test_tetgen_leaves_the_hole_of_cube_minus_ball_empty(tmp_path):
+    pytest.importorskip("tetgen")
+    pytest.importorskip("gmsh")
+    case = cases.Case("cube-minus-ball", 0.4)
+    shape = {"shape": case.shape, "h": case.h}
+    surface = str(tmp_path / "surface.npz")
+    meta, _ = harness.run_job({"tool": "surface", "case": shape, "out": surface}, timeout=60, workdir=str(tmp_path))
+    assert "error" not in meta
+    job = {"tool": "tetgen", "case": shape, "value": 0.01, "surface": surface, "out": str(tmp_path / "tg.npz")}
+    meta, arrays = harness.run_job(job, timeout=60, workdir=str(tmp_path))
+    from validation.measure import prepared
+
+    mesh, _ = prepared(arrays["points"], arrays["cells"])
+    volume = mesh.volumes().sum()
+    assert volume == pytest.approx(cases.exact_volume(case), rel=0.02)  # the filled ball would add 7 %

@@ -24,7 +24,7 @@ import numpy as np
 TOOLS_3D = ("ndmesh", "tetgen", "pytetwild", "gmsh-netgen", "gmsh-hxt")
 TOOLS_2D = ("ndmesh", "gmsh-frontal", "triangle")
 TOOLS_4D = ("ndmesh", "ndmesh-baseline")
-SHAPES = ("ball", "cube", "cube-minus-ball", "torus", "nut", "disk", "square-hole", "ball4")
+SHAPES = ("ball", "cube", "cube-minus-ball", "torus", "nut", "disk", "square-hole", "ball4", "ball4-minus-ball")
 TITLES = {
     "ball": "unit ball",
     "cube": "unit cube [0,1]^3",
@@ -34,6 +34,7 @@ TITLES = {
     "disk": "unit disk (2-D)",
     "square-hole": "square [-1,1]^2 minus disk r=0.5 (2-D)",
     "ball4": "unit ball (4-D)",
+    "ball4-minus-ball": "unit ball minus ball r=0.5 (4-D)",
 }
 TORUS_R, TORUS_r = 1.0, 0.4
 HOLE_R = 0.5
@@ -64,7 +65,7 @@ class Case:
 
     @property
     def dim(self):
-        return {"disk": 2, "square-hole": 2, "ball4": 4}.get(self.shape, 3)
+        return {"disk": 2, "square-hole": 2, "ball4": 4, "ball4-minus-ball": 4}.get(self.shape, 3)
 
     @property
     def tools(self):
@@ -83,7 +84,8 @@ FULL = (
     Case("nut", 2.5),
     Case("disk", 0.05),
     Case("square-hole", 0.05),
-    Case("ball4", 0.25),
+    Case("ball4", 0.2),
+    Case("ball4-minus-ball", 0.2),
 )
 QUICK = (Case("ball", 0.2), Case("cube", 0.25), Case("disk", 0.1), Case("ball4", 0.4))
 
@@ -153,6 +155,8 @@ def domain(case):
         return ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], HOLE_R)
     if s == "ball4":
         return ndmesh.Ball(np.zeros(4), 1.0)
+    if s == "ball4-minus-ball":
+        return ndmesh.Ball(np.zeros(4), 1.0) - ndmesh.Ball(np.zeros(4), HOLE_R)
     if s == "nut":
         surface = getattr(ndmesh, "Surface", None)
         if surface is None or not hasattr(surface, "from_file"):
@@ -179,6 +183,7 @@ def exact_volume(case):
         "disk": math.pi,
         "square-hole": 4.0 - math.pi * HOLE_R**2,
         "ball4": math.pi**2 / 2.0,
+        "ball4-minus-ball": math.pi**2 / 2.0 * (1 - HOLE_R**4),
     }.get(s) or enclosed_volume(*read_nut())
 
 
@@ -219,6 +224,8 @@ def exact_surface_samples(case, spacing):
         return _sphere(area / spacing ** (d - 1), d)
     if s == "cube":
         return _box_surface([0, 0, 0], [1, 1, 1], spacing)
+    if s == "ball4-minus-ball":
+        return np.concatenate([_sphere(2 * math.pi**2 * r**3 / spacing**3, 4, r) for r in (1.0, HOLE_R)])
     if s in ("cube-minus-ball", "square-hole"):
         hole_area = (2 * math.pi if d == 2 else 4 * math.pi) * HOLE_R ** (d - 1)
         hole = _sphere(hole_area / spacing ** (d - 1), d, HOLE_R)
@@ -235,6 +242,13 @@ def exact_surface_samples(case, spacing):
         points, tri = read_nut()
         return facet_samples(points, tri, spacing=spacing)
     raise ValueError(f"unknown shape {s!r}")
+
+
+def hole_points(case):
+    """A point inside each hole of the domain ``(k, dim)`` (for TetGen's and Triangle's carving)."""
+    if case.shape in ("cube-minus-ball", "square-hole"):
+        return np.zeros((1, case.dim))
+    return np.zeros((0, case.dim))
 
 
 def boundary_polygon(case):
@@ -264,5 +278,5 @@ def boundary_polygon(case):
         square = np.concatenate([np.column_stack(c) for c in ((t, -one), (one, t), (-t, one), (-one, -t))])
         circle = _sphere(2 * math.pi * HOLE_R / h, 2, HOLE_R)
         segs = np.concatenate([loop(square, 0), loop(circle, len(square))])
-        return np.concatenate([square, circle]), segs, np.zeros((1, 2))
+        return np.concatenate([square, circle]), segs, hole_points(case)
     raise ValueError(f"{case.shape} is not a 2-D case")

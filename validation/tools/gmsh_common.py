@@ -54,7 +54,13 @@ def _write_stl(path, points, triangles):
 
 
 def _from_stl(points, triangles):
-    """A volume bounded by the given closed triangle surface (kept as it is)."""
+    """A volume bounded by the given closed triangle surface, kept as it is.
+
+    ``classifySurfaces`` splits the triangles into discrete surfaces at 40°
+    creases; without ``createGeometry`` gmsh has no parametrization to remesh
+    them with, so the volume mesh keeps exactly the input triangles (as TetGen
+    does).
+    """
     import gmsh
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,7 +68,6 @@ def _from_stl(points, triangles):
         _write_stl(path, points, triangles)
         gmsh.merge(path)
     gmsh.model.mesh.classifySurfaces(40 * math.pi / 180, True, False)
-    gmsh.model.mesh.createGeometry()
     surfaces = [tag for _, tag in gmsh.model.getEntities(2)]
     loop = gmsh.model.geo.addSurfaceLoop(surfaces)
     gmsh.model.geo.addVolume([loop])
@@ -125,7 +130,7 @@ def mesh_3d(case, size, *, algorithm3d, netgen):
     options = volume_options(size, algorithm3d, netgen)
     from_file = case.shape == "nut"
     points, cells, seconds = run(case, options, dim=3, geometry_from_file=from_file)
-    source = "nut.ply as STL, classifySurfaces(40°), surface kept" if from_file else "OCC kernel"
+    source = "nut.ply as STL, classifySurfaces(40°), no createGeometry: input triangles kept" if from_file else "OCC kernel"
     return {
         "points": points,
         "cells": cells,

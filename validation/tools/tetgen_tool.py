@@ -51,11 +51,16 @@ def _quiet_stdout():
 def mesh(case, value, surface):
     import tetgen
 
+    from ..cases import hole_points
+
     switches = f"{QUALITY}a{value:.6g}{OPTIMIZE}Q"
     tg = tetgen.TetGen(np.asarray(surface["points"], float), np.asarray(surface["triangles"], np.int32))
+    holes = hole_points(case)
+    for point in holes:  # TetGen fills enclosed cavities unless told where the holes are
+        tg.add_hole(point.tolist())
     with _quiet_stdout():
         t0 = time.perf_counter()
         out = tg.tetrahedralize(switches=switches)
         seconds = time.perf_counter() - t0
     points, cells = out[0], out[1]
-    return {"points": points, "cells": cells, "seconds": seconds, "options": {"switches": switches}}
+    return {"points": points, "cells": cells, "seconds": seconds, "options": {"switches": switches, "holes": holes.tolist()}}
