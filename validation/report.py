@@ -97,8 +97,11 @@ each peer's size parameter is then calibrated so that its cell count is within
 ±20 % of ndmesh's (first guess, then rescaled by the count ratio, at most
 {max_runs} runs; the run closest to ndmesh's count is reported, the percentage
 next to the cell count is its difference). TetGen and pytetwild get the same
-input surface (below each table); gmsh builds the shape in its OCC kernel and
-meshes its own surface (the nut: from the STL, surface kept). Times are the
+input surface (below each table: gmsh's surface mesh of the exact shape at
+edge length h, every vertex on the exact surface; the nut: the file's
+triangles); TetGen and Triangle are also given the point inside a hole. gmsh
+builds the shape in its OCC kernel and meshes its own surface (the nut: the
+STL's triangles, kept). Times are the
 meshing call alone (gmsh: geometry and `generate`), single runs on a shared
 2-core machine, so they are noisy.
 
@@ -142,6 +145,10 @@ def markdown(results):
         table = tables.headline(results, dim)
         if table:
             lines += ["2-D (minimum triangle angle):" if dim == 2 else f"{dim}-D:", "", table, ""]
+    losses = tables.losses(results)
+    lines += ["## Where ndmesh does not win", ""]
+    lines += [f"- **{col}**: {cases}" for col, cases in losses.items()] or ["- ndmesh wins every column of every case."]
+    lines.append("")
     for case in results["cases"]:
         lines += [
             f"## {case['title']}",

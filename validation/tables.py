@@ -88,6 +88,23 @@ def verdict(case):
     return out + [f"- {line}" for line in lost]
 
 
+def losses(results):
+    """Column header -> the cases (with the winner) where ndmesh is not the best."""
+    out = {}
+    for case in results["cases"]:
+        rows = case["rows"]
+        nd = next((r for r in rows if r["tool"] == "ndmesh"), None)
+        if nd is None or nd["status"] != "ok":
+            out.setdefault("meshing", []).append(f"{case['name']} (ndmesh failed: {nd['reason'] if nd else 'not run'})")
+            continue
+        best = best_values(rows)
+        for key, header, fmt, rule in COLUMNS:
+            if rule is not None and not _is_best(nd, key, fmt, best):
+                winner = next(r for r in rows if _is_best(r, key, fmt, best))
+                out.setdefault(header, []).append(f"{case['name']} ({winner['label']})")
+    return {k: "; ".join(v) for k, v in out.items()}
+
+
 def headline(results, dim):
     """The headline table of the ``dim``-D cases: min dihedral, mean q and time of every tool."""
     chosen = [c for c in results["cases"] if c["dim"] == dim]
