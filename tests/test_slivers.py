@@ -122,6 +122,17 @@ def test_volume_error_not_worse(case):
     assert err1 <= err0 * (1 + 1e-9) + 1e-12
 
 
+def test_cube_edges_stay_sharp(case):
+    domain, _, _, after = case
+    if domain is not CUBE:
+        pytest.skip("cube only")
+    X = after.points[after.boundary_facets()]  # (b, 3, 3)
+    on_face = ((np.abs(X) < 1e-12) | (np.abs(X - 1) < 1e-12)).all(axis=1)
+    assert on_face.any(
+        axis=1
+    ).all()  # every boundary triangle lies in a face of the cube
+
+
 def test_fixed_points_stay(case):
     domain, _, before, after = case
     k = before.info["n_fixed"]

@@ -22,12 +22,13 @@ import time
 
 import numpy as np
 
+from .. import quality
 from ..errors import NdmeshError
 from ..geometry.base import Geometry
 from ..mesh import Mesh
 from ..simplices import compacted, signed_volumes
 from ..sizing import as_size_function
-from . import flips, smoothing, surface
+from . import flips, relaxation, smoothing, surface
 from .stars import scores
 
 log = logging.getLogger(__name__)
@@ -36,6 +37,8 @@ TARGET = {3: 30.0, 4: 15.0}  # default target score (degrees) per dimension
 RATIO = 25.0 / 30.0  # a dihedral angle θ > 90° scores RATIO·(180° − θ): 150° ≙ 25°
 RELAX_SWEEPS = 3
 MAX_PASSES = 12
+POLISH_SWEEPS = 2  # mean-quality sweeps after the worst cells are fixed
+POLISH_Q = 0.7  # they work on the cells whose radius ratio is below this
 STALL = 2  # stop after this many passes without progress
 
 __all__ = ["RATIO", "TARGET", "remove"]
@@ -48,7 +51,16 @@ def _angles(points, cells):
     return float(lo.min()), float(hi.max())
 
 
-def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0):
+def remove(
+    mesh,
+    domain,
+    *,
+    h,
+    min_dihedral=None,
+    max_passes=MAX_PASSES,
+    polish=POLISH_SWEEPS,
+    seed=0,
+):
     """Raise the worst dihedral angles of ``mesh``; returns a new Mesh.
 
     Parameters
@@ -67,6 +79,9 @@ def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0)
         ``180° −`` its largest, reach it, or when no operation helps any more.
     max_passes : int
         Budget of flip-and-smooth passes.
+    polish : int
+        Mean-quality sweeps afterwards (flips and smoothing around cells with
+        radius ratio below ``POLISH_Q``; they never push a cell below the target).
     seed : int
         Seed of the random order in which independent vertex sets are drawn.
 
@@ -113,31 +128,58 @@ def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0)
     fixed = np.zeros(len(p), dtype=bool)
     fixed[:n_fixed] = True
     before = _angles(p, t)
-    stats = {"peeled": 0, "flips": 0, "moves": 0, "passes": 0}
-
-    boundary, slide = surface.classify(p, t, domain, n_fixed)
-    sign = smoothing.volume_error_sign(p, t, domain)
     volume0 = float(signed_volumes(p, t).sum())
+    boundary, slide = surface.classify(p, t, domain, n_fixed, size)
+    ctx = {
+        "domain": domain,
+        "size": size,
+        "ratio": RATIO,
+        "rng": rng,
+        "sign": relaxation.volume_error_sign(p, t, domain),
+    }
+    stats = {"peeled": 0, "flips": 0, "moves": 0, "passes": 0}
     s = scores(p, t, RATIO)
+    floor = max(target, float(s.min()))  # no relaxation pushes a cell below this
     t, s, stats["peeled"] = _peel(p, t, s, target, boundary, fixed, domain)
     interior = ~boundary & ~fixed
     for _ in range(RELAX_SWEEPS):
-        p, s = smoothing.relaxed(
-            p, t, interior, ratio=RATIO, floor=target, domain=domain, score=s
+        p, s = relaxation.relaxed(
+            p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
-    common = {"domain": domain, "size": size, "ratio": RATIO, "rng": rng, "sign": sign}
-    p, n_uni, _ = smoothing.uniformized(
-        p, t, np.flatnonzero(slide), floor=target, **common
+    p, moved, _ = relaxation.uniformized(
+        p, t, np.flatnonzero(slide), floor=floor, **ctx
     )
-    stats["moves"] += n_uni
+    stats["moves"] += moved
     free = slide | interior
-    best, stall = (-np.inf, np.inf), 0
+    p, t = _fix(p, t, target, free, boundary, fixed, volume0, ctx, stats, max_passes)
+    for _ in range(polish):
+        p, t = _polish(p, t, target, free, boundary, ctx, stats)
+    stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
+    p, t = compacted(p, t)
+    after = _angles(p, t)
+    report = {
+        "target": target,
+        "min_dihedral_before": before[0],
+        "max_dihedral_before": before[1],
+        "min_dihedral_after": after[0],
+        "max_dihedral_after": after[1],
+        "below_target": int((scores(p, t, RATIO) < target).sum()),
+        "seconds": time.perf_counter() - tic,
+        **stats,
+    }
+    log.info("slivers: %s", report)
+    return Mesh(p, t, {**mesh.info, "slivers": report})
+
+
+def _fix(p, t, target, free, boundary, fixed, volume0, ctx, stats, max_passes):
+    """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps."""
+    best, stall = (-np.inf, -np.inf), 0
     for _ in range(max_passes):
         s = scores(p, t, RATIO)
         bad = s < target
-        progress = (float(s.min()), -int(bad.sum()))
         if not bad.any():
             break
+        progress = (float(s.min()), -int(bad.sum()))
         stall = 0 if progress > best else stall + 1
         best = max(best, progress)
         if stall >= STALL:
@@ -147,35 +189,30 @@ def remove(mesh, domain, *, h, min_dihedral=None, max_passes=MAX_PASSES, seed=0)
         stats["flips"] += n_flip
         if n_flip:
             s = scores(p, t, RATIO)
-        t, s, n_peel = _peel(p, t, s, target, boundary, fixed, domain)
+        t, s, n_peel = _peel(p, t, s, target, boundary, fixed, ctx["domain"])
         stats["peeled"] += n_peel
-        bad = s < target
-        verts = np.unique(t[bad])
-        slack = -(float(signed_volumes(p, t).sum()) - volume0) * sign
+        verts = np.unique(t[s < target])
+        slack = -(float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
         p, moved, _ = smoothing.improve(
-            p, t, verts[free[verts]], boundary=boundary, budget=slack, **common
+            p, t, verts[free[verts]], boundary=boundary, budget=slack, **ctx
         )
         stats["moves"] += moved
-    p, n_uni, _ = smoothing.uniformized(
-        p, t, np.flatnonzero(slide), floor=target, **common
-    )
-    stats["moves"] += n_uni
-    stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
-    p, t = compacted(p, t)
-    after = _angles(p, t)
+    return p, t
+
+
+def _polish(p, t, target, free, boundary, ctx, stats):
+    """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
     s = scores(p, t, RATIO)
-    report = dict(
-        target=target,
-        min_dihedral_before=before[0],
-        max_dihedral_before=before[1],
-        min_dihedral_after=after[0],
-        max_dihedral_after=after[1],
-        below_target=int((s < target).sum()),
-        seconds=time.perf_counter() - tic,
-        **stats,
+    floor = max(target, float(s.min()))
+    low = quality.radius_ratio(p, t) < POLISH_Q
+    t, n_flip = flips.flipped(p, t, s, low, ratio=RATIO)
+    stats["flips"] += n_flip
+    verts = np.unique(t[quality.radius_ratio(p, t) < POLISH_Q])
+    p, moved, _ = smoothing.polished(
+        p, t, verts[free[verts]], boundary=boundary, floor=floor, **ctx
     )
-    log.info("slivers: %s", report)
-    return Mesh(p, t, {**mesh.info, "slivers": report})
+    stats["moves"] += moved
+    return p, t
 
 
 def _peel(p, t, s, target, boundary, fixed, domain, rounds=200):

@@ -26,7 +26,10 @@ from .stars import Stars, simplex_scores
 
 GAIN = 1e-3  # degrees: a move must raise the worst score by at least this
 VOLUME_RTOL = 1e-9  # |Σ|V_new| - Σ V_old| <= VOLUME_RTOL · Σ V_old: a valid replacement
-MAX_RING = 7  # largest link cycle tried by face removal
+MAX_RING = {
+    3: 5,
+    4: 3,
+}  # largest link cycle tried by face removal (4-D: it never helped)
 
 
 def _grouped_faces(cells, region, size):
@@ -240,6 +243,6 @@ def flipped(points, cells, score, bad, *, ratio):
     ]
     cand += [
         _face_removal(points, cells, region, bad, score, ratio, m)
-        for m in range(4, MAX_RING + 1)
+        for m in range(4, MAX_RING.get(d, 3) + 1)
     ]
     return _apply(cells, cand)

@@ -1,36 +1,49 @@
-"""Quality-guarded vertex smoothing: raise the worst cell score around each vertex.
+"""Quality-guarded vertex smoothing by local search around each vertex.
 
-For every vertex of an independent set (no two share a cell) the search
-direction is the finite-difference gradient of a smooth minimum of the scores
-of its star; a short line search along it then keeps the best position, and
-the move is accepted only if the star's worst score rises. Boundary vertices
-search in their tangent plane and every trial position is projected back onto
-the surface, so each score is that of a cell that could really exist.
+For every vertex of an independent set (no two share a cell) a search
+direction comes from finite differences of an objective of its star, a short
+line search along it follows, and the best admissible trial is kept only if
+it improves the objective. Two objectives:
+
+* :func:`improve` raises the star's *worst* score (a smooth minimum gives the
+  direction): this is what removes slivers;
+* :func:`polished` raises the star's *mean* radius ratio while no cell drops
+  below ``min(its worst score, floor)``: this lifts the average afterwards.
+
+Boundary vertices search in their tangent plane and every trial is projected
+back onto the surface, so each score is that of a cell that could exist.
+Moves of boundary vertices change the mesh volume; a volume budget keeps the
+volume error from growing (see :func:`improve`).
 """
 
 from math import factorial
 
 import numpy as np
 
-from ..simplices import boundary_facets
+from .. import quality
 from . import surface
-from .stars import Stars, independent, scores, simplex_scores
+from .stars import Stars, independent, simplex_scores
 
 ALPHAS = (0.3, 0.15, 0.075, 0.0375, 0.019, 0.0095)  # line-search steps, times h
+MEAN_ALPHAS = (0.1, 0.05, 0.025)  # shorter ones when raising the mean
 PROBE = 0.01  # finite-difference step, times h
 SOFT = 1.0  # degrees: softness of the smooth minimum that gives the direction
-GAIN = 1e-3  # degrees: the smallest improvement that counts
+GAIN = 1e-3  # degrees: the smallest gain of the worst score that counts
+Q_GAIN = 1e-4  # the smallest gain of the star's mean radius ratio that counts
 VOLUME_TOL = 1e-12  # times h^d: volume changes below this do not count
 CHUNK = 400_000  # star-cell evaluations per batch (bounds the memory)
 
 
-def _star_eval(points, cells, stars, verts, trial, ratio):
-    """Worst score, smooth worst score and volume of each vertex's star at ``trial (s, K, d)``.
+def star_values(points, cells, stars, verts, trial, ratio, *, mean_q=False):
+    """Each vertex's star evaluated with the vertex at ``trial (s, K, d)``.
 
-    Returns three ``(s, K)`` arrays.
+    Returns four ``(s, K)`` arrays: the worst score, a smooth minimum of the
+    scores, ``d!`` times the star volume, and the mean radius ratio (``None``
+    unless ``mean_q``).
     """
-    s, K, _d = trial.shape
+    s, K, _ = trial.shape
     hard, soft, vol = np.empty((s, K)), np.empty((s, K)), np.empty((s, K))
+    qmean = np.empty((s, K)) if mean_q else None
     cum = np.cumsum(stars.degree(verts)) * K
     cuts = np.searchsorted(cum, np.arange(CHUNK, cum[-1] + CHUNK, CHUNK), side="right")
     cuts = np.unique(np.clip(cuts, 1, s))
@@ -38,47 +51,55 @@ def _star_eval(points, cells, stars, verts, trial, ratio):
         owner, c, slot = stars.gather(verts[sub])
         X = np.repeat(points[cells[c]][:, None], K, axis=1)  # (E, K, d + 1, d)
         X[np.arange(len(c)), :, slot] = trial[sub][owner]
-        S = simplex_scores(X, ratio)  # (E, K)
         starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        if mean_q:
+            d = X.shape[-1]
+            flat = X.reshape(-1, d)
+            m = quality.metrics(flat, np.arange(len(flat)).reshape(-1, d + 1))
+            S = np.minimum(m["min_dihedral_deg"], ratio * (180 - m["max_dihedral_deg"]))
+            S = S.reshape(len(c), K)
+            count = np.diff(np.r_[starts, len(owner)])[:, None]
+            q = m["radius_ratio"].reshape(len(c), K)
+            qmean[sub] = np.add.reduceat(q, starts, axis=0) / count
+        else:
+            S = simplex_scores(X, ratio)  # (E, K)
         lo = np.minimum.reduceat(S, starts, axis=0)
         w = np.add.reduceat(np.exp(-(S - lo[owner]) / SOFT), starts, axis=0)
         hard[sub], soft[sub] = lo, lo - SOFT * np.log(w)
-        E = X[..., 1:, :] - X[..., :1, :]
-        vol[sub] = np.add.reduceat(np.linalg.det(E), starts, axis=0)
-    return hard, soft, vol
+        vol[sub] = np.add.reduceat(
+            np.linalg.det(X[..., 1:, :] - X[..., :1, :]), starts, axis=0
+        )
+    return hard, soft, vol, qmean
 
 
-def _prepare(domain, x, boundary, normal):
-    """Trial positions on the surface for boundary vertices; inside for the others."""
+def on_surface(domain, x, boundary, normal):
+    """Trials ``x (s, K, d)`` with the rows of boundary vertices projected onto the surface."""
     out = x.copy()
     if boundary.any():
-        b = boundary
-        flat = out[b].reshape(-1, x.shape[-1])
-        out[b] = surface.project(domain, flat).reshape(out[b].shape)
+        flat = out[boundary].reshape(-1, x.shape[-1])
+        out[boundary] = surface.project(domain, flat).reshape(out[boundary].shape)
     return out
 
 
-def _admissible(domain, trial, boundary, normal, h):
+def admissible(domain, trial, boundary, normal, h):
     """``(s, K)`` mask: interior trials inside, boundary trials on the surface, normal kept."""
     s, K, d = trial.shape
-    flat = trial.reshape(-1, d)
-    dist = domain.distance(flat).reshape(s, K)
+    dist = domain.distance(trial.reshape(-1, d)).reshape(s, K)
     ok = np.where(boundary[:, None], np.abs(dist) <= 1e-6 * h[:, None], dist < 0)
     if boundary.any():
-        nb = surface.unit_gradient(domain, trial[boundary].reshape(-1, d)).reshape(
-            -1, K, d
-        )
-        turn = (nb * normal[boundary][:, None, :]).sum(axis=2)
+        nb = surface.unit_gradient(domain, trial[boundary].reshape(-1, d))
+        turn = (nb.reshape(-1, K, d) * normal[boundary][:, None, :]).sum(axis=2)
         ok[boundary] &= turn > surface.KEEP_NORMAL_COS
     return ok
 
 
-def _moves(points, cells, stars, verts, boundary, domain, h, ratio, sign):
-    """Trial positions of each vertex: ``(positions (s, K, d), scores, volume costs)``.
+def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, mean_q):
+    """Probe and line-search trials of each vertex.
 
-    Scores are the star's worst score (``-inf`` if inadmissible); the cost of a
-    trial is its change of mesh volume times ``sign`` (positive: the volume
-    error grows). Column 0 is the current position.
+    Returns ``(positions (s, K, d), objective, worst, cost)``, each ``(s, K)``
+    but the first; column 0 is the current position. The objective is the
+    worst score (or the mean radius ratio with ``mean_q``), ``-inf`` where the
+    trial is inadmissible; ``cost`` is the change of mesh volume times ``sign``.
     """
     x = points[verts]
     s, d = x.shape
@@ -90,25 +111,38 @@ def _moves(points, cells, stars, verts, boundary, domain, h, ratio, sign):
         U[bnd, : d - 1] = surface.tangent_frames(normal[bnd])
         U[bnd, d - 1] = 0.0
     step = (PROBE * h)[:, None, None]
-    probes = np.concatenate(
-        [x[:, None], x[:, None] + step * U, x[:, None] - step * U], axis=1
+    # Central differences for the worst score; forward ones for the smoother mean.
+    sides = [x[:, None], x[:, None] + step * U] + (
+        [] if mean_q else [x[:, None] - step * U]
     )
-    probes = _prepare(domain, probes, bnd, normal)
-    hard, soft, vol = _star_eval(points, cells, stars, verts, probes, ratio)
-    ok = _admissible(domain, probes[:, 1:], bnd, normal, h)
-    hard[:, 1:] = np.where(ok, hard[:, 1:], -np.inf)
-    grad = (soft[:, 1 : d + 1] - soft[:, d + 1 :]) / (2 * PROBE * h)[:, None]
+    probes = np.concatenate(sides, axis=1)
+    probes = on_surface(domain, probes, bnd, normal)
+    hard, soft, vol, qm = star_values(
+        points, cells, stars, verts, probes, ratio, mean_q=mean_q
+    )
+    smooth = qm if mean_q else soft
+    if mean_q:
+        grad = (smooth[:, 1:] - smooth[:, :1]) / (PROBE * h)[:, None]
+    else:
+        grad = (smooth[:, 1 : d + 1] - smooth[:, d + 1 :]) / (2 * PROBE * h)[:, None]
     g = np.einsum("sj,sjd->sd", grad, U)
     gn = np.sqrt((g**2).sum(axis=1))
     g = g / np.where(gn > 0, gn, 1.0)[:, None]
-    alphas = np.asarray(ALPHAS)[None, :, None] * h[:, None, None]
-    line = _prepare(domain, x[:, None] + alphas * g[:, None], bnd, normal)
-    lhard, _, lvol = _star_eval(points, cells, stars, verts, line, ratio)
-    lhard = np.where(_admissible(domain, line, bnd, normal, h), lhard, -np.inf)
+    alphas = (
+        np.asarray(MEAN_ALPHAS if mean_q else ALPHAS)[None, :, None] * h[:, None, None]
+    )
+    line = on_surface(domain, x[:, None] + alphas * g[:, None], bnd, normal)
+    lhard, _, lvol, lqm = star_values(
+        points, cells, stars, verts, line, ratio, mean_q=mean_q
+    )
     pos = np.concatenate([probes, line], axis=1)
-    score = np.concatenate([hard, lhard], axis=1)
+    worst = np.concatenate([hard, lhard], axis=1)
+    ok = np.concatenate(
+        [np.ones((s, 1), bool), admissible(domain, pos[:, 1:], bnd, normal, h)], 1
+    )
+    value = np.concatenate([qm, lqm], axis=1) if mean_q else worst
     cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign / factorial(d)
-    return pos, score, np.where(bnd[:, None], cost, 0.0)
+    return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0)
 
 
 def _choose(score, cost, budget, tol):
@@ -130,10 +164,28 @@ def _choose(score, cost, budget, tol):
     return col, ok
 
 
+def _sweep(points, cells, verts, rng, step):
+    """Run ``step(p, stars, sel) -> (positions, accepted, cost)`` over independent sets."""
+    p = np.array(points, dtype=np.float64, copy=True)
+    stars = Stars(cells, len(p))
+    moved, spent = 0, 0.0
+    todo = np.unique(np.asarray(verts, dtype=np.int64))
+    while len(todo):
+        sel = independent(todo, stars, cells, rng)
+        if len(sel) == 0:
+            break
+        pos, ok, cost = step(p, stars, sel, spent)
+        p[sel[ok]] = pos[ok]
+        moved += int(ok.sum())
+        spent += float(cost[ok].sum())
+        todo = np.setdiff1d(todo, sel, assume_unique=True)
+    return p, moved, spent
+
+
 def improve(
     points, cells, verts, *, boundary, domain, size, ratio, rng, sign=0.0, budget=0.0
 ):
-    """Smooth ``verts`` so that the worst score around each one rises.
+    """Move ``verts`` so that the worst score around each one rises.
 
     Parameters
     ----------
@@ -164,141 +216,42 @@ def improve(
     spent : float
         Growth of the volume error (negative if it shrank).
     """
-    p = np.array(points, dtype=np.float64, copy=True)
-    stars = Stars(cells, len(p))
-    moved, spent = 0, 0.0
-    todo = np.unique(np.asarray(verts, dtype=np.int64))
-    while len(todo):
-        sel = independent(todo, stars, cells, rng)
-        if len(sel) == 0:
-            break
+    d = points.shape[1]
+
+    def step(p, stars, sel, spent):
         h = size(p[sel])
-        pos, score, cost = _moves(
-            p, cells, stars, sel, boundary, domain, h, ratio, sign
+        pos, score, _, cost = _search(
+            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=False
         )
-        col, ok = _choose(score, cost, budget - spent, VOLUME_TOL * h ** p.shape[1])
-        rows = np.flatnonzero(ok)
-        p[sel[rows]] = pos[rows, col[rows]]
-        moved += len(rows)
-        spent += float(cost[rows, col[rows]].sum())
-        todo = np.setdiff1d(todo, sel, assume_unique=True)
-    return p, moved, spent
+        col, ok = _choose(score, cost, budget - spent, VOLUME_TOL * h**d)
+        rows = np.arange(len(sel))
+        return pos[rows, col], ok, cost[rows, col]
+
+    return _sweep(points, cells, verts, rng, step)
 
 
-def volume_error_sign(points, cells, domain):
-    """``+1`` if the mesh holds more volume than the domain, ``-1`` if less (estimated).
+def polished(
+    points, cells, verts, *, boundary, domain, size, ratio, floor, rng, sign=0.0
+):
+    """Move ``verts`` to raise the mean radius ratio of their stars.
 
-    A boundary facet ``F`` misses ``∫_F d ≈ (k+1)/(k+2)·|F|·d(centroid)`` of
-    volume (``k = d - 1``; exact for a quadratic surface through its vertices).
+    A move is taken only if no cell around the vertex drops below
+    ``min(the star's worst score, floor)`` and the volume error does not grow.
+    Parameters and returns as :func:`improve` (``spent <= 0``).
     """
-    bf = boundary_facets(cells)
-    X = points[bf]
-    E = X[:, 1:] - X[:, :1]
-    area = np.sqrt(np.abs(np.linalg.det(np.einsum("fik,fjk->fij", E, E))))
-    return float(np.sign((area * domain.distance(X.mean(axis=1))).sum()))
+    d = points.shape[1]
 
-
-def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
-    """Slide boundary vertices toward the mean of their boundary neighbours.
-
-    Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
-    (projected onto the surface) that does not grow the volume error (``sign``
-    as in :func:`improve`) and keeps the cells around it at or above
-    ``min(their worst score, floor)``. Returns ``(points, moved, spent)`` like
-    :func:`improve`, with ``spent <= 0`` up to round-off.
-    """
-    n, d = points.shape
-    p = np.array(points, dtype=np.float64, copy=True)
-    bf = boundary_facets(cells)
-    a, b = np.nonzero(~np.eye(d, dtype=bool))
-    src, dst = bf[:, a].ravel(), bf[:, b].ravel()
-    count = np.maximum(np.bincount(src, minlength=n), 1)
-    stars = Stars(cells, n)
-    moved, spent = 0, 0.0
-    todo = np.unique(np.asarray(verts, dtype=np.int64))
-    steps = np.array([0.0, 1.0, 0.5, 0.25])
-    while len(todo):
-        sel = independent(todo, stars, cells, rng)
-        if len(sel) == 0:
-            break
-        x = p[sel]
-        mean = np.stack([np.bincount(src, p[dst, k], n)[sel] for k in range(d)], 1)
-        mean /= count[sel][:, None]
-        h = size(x)
-        everywhere = np.ones(len(sel), dtype=bool)
-        normal = surface.unit_gradient(domain, x)
-        trial = _prepare(
-            domain,
-            x[:, None] + steps[None, :, None] * (mean - x)[:, None],
-            everywhere,
-            normal,
+    def step(p, stars, sel, spent):
+        h = size(p[sel])
+        pos, qm, worst, cost = _search(
+            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=True
         )
-        hard, _, vol = _star_eval(p, cells, stars, sel, trial, ratio)
-        ok = _admissible(domain, trial, everywhere, normal, h)
-        ok &= hard >= np.minimum(hard[:, :1], floor)
-        cost = (vol - vol[:, :1]) * sign / factorial(d)
-        ok[:, 1:] &= cost[:, 1:] <= VOLUME_TOL * h[:, None] ** d
-        ok[:, 0] = False
-        col = ok.argmax(axis=1)  # the longest admissible step
-        rows = np.flatnonzero(ok.any(axis=1))
-        p[sel[rows]] = trial[rows, col[rows]]
-        moved += len(rows)
-        spent += float(cost[rows, col[rows]].sum())
-        todo = np.setdiff1d(todo, sel, assume_unique=True)
-    return p, moved, spent
+        ok = (worst >= np.minimum(worst[:, :1], floor)) & (
+            cost <= VOLUME_TOL * h[:, None] ** d
+        )
+        qm = np.where(ok, qm, -np.inf)
+        col = qm.argmax(axis=1)
+        rows = np.arange(len(sel))
+        return pos[rows, col], qm[rows, col] > qm[:, 0] + Q_GAIN, cost[rows, col]
 
-
-def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0.5):
-    """One Jacobi sweep of volume-weighted centroid smoothing of interior vertices.
-
-    Every movable vertex steps ``omega`` of the way to the volume-weighted mean
-    of the centroids of its cells. Moves are then undone, vertex by vertex,
-    wherever a cell's score fell below ``min(old score, floor)`` or a vertex
-    left the domain, until no such cell remains.
-
-    Parameters
-    ----------
-    points : (n, d) float
-    cells : (m, d + 1) int
-    movable : (n,) bool
-        Interior vertices that may move.
-    ratio, floor : float
-        Score weight of large angles, and the score no cell may newly drop below.
-    domain : Geometry
-    score : (m,) float, optional
-        The cells' current scores, if known.
-    omega : float
-        Relaxation factor.
-
-    Returns
-    -------
-    points : (n, d) float
-        A new array.
-    score : (m,) float
-        The cells' scores at the new points.
-    """
-    n, d = points.shape
-    if score is None:
-        score = scores(points, cells, ratio)
-    vol = np.abs(np.linalg.det(points[cells[:, 1:]] - points[cells[:, :1]]))
-    w = np.repeat(vol, d + 1)
-    centre = np.repeat(points[cells].mean(axis=1), d + 1, axis=0)
-    flat = cells.ravel()
-    den = np.bincount(flat, w, n)
-    goal = np.stack([np.bincount(flat, w * centre[:, k], n) for k in range(d)], axis=1)
-    goal /= np.where(den > 0, den, 1.0)[:, None]
-    new = points.copy()
-    new[movable] += omega * (goal[movable] - points[movable])
-    out = movable & (domain.distance(new) >= 0)
-    new[out] = points[out]
-    limit = np.minimum(score, floor)
-    now = scores(new, cells, ratio)
-    stars = Stars(cells, n)
-    damaged = np.flatnonzero(now < limit)
-    while len(damaged):
-        back = np.unique(cells[damaged])
-        new[back] = points[back]
-        near = stars.cells_of(back)
-        now[near] = scores(new, cells[near], ratio)
-        damaged = near[now[near] < limit[near]]
-    return new, now
+    return _sweep(points, cells, verts, rng, step)

@@ -1,9 +1,9 @@
 """Cell scores and vertex stars: the bookkeeping every sliver pass shares.
 
 The score of a cell is its worst dihedral angle with large angles counted
-against it too: ``min over θ of min(θ, ratio · (180° − θ))``, in degrees. With
-``ratio = 25/30`` a 150° angle scores like a 25° one. Scores come from
-:func:`ndmesh.quality.dihedral_angles`, so the metric has one definition.
+against it too: ``min(θ_min, ratio · (180° − θ_max))``, in degrees. With
+``ratio = 25/30`` a 150° angle scores like a 25° one. Angles come from
+:func:`ndmesh.quality.min_max_dihedral`, so the metric has one definition.
 """
 
 import numpy as np
@@ -23,8 +23,8 @@ def scores(points, cells, ratio):
     """
     if len(cells) == 0:
         return np.zeros(0)
-    a = quality.dihedral_angles(points, cells)
-    return np.minimum(a, ratio * (180.0 - a)).min(axis=1)
+    lo, hi = quality.min_max_dihedral(points, cells)
+    return np.minimum(lo, ratio * (180.0 - hi))
 
 
 def simplex_scores(X, ratio):

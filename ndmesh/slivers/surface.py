@@ -1,8 +1,9 @@
 """Boundary vertices: which may slide along the surface, and how they get back on it.
 
-A boundary vertex may move only within a smooth part of the surface: every
-boundary facet around it must face along the surface normal at the vertex.
-Vertices on sharp edges and corners (and the mesh's fixed points) stay put.
+A boundary vertex may move only within a smooth part of the surface: the
+surface normal barely turns within ``PROBE · h`` of it along the surface, and
+no boundary facet around it is tilted far from that normal. Vertices on or
+next to sharp edges and corners (and the mesh's fixed points) stay put.
 Moved boundary vertices are put back on the surface by Newton projection.
 """
 
@@ -12,7 +13,10 @@ import numpy as np
 
 from ..simplices import boundary_facets, cell_neighbors
 
-SMOOTH_COS = np.cos(np.radians(25.0))  # facets within 25° of the normal: a smooth spot
+SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
+FACET_COS = np.cos(np.radians(60.0))  # and no facet around the vertex is tilted more
+PROBE = 0.1  # times h
+FLAT_COS = np.cos(np.radians(40.0))  # a peeled cell's vertex normals lie within 40°
 KEEP_NORMAL_COS = np.cos(np.radians(15.0))  # a slide may turn the normal by at most 15°
 PROJECTION_STEPS = 4
 
@@ -37,7 +41,7 @@ def unit_gradient(domain, x):
     return g / np.where(norm > 0, norm, 1.0)[:, None]
 
 
-def classify(points, cells, domain, n_fixed):
+def classify(points, cells, domain, n_fixed, size):
     """Boundary mask and movable-boundary mask of the points, two ``(n,)`` bool.
 
     Parameters
@@ -47,20 +51,35 @@ def classify(points, cells, domain, n_fixed):
     domain : Geometry
     n_fixed : int
         The first ``n_fixed`` points never move.
+    size : callable
+        ``size(x (s, d)) -> (s,)`` local edge length.
     """
-    n = len(points)
+    n, d = points.shape
     bf = boundary_facets(cells)
     boundary = np.zeros(n, dtype=bool)
     boundary[bf] = True
     verts = np.flatnonzero(boundary)
-    normal = np.zeros((n, points.shape[1]))
-    normal[verts] = unit_gradient(domain, points[verts])
+    x = points[verts]
+    normal = np.zeros((n, d))
+    normal[verts] = unit_gradient(domain, x)
+    # The normal must turn smoothly: probe it a little way along the surface.
+    frames = tangent_frames(normal[verts])
+    step = (PROBE * size(x))[:, None, None]
+    probes = np.concatenate(
+        [x[:, None] + step * frames, x[:, None] - step * frames], axis=1
+    )
+    probes = project(domain, probes.reshape(-1, d)).reshape(probes.shape)
+    turn = unit_gradient(domain, probes.reshape(-1, d)).reshape(probes.shape)
+    smooth = np.zeros(n, dtype=bool)
+    smooth[verts] = (np.einsum("skd,sd->sk", turn, normal[verts]) > SMOOTH_COS).all(
+        axis=1
+    )
     fn = facet_normals(points, bf)
     worst = np.ones(n)
     for k in range(bf.shape[1]):
         c = np.abs((fn * normal[bf[:, k]]).sum(axis=1))
         np.minimum.at(worst, bf[:, k], c)
-    movable = boundary & (worst > SMOOTH_COS)
+    movable = smooth & (worst > FACET_COS)
     movable[:n_fixed] = False
     return boundary, movable
 
@@ -136,7 +155,7 @@ def peeled(points, cells, bad, *, boundary, fixed, domain):
     )
     mean = normals.sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
-    smooth = (np.einsum("cvd,cd->cv", normals, mean) > SMOOTH_COS).all(axis=1)
+    smooth = (np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS).all(axis=1)
     cand = cand[smooth]
     if len(cand) == 0:
         return out

@@ -1,0 +1,137 @@
+"""Whole-mesh relaxation sweeps that never let a cell fall below the target.
+
+* :func:`relaxed` moves interior vertices toward the volume-weighted centroid
+  of their cells (a Jacobi sweep; damaging moves are undone).
+* :func:`uniformized` slides boundary vertices toward the mean of their
+  boundary neighbours where that does not grow the volume error, which evens
+  out the surface triangles (and, on a convex surface, recovers volume).
+* :func:`volume_error_sign` tells which way the mesh volume is off.
+"""
+
+from math import factorial
+
+import numpy as np
+
+from ..simplices import boundary_facets
+from . import surface
+from .smoothing import VOLUME_TOL, admissible, on_surface, star_values
+from .stars import Stars, independent, scores
+
+
+def volume_error_sign(points, cells, domain):
+    """``+1`` if the mesh holds more volume than the domain, ``-1`` if less (estimated).
+
+    A boundary facet ``F`` misses ``∫_F d ≈ (k+1)/(k+2)·|F|·d(centroid)`` of
+    volume (``k = d - 1``; exact for a quadratic surface through its vertices).
+    """
+    bf = boundary_facets(cells)
+    X = points[bf]
+    E = X[:, 1:] - X[:, :1]
+    area = np.sqrt(np.abs(np.linalg.det(np.einsum("fik,fjk->fij", E, E))))
+    return float(np.sign((area * domain.distance(X.mean(axis=1))).sum()))
+
+
+def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
+    """Slide boundary vertices toward the mean of their boundary neighbours.
+
+    Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
+    (projected onto the surface) that does not grow the volume error (``sign``
+    as in :func:`improve`) and keeps the cells around it at or above
+    ``min(their worst score, floor)``. Returns ``(points, moved, spent)`` like
+    :func:`improve`, with ``spent <= 0`` up to round-off.
+    """
+    n, d = points.shape
+    p = np.array(points, dtype=np.float64, copy=True)
+    bf = boundary_facets(cells)
+    a, b = np.nonzero(~np.eye(d, dtype=bool))
+    src, dst = bf[:, a].ravel(), bf[:, b].ravel()
+    count = np.maximum(np.bincount(src, minlength=n), 1)
+    stars = Stars(cells, n)
+    moved, spent = 0, 0.0
+    todo = np.unique(np.asarray(verts, dtype=np.int64))
+    steps = np.array([0.0, 1.0, 0.5, 0.25])
+    while len(todo):
+        sel = independent(todo, stars, cells, rng)
+        if len(sel) == 0:
+            break
+        x = p[sel]
+        mean = np.stack([np.bincount(src, p[dst, k], n)[sel] for k in range(d)], 1)
+        mean /= count[sel][:, None]
+        h = size(x)
+        everywhere = np.ones(len(sel), dtype=bool)
+        normal = surface.unit_gradient(domain, x)
+        trial = on_surface(
+            domain,
+            x[:, None] + steps[None, :, None] * (mean - x)[:, None],
+            everywhere,
+            normal,
+        )
+        hard, _, vol, _ = star_values(p, cells, stars, sel, trial, ratio)
+        ok = admissible(domain, trial, everywhere, normal, h)
+        ok &= hard >= np.minimum(hard[:, :1], floor)
+        cost = (vol - vol[:, :1]) * sign / factorial(d)
+        ok[:, 1:] &= cost[:, 1:] <= VOLUME_TOL * h[:, None] ** d
+        ok[:, 0] = False
+        col = ok.argmax(axis=1)  # the longest admissible step
+        rows = np.flatnonzero(ok.any(axis=1))
+        p[sel[rows]] = trial[rows, col[rows]]
+        moved += len(rows)
+        spent += float(cost[rows, col[rows]].sum())
+        todo = np.setdiff1d(todo, sel, assume_unique=True)
+    return p, moved, spent
+
+
+def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0.5):
+    """One Jacobi sweep of volume-weighted centroid smoothing of interior vertices.
+
+    Every movable vertex steps ``omega`` of the way to the volume-weighted mean
+    of the centroids of its cells. Moves are then undone, vertex by vertex,
+    wherever a cell's score fell below ``min(old score, floor)`` or a vertex
+    left the domain, until no such cell remains.
+
+    Parameters
+    ----------
+    points : (n, d) float
+    cells : (m, d + 1) int
+    movable : (n,) bool
+        Interior vertices that may move.
+    ratio, floor : float
+        Score weight of large angles, and the score no cell may newly drop below.
+    domain : Geometry
+    score : (m,) float, optional
+        The cells' current scores, if known.
+    omega : float
+        Relaxation factor.
+
+    Returns
+    -------
+    points : (n, d) float
+        A new array.
+    score : (m,) float
+        The cells' scores at the new points.
+    """
+    n, d = points.shape
+    if score is None:
+        score = scores(points, cells, ratio)
+    vol = np.abs(np.linalg.det(points[cells[:, 1:]] - points[cells[:, :1]]))
+    w = np.repeat(vol, d + 1)
+    centre = np.repeat(points[cells].mean(axis=1), d + 1, axis=0)
+    flat = cells.ravel()
+    den = np.bincount(flat, w, n)
+    goal = np.stack([np.bincount(flat, w * centre[:, k], n) for k in range(d)], axis=1)
+    goal /= np.where(den > 0, den, 1.0)[:, None]
+    new = points.copy()
+    new[movable] += omega * (goal[movable] - points[movable])
+    out = movable & (domain.distance(new) >= 0)
+    new[out] = points[out]
+    limit = np.minimum(score, floor)
+    now = scores(new, cells, ratio)
+    stars = Stars(cells, n)
+    damaged = np.flatnonzero(now < limit)
+    while len(damaged):
+        back = np.unique(cells[damaged])
+        new[back] = points[back]
+        near = stars.cells_of(back)
+        now[near] = scores(new, cells[near], ratio)
+        damaged = near[now[near] < limit[near]]
+    return new, now
