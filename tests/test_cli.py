@@ -1,6 +1,5 @@
 """The ndmesh command line, called through main() with return codes and captured output."""
 
-import importlib.util
 import io as stdio
 import itertools
 
@@ -180,10 +179,7 @@ def test_info_4d_and_surface(tmp_path, capsys):
     assert rc == 0 and "closed" in out and "triangles" in out
 
 
-def test_info_quality_line_when_available(tmp_path, capsys):
-    quality = pytest.importorskip("ndmesh.quality")
-    if not hasattr(quality, "summary"):
-        pytest.skip("ndmesh.quality has no summary yet")
+def test_info_prints_a_quality_line(tmp_path, capsys):
     nio.write(tmp_path / "m.vtu", lattice_mesh(2))
     rc, out, _ = run(capsys, "info", tmp_path / "m.vtu")
     assert rc == 0 and "quality:" in out and "q min" in out
@@ -269,10 +265,6 @@ def test_missing_subcommand_module_is_skipped(tmp_path, capsys, monkeypatch):
     assert rc == 2 and "invalid choice" in err
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("ndmesh.cli.quality") is None,
-    reason="ndmesh.cli.quality not written yet",
-)
 def test_quality_subcommand_is_registered(capsys):
     rc, out, _ = run(capsys, "quality", "--help")
     assert rc == 0 and "usage" in out

@@ -259,10 +259,9 @@ def test_cell_data_must_match_cells(tmp_path):
 
 
 def _cell_arrays():
-    quality = pytest.importorskip("ndmesh.quality")
-    if not hasattr(quality, "cell_arrays"):
-        pytest.skip("ndmesh.quality has no cell_arrays yet")
-    return quality.cell_arrays
+    from ndmesh.quality import cell_arrays
+
+    return cell_arrays
 
 
 QUALITY_KEYS = {"radius_ratio", "mean_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume"}
