@@ -36,7 +36,6 @@ def child(shape, h):
     import resource
     import warnings
 
-    import numpy as np
     from scipy.spatial import Delaunay
 
     import ndmesh
