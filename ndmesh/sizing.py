@@ -5,6 +5,8 @@ giving absolute edge lengths. :func:`as_size_function` turns either into a
 checked callable plus the smallest size, which sets the lattice spacing.
 """
 
+import itertools
+
 import numpy as np
 
 from .errors import SizeError
@@ -64,3 +66,216 @@ def as_size_function(h, bbox, *, samples=4096, seed=0):
     if not np.isfinite(h0) or h0 <= 0:
         raise SizeError(f"h must be positive and finite, got {h0}")
     return Uniform(h0), h0, True
+
+
+# -- graded sizes on a background grid ---------------------------------------------
+class GridSize:
+    """A size function stored at the nodes of a regular grid, multilinear between.
+
+    Points outside the grid take the value at the nearest grid point.
+
+    Parameters
+    ----------
+    values : (n1, ..., nd) float
+        Sizes at the nodes ``lower + i * spacing``.
+    lower : (d,) float
+    spacing : float
+    """
+
+    def __init__(self, values, lower, spacing):
+        self.values = np.asarray(values, dtype=np.float64)
+        self.lower = np.asarray(lower, dtype=np.float64)
+        self.spacing = float(spacing)
+        d = self.values.ndim
+        self._corners = np.array(np.meshgrid(*[[0, 1]] * d, indexing="ij")).reshape(d, -1).T
+        self._strides = np.array(self.values.strides) // self.values.itemsize
+
+    def __call__(self, p):
+        p = np.asarray(p, dtype=np.float64)
+        n = np.array(self.values.shape)
+        u = np.clip((p - self.lower) / self.spacing, 0, n - 1)
+        i0 = np.minimum(np.floor(u).astype(np.int64), n - 2)
+        t = u - i0
+        flat = self.values.ravel()
+        out = np.zeros(len(p))
+        for c in self._corners:
+            w = np.prod(np.where(c == 1, t, 1 - t), axis=1)
+            out += w * flat[(i0 + c) @ self._strides]
+        return out
+
+
+def gradient_limited(points, sizes, bbox, *, h_max, grading=0.3, spacing=None,
+                     max_nodes=300_000):
+    """The largest size below ``h_max`` and the point sizes with ``|∇h| ≤ grading``.
+
+    ``h(x) = min(h_max, min_i sizes_i + g |x − points_i|)``, evaluated at the
+    nodes of a background grid by passing the nearest source from node to
+    node until nothing improves (a Dijkstra-like sweep with exact Euclidean
+    cones), and interpolated multilinearly. The cone slope is
+    ``g = grading / sqrt(d)``: then every partial derivative of the
+    interpolant is at most ``g`` and ``|∇h| ≤ grading`` holds everywhere.
+
+    Parameters
+    ----------
+    points : (k, d) float
+        Where the size is prescribed.
+    sizes : (k,) float
+        The sizes there (values above ``h_max`` do nothing).
+    bbox : (2, d) float
+        Box the size function must cover.
+    h_max : float
+        The size far from every point.
+    grading : float
+        Bound on ``|∇h|``.
+    spacing : float, optional
+        Grid spacing; by default half the smallest size, coarsened to keep
+        at most ``max_nodes`` nodes.
+
+    Returns
+    -------
+    GridSize
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    hs = np.asarray(sizes, dtype=np.float64).reshape(-1)
+    box = np.asarray(bbox, dtype=np.float64)
+    d = box.shape[1]
+    if pts.shape != (len(hs), d) or not (np.isfinite(hs).all() and (hs > 0).all()):
+        raise SizeError(f"points must be (k, {d}) with k positive finite sizes")
+    if not (h_max > 0 and grading > 0):
+        raise SizeError(f"h_max and grading must be positive, got {h_max} and {grading}")
+    hs = np.minimum(hs, h_max)
+    ext = np.ptp(box, axis=0)
+    if spacing is None:
+        smallest = hs.min() if len(hs) else h_max
+        spacing = max(smallest / 2, float(np.prod(ext) / max_nodes) ** (1 / d))
+    n = np.ceil(ext / spacing).astype(np.int64) + 3
+    lower = box[0] - spacing
+    g = grading / np.sqrt(d)
+    x = np.stack(np.meshgrid(*[lower[k] + spacing * np.arange(n[k]) for k in range(d)],
+                             indexing="ij"), -1)
+    src = np.zeros(x.shape)
+    h0 = np.full(x.shape[:-1], np.inf)
+    if len(hs):
+        node = np.clip(np.round((pts - lower) / spacing).astype(np.int64), 0, n - 1)
+        cone = hs + g * np.linalg.norm(x[tuple(node.T)] - pts, axis=1)
+        order = np.argsort(-cone)  # the smallest cone per node is written last
+        src[tuple(node[order].T)] = pts[order]
+        h0[tuple(node[order].T)] = hs[order]
+    val = h0 + g * np.linalg.norm(x - src, axis=-1)
+    # Jump flooding (strides n/2, n/4, ..., 1) spreads the sources fast; unit
+    # passes until nothing improves then make H_i <= H_j + g·spacing exact for
+    # all neighbours, which bounds every partial derivative by g.
+    jumps = [1 << k for k in range(int(np.log2(max(n.max(), 2))), 0, -1)]
+    for stride in itertools.chain(jumps, itertools.repeat(1)):
+        changed = False
+        for axis in range(d):
+            for step in (stride, -stride):
+                s_n, h_n = np.roll(src, step, axis=axis), np.roll(h0, step, axis=axis)
+                v_n = h_n + g * np.linalg.norm(x - s_n, axis=-1)
+                better = v_n < val
+                if better.any():
+                    changed = True
+                    src[better], h0[better], val[better] = s_n[better], h_n[better], v_n[better]
+        if stride == 1 and not changed:
+            break
+    return GridSize(np.minimum(val, h_max), lower, spacing)
+
+
+# -- sizes from a surface --------------------------------------------------------------
+def _thickness(surface, points, normals, t_max):
+    """Distance from each surface point to the far side, along the inward normal.
+
+    Sphere tracing with the signed distance: step by ``|d|`` (at least a
+    quarter grid cell) until the ray leaves the solid; ``t_max`` where it
+    does not within ``t_max``.
+    """
+    step = 0.25 * surface.spacing
+    t = np.full(len(points), 2 * step)
+    out = np.full(len(points), t_max)
+    todo = np.arange(len(points))
+    while len(todo):
+        d = surface.distance(points[todo] - t[todo, None] * normals[todo])
+        left = d >= 0
+        out[todo[left]] = t[todo[left]]
+        t[todo] += np.maximum(-d, step)
+        todo = todo[~left & (t[todo] < t_max)]
+    return out
+
+
+def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
+                 grading=0.3):
+    """A size function graded from the shape of a :class:`~ndmesh.Surface`.
+
+    The size is ``h`` far from the surface and smaller where the surface asks
+    for it, then gradient-limited (:func:`gradient_limited`):
+
+    * across a crease of angle θ between face normals, a mesh edge of length
+      L deviates by about ``(L/2) tan(θ/2)`` from the surface, and on a
+      curved surface of curvature κ ≈ θ / ℓ (ℓ: the distance between the two
+      face centroids) by ``L² κ / 8``: both are kept below ``tolerance · h``;
+    * along sharp feature edges (beyond the surface's ``feature_angle``),
+      which are kept exactly, the size is ``sharp · h``;
+    * where the solid is thin, at least ``layers`` cells span its thickness
+      (measured along the inward normal).
+
+    Parameters
+    ----------
+    surface : Surface
+    h : float
+        The largest size.
+    tolerance : float
+        Allowed deviation of the mesh boundary from the surface, times ``h``.
+    sharp : float
+        Size along feature edges, times ``h``.
+    layers : float
+        Cells across the thickness of thin parts.
+    h_min : float, optional
+        The smallest size; default ``h / 3``.
+    grading : float
+        Bound on ``|∇h|``.
+
+    Returns
+    -------
+    GridSize
+        Callable ``h(points (n, 3)) -> (n,)``.
+    """
+    from .geometry.surface_distance import triangle_samples
+    from .geometry.surface_features import edge_angles
+
+    h = float(h)
+    h_min = h / 3 if h_min is None else float(h_min)
+    if not (0 < h_min <= h and tolerance > 0 and sharp > 0 and layers > 0):
+        raise SizeError("surface_size needs 0 < h_min <= h and positive tolerance, sharp, layers")
+    v, f = surface.vertices, surface.faces
+    edges, pairs, angle = edge_angles(v, f, surface.normals)
+    centroid = v[f].mean(axis=1)
+    ell = np.linalg.norm(centroid[pairs[:, 0]] - centroid[pairs[:, 1]], axis=1)
+    theta = np.radians(np.maximum(angle, 1e-6))
+    size = np.minimum(2 * tolerance * h / np.tan(theta / 2),
+                      np.sqrt(8 * tolerance * h * ell / theta))
+    size[angle > surface.feature_angle] = sharp * h
+    s = surface.spacing
+    # Where several creases meet, the spread of the face normals at the vertex
+    # (twice the largest angle to their mean) acts as the crease angle.
+    n = surface.normals
+    mean = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(mean, f[:, k], n)
+    mean /= np.maximum(np.linalg.norm(mean, axis=1), 1e-300)[:, None]
+    spread = np.zeros(len(v))
+    for k in range(3):
+        np.maximum.at(spread, f[:, k], np.arccos(np.clip((mean[f[:, k]] * n).sum(1), -1, 1)))
+    vsize = 2 * tolerance * h / np.tan(np.clip(spread, 1e-9, np.pi / 2 - 1e-9))
+    vsize[surface.feature_edges.ravel()] = sharp * h  # kept exactly: no sag to bound
+    pts, hs = [v[vsize < h]], [vsize[vsize < h]]
+    for a, b, he in zip(v[edges[:, 0]], v[edges[:, 1]], size):
+        if he < h:
+            k = max(int(np.ceil(np.linalg.norm(b - a) / s)), 1)
+            pts.append(a + np.linspace(0, 1, k + 1)[:, None] * (b - a))
+            hs.append(np.full(k + 1, he))
+    samples, owner, _ = triangle_samples(v[f], s)
+    thick = _thickness(surface, samples, surface.normals[owner], layers * h) / layers
+    pts.append(samples[thick < h])
+    hs.append(thick[thick < h])
+    pts, hs = np.vstack(pts), np.concatenate(hs)
+    return gradient_limited(pts, np.clip(hs, h_min, h), surface.bbox, h_max=h, grading=grading)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
-from .surface_distance import ClosestPoints, _triangle_samples
+from .surface_distance import ClosestPoints, triangle_samples
 from .surface_grid import SurfaceGrid
 from .surface_features import feature_curves, patches, resampled, sharp_edges
 from .surface_read import read_triangles
@@ -250,7 +250,7 @@ class Surface(Geometry):
         s = float(spacing)
         if not s > 0:
             raise GeometryError(f"spacing must be positive, got {spacing}")
-        inner = _triangle_samples(self.vertices[self.faces], s)[0]
+        inner = triangle_samples(self.vertices[self.faces], s)[0]
         e = np.unique(np.sort(self.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
         p0, p1 = self.vertices[e[:, 0]], self.vertices[e[:, 1]]
         n = np.ceil(np.linalg.norm(p1 - p0, axis=1) / s).astype(np.int64)

@@ -124,7 +124,7 @@ def pseudonormals(vertices, faces, normals):
     return out
 
 
-def _triangle_samples(corners, spacing):
+def triangle_samples(corners, spacing):
     """Centroids of a uniform subdivision of each triangle.
 
     Returns the sample points ``(s, 3)``, the face of each ``(s,)`` and the
@@ -204,7 +204,7 @@ class ClosestPoints:
     def __init__(self, vertices, faces, normals, *, spacing):
         self.corners = vertices[faces]  # (m, 3, 3)
         self.pseudo = pseudonormals(vertices, faces, normals)
-        samples, self.owner, self.radius = _triangle_samples(self.corners, spacing)
+        samples, self.owner, self.radius = triangle_samples(self.corners, spacing)
         self.tree = cKDTree(samples)
         self.n_samples = len(samples)
 

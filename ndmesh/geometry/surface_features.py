@@ -15,8 +15,8 @@ from .features import sample_curve
 from .surface_topology import edge_table, face_adjacency
 
 
-def sharp_edges(vertices, faces, normals, *, angle):
-    """Feature edges: the face normals across them differ by more than ``angle``.
+def edge_angles(vertices, faces, normals):
+    """Every edge, its two faces and the angle between their normals.
 
     Parameters
     ----------
@@ -25,8 +25,23 @@ def sharp_edges(vertices, faces, normals, *, angle):
         Closed and manifold.
     normals : (m, 3) float
         Unit face normals.
-    angle : float
-        Feature angle in degrees.
+
+    Returns
+    -------
+    edges : (e, 2) int
+    pairs : (e, 2) int
+        The two faces of each edge.
+    angle : (e,) float
+        Degrees; 0 where the surface is flat.
+    """
+    _, uniq, _ = edge_table(faces, len(vertices))
+    pairs, _ = face_adjacency(faces, len(vertices))  # in edge id order, like uniq
+    cos = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
+    return uniq, pairs, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def sharp_edges(vertices, faces, normals, *, angle):
+    """Feature edges: the face normals across them differ by more than ``angle``.
 
     Returns
     -------
@@ -36,12 +51,8 @@ def sharp_edges(vertices, faces, normals, *, angle):
         The two faces of each edge.
     sharp : (e,) bool
     """
-    key, uniq, _ = edge_table(faces, len(vertices))
-    pairs, _ = face_adjacency(faces, len(vertices))
-    # face_adjacency lists the edges in the order of their ids, like uniq.
-    cos = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
-    sharp = cos < np.cos(np.radians(angle))
-    return uniq, pairs, sharp
+    edges, pairs, a = edge_angles(vertices, faces, normals)
+    return edges, pairs, a > angle
 
 
 def patches(faces, pairs, sharp):
