@@ -6,15 +6,19 @@ neighbourhood of the bad cells:
 
 1. *peel* flat cells lying on the surface (all vertices on the boundary);
 2. *relax* interior vertices toward the volume-weighted centroid of their
-   cells (a few Jacobi sweeps that never let a cell drop below the target);
-3. repeat until every cell reaches the target or nothing improves:
-   *flip* (bistellar flips and face removal, :mod:`.flips`) and *smooth*
-   the vertices of bad cells (:mod:`.smoothing`), boundary vertices sliding
-   on the surface.
+   cells and *even out* the boundary vertices (:mod:`.relaxation`);
+3. *fix*, until every cell reaches the target or nothing improves: flip
+   (bistellar flips and face removal, :mod:`.flips`), peel, and smooth the
+   vertices of bad cells (:mod:`.smoothing`), boundary vertices sliding on
+   the surface;
+4. *polish* the mean: flips and smoothing around poor cells that raise the
+   mean radius ratio and never push a cell below the target.
 
 Every operation is accepted only if it raises the worst score of the cells
-it touches, so the mesh never gets worse. The cell score is the smallest
-dihedral angle, with large angles counted as ``RATIO · (180° − θ)``.
+it touches (or, when polishing, their mean quality without lowering that
+worst score below the target), so the mesh never gets worse. The score of a
+cell is its smallest dihedral angle, large angles counting as
+``RATIO · (180° − θ)``. Boundary moves may not grow the volume error.
 """
 
 import logging
@@ -29,7 +33,7 @@ from ..mesh import Mesh
 from ..simplices import compacted, signed_volumes
 from ..sizing import as_size_function
 from . import flips, relaxation, smoothing, surface
-from .stars import scores
+from .stars import rescored
 
 log = logging.getLogger(__name__)
 
@@ -37,18 +41,35 @@ TARGET = {3: 30.0, 4: 15.0}  # default target score (degrees) per dimension
 RATIO = 25.0 / 30.0  # a dihedral angle θ > 90° scores RATIO·(180° − θ): 150° ≙ 25°
 RELAX_SWEEPS = 3
 MAX_PASSES = 12
+STALL = 2  # stop fixing after this many passes without progress
 POLISH_SWEEPS = 2  # mean-quality sweeps after the worst cells are fixed
-POLISH_Q = 0.7  # they work on the cells whose radius ratio is below this
-STALL = 2  # stop after this many passes without progress
+POLISH_Q = 0.7  # they work around the cells whose radius ratio is below this
 
 __all__ = ["RATIO", "TARGET", "remove"]
 
 
-def _angles(points, cells):
-    from .. import quality
-
-    lo, hi = quality.min_max_dihedral(points, cells)
-    return float(lo.min()), float(hi.max())
+def _checked(mesh, domain, min_dihedral):
+    if not isinstance(mesh, Mesh) or not isinstance(domain, Geometry):
+        raise NdmeshError(
+            "remove(mesh, domain, h=...) needs an ndmesh Mesh and Geometry"
+        )
+    d = mesh.dim
+    if d not in TARGET or domain.dim != d:
+        raise NdmeshError(
+            "sliver removal works on 3-D and 4-D meshes of a domain of the same "
+            f"dimension, got a {d}-D mesh and a {domain.dim}-D domain"
+        )
+    target = float(TARGET[d] if min_dihedral is None else min_dihedral)
+    if not 0 < target < 70:
+        raise NdmeshError(
+            f"min_dihedral must be between 0 and 70 degrees, got {min_dihedral}"
+        )
+    if len(mesh.cells) == 0 or (mesh.volumes() <= 0).any():
+        raise NdmeshError(
+            "sliver removal needs a non-empty mesh of positively oriented cells "
+            "(reorder them with ndmesh.simplices.oriented)"
+        )
+    return target
 
 
 def remove(
@@ -74,11 +95,11 @@ def remove(
     h : float or callable
         Target edge length, or ``h(points) -> (n,)``.
     min_dihedral : float, optional
-        Target score in degrees (default ``TARGET[dim]``): the stage stops
-        when every cell's smallest dihedral angle, and ``RATIO`` times
-        ``180° −`` its largest, reach it, or when no operation helps any more.
+        Target score in degrees (default ``TARGET[dim]``): fixing stops when
+        every cell's smallest dihedral angle, and ``RATIO`` times ``180° −``
+        its largest, reach it, or when no operation helps any more.
     max_passes : int
-        Budget of flip-and-smooth passes.
+        Budget of fix passes (flip, peel, smooth).
     polish : int
         Mean-quality sweeps afterwards (flips and smoothing around cells with
         radius ratio below ``POLISH_Q``; they never push a cell below the target).
@@ -88,8 +109,11 @@ def remove(
     Returns
     -------
     Mesh
-        Same points (some moved), cells changed by flips and peeling, unused
-        points dropped; ``info`` is the input's plus ``info["slivers"]``.
+        Points (some moved), cells changed by flips and peeling, unused points
+        dropped (the fixed points stay first, in order); ``info`` is the
+        input's plus ``info["slivers"]``: the target, the worst angles before
+        and after, the cells still below the target, the counts of passes,
+        flips, peeled cells and vertex moves, the volume change and the time.
 
     Examples
     --------
@@ -97,51 +121,34 @@ def remove(
     >>> ball = ndmesh.Ball([0, 0, 0], 1.0)
     >>> raw = ndmesh.generate(ball, 0.3, slivers=False)
     >>> mesh = remove(raw, ball, h=0.3)
-    >>> mesh.info["slivers"]["min_dihedral_after"] >= raw.info.get("min_dihedral", 0)
+    >>> mesh.info["slivers"]["min_dihedral_after"] >= 30
     True
     """
     tic = time.perf_counter()
-    if not isinstance(mesh, Mesh) or not isinstance(domain, Geometry):
-        raise NdmeshError(
-            "remove(mesh, domain, h=...) needs an ndmesh Mesh and Geometry"
-        )
-    d = mesh.dim
-    if d not in TARGET or domain.dim != d:
-        raise NdmeshError(
-            f"sliver removal works on 3-D and 4-D meshes of a domain of the same dimension, "
-            f"got a {d}-D mesh and a {domain.dim}-D domain"
-        )
-    target = float(TARGET[d] if min_dihedral is None else min_dihedral)
-    if not 0 < target < 70:
-        raise NdmeshError(
-            f"min_dihedral must be between 0 and 70 degrees, got {min_dihedral}"
-        )
+    target = _checked(mesh, domain, min_dihedral)
     size = as_size_function(h, domain.bbox)[0]
-    rng = np.random.default_rng(seed)
     p = np.array(mesh.points, dtype=np.float64)
     t = np.array(mesh.cells, dtype=np.int64)
-    if len(t) == 0 or (signed_volumes(p, t) <= 0).any():
-        raise NdmeshError(
-            "sliver removal needs a non-empty mesh of positively oriented cells"
-        )
     n_fixed = int(mesh.info.get("n_fixed", 0))
     fixed = np.zeros(len(p), dtype=bool)
     fixed[:n_fixed] = True
-    before = _angles(p, t)
+    lo, hi = quality.min_max_dihedral(p, t)
+    before = float(lo.min()), float(hi.max())
+    s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
     volume0 = float(signed_volumes(p, t).sum())
     boundary, slide = surface.classify(p, t, domain, n_fixed, size)
+    interior = ~boundary & ~fixed
     ctx = {
         "domain": domain,
         "size": size,
         "ratio": RATIO,
-        "rng": rng,
+        "rng": np.random.default_rng(seed),
         "sign": relaxation.volume_error_sign(p, t, domain),
     }
-    stats = {"peeled": 0, "flips": 0, "moves": 0, "passes": 0}
-    s = scores(p, t, RATIO)
-    floor = max(target, float(s.min()))  # no relaxation pushes a cell below this
+    stats = {"passes": 0, "flips": 0, "peeled": 0, "moves": 0}
+
+    floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
     t, s, stats["peeled"] = _peel(p, t, s, target, boundary, fixed, domain)
-    interior = ~boundary & ~fixed
     for _ in range(RELAX_SWEEPS):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
@@ -149,33 +156,36 @@ def remove(
     p, moved, _ = relaxation.uniformized(
         p, t, np.flatnonzero(slide), floor=floor, **ctx
     )
-    stats["moves"] += moved
+    s = rescored(p, t, s, moved, RATIO)
+    stats["moves"] += len(moved)
     free = slide | interior
-    p, t = _fix(p, t, target, free, boundary, fixed, volume0, ctx, stats, max_passes)
+    p, t, s = _fix(
+        p, t, s, target, free, boundary, fixed, volume0, ctx, stats, max_passes
+    )
     for _ in range(polish):
-        p, t = _polish(p, t, target, free, boundary, ctx, stats)
+        p, t, s = _polish(p, t, s, target, free, boundary, ctx, stats)
+
     stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
     p, t = compacted(p, t)
-    after = _angles(p, t)
+    lo, hi = quality.min_max_dihedral(p, t)
     report = {
         "target": target,
         "min_dihedral_before": before[0],
         "max_dihedral_before": before[1],
-        "min_dihedral_after": after[0],
-        "max_dihedral_after": after[1],
-        "below_target": int((scores(p, t, RATIO) < target).sum()),
-        "seconds": time.perf_counter() - tic,
+        "min_dihedral_after": float(lo.min()),
+        "max_dihedral_after": float(hi.max()),
+        "below_target": int((np.minimum(lo, RATIO * (180.0 - hi)) < target).sum()),
         **stats,
+        "seconds": time.perf_counter() - tic,
     }
     log.info("slivers: %s", report)
     return Mesh(p, t, {**mesh.info, "slivers": report})
 
 
-def _fix(p, t, target, free, boundary, fixed, volume0, ctx, stats, max_passes):
+def _fix(p, t, s, target, free, boundary, fixed, volume0, ctx, stats, max_passes):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps."""
     best, stall = (-np.inf, -np.inf), 0
     for _ in range(max_passes):
-        s = scores(p, t, RATIO)
         bad = s < target
         if not bad.any():
             break
@@ -185,10 +195,8 @@ def _fix(p, t, target, free, boundary, fixed, volume0, ctx, stats, max_passes):
         if stall >= STALL:
             break
         stats["passes"] += 1
-        t, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
+        t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
         stats["flips"] += n_flip
-        if n_flip:
-            s = scores(p, t, RATIO)
         t, s, n_peel = _peel(p, t, s, target, boundary, fixed, ctx["domain"])
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
@@ -196,23 +204,26 @@ def _fix(p, t, target, free, boundary, fixed, volume0, ctx, stats, max_passes):
         p, moved, _ = smoothing.improve(
             p, t, verts[free[verts]], boundary=boundary, budget=slack, **ctx
         )
-        stats["moves"] += moved
-    return p, t
+        s = rescored(p, t, s, moved, RATIO)
+        stats["moves"] += len(moved)
+    return p, t, s
 
 
-def _polish(p, t, target, free, boundary, ctx, stats):
+def _polish(p, t, s, target, free, boundary, ctx, stats):
     """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
-    s = scores(p, t, RATIO)
     floor = max(target, float(s.min()))
     low = quality.radius_ratio(p, t) < POLISH_Q
-    t, n_flip = flips.flipped(p, t, s, low, ratio=RATIO)
+    t, s, n_flip = flips.flipped(p, t, s, low, ratio=RATIO)
     stats["flips"] += n_flip
-    verts = np.unique(t[quality.radius_ratio(p, t) < POLISH_Q])
+    if n_flip:
+        low = quality.radius_ratio(p, t) < POLISH_Q
+    verts = np.unique(t[low])
     p, moved, _ = smoothing.polished(
         p, t, verts[free[verts]], boundary=boundary, floor=floor, **ctx
     )
-    stats["moves"] += moved
-    return p, t
+    s = rescored(p, t, s, moved, RATIO)
+    stats["moves"] += len(moved)
+    return p, t, s
 
 
 def _peel(p, t, s, target, boundary, fixed, domain, rounds=200):

@@ -76,20 +76,21 @@ def _oriented(points, new):
 
 
 def _judge(points, cells, star, new, score, ratio):
-    """Best valid option per candidate: ``(new cells (N, b, d + 1), gain (N,))``.
+    """Best valid option per candidate.
 
     ``new (N, T, b, d + 1)`` lists T alternative replacements of ``star (N, c)``.
+    Returns ``(star, new cells (N, b, d + 1), their scores (N, b), gain (N,))``.
     """
     old_v = signed_volumes(points, cells[star.ravel()]).reshape(star.shape).sum(axis=1)
     new, vol = _oriented(points, new)
     valid = np.abs(vol.sum(axis=2) - old_v[:, None]) <= VOLUME_RTOL * old_v[:, None]
     valid &= (vol > 0).all(axis=2)
-    sc = simplex_scores(points[new], ratio).min(axis=2)  # (N, T)
-    sc = np.where(valid, sc, -np.inf)
+    each = simplex_scores(points[new], ratio)  # (N, T, b)
+    sc = np.where(valid, each.min(axis=2), -np.inf)
     best = sc.argmax(axis=1)
-    N = len(star)
-    gain = sc[np.arange(N), best] - score[star].min(axis=1)
-    return new[np.arange(N), best], gain
+    rows = np.arange(len(star))
+    gain = sc[rows, best] - score[star].min(axis=1)
+    return star, new[rows, best], each[rows, best], gain
 
 
 def _bistellar(points, cells, region, bad, score, ratio, k):
@@ -112,8 +113,7 @@ def _bistellar(points, cells, region, bad, score, ratio, k):
     new = np.concatenate(
         [sub, np.broadcast_to(tau[:, None], (len(sigma), k + 1, d - k + 1))], 2
     )
-    new, gain = _judge(points, cells, star, new[:, None], score, ratio)
-    return star, new, gain
+    return _judge(points, cells, star, new[:, None], score, ratio)
 
 
 @cache
@@ -178,25 +178,27 @@ def _face_removal(points, cells, region, bad, score, ratio, m):
     a = np.broadcast_to(sub[:, None, :, None], (N, T, d - 1, m - 2, d - 2))
     b = np.broadcast_to(tri[:, :, None], (N, T, d - 1, m - 2, 3))
     new = np.concatenate([a, b], axis=4).reshape(N, T, (d - 1) * (m - 2), d + 1)
-    return (star, *_judge(points, cells, star, new, score, ratio))
+    return _judge(points, cells, star, new, score, ratio)
 
 
-def _apply(cells, candidates):
-    """Apply a conflict-free subset of candidate replacements, best gain first."""
+def _apply(cells, score, candidates):
+    """Apply a conflict-free subset of candidate replacements, best gain first.
+
+    Returns ``(cells, score, count)``: kept cells first, then the new ones.
+    """
     cand = [c for c in candidates if c is not None]
-    if not cand:
-        return cells, 0
-    flat_old, flat_id, gains, news = [], [], [], []
+    flat_old, flat_id, gains, news, new_scores = [], [], [], [], []
     base = 0
-    for star, new, gain in cand:
+    for star, new, each, gain in cand:
         good = np.flatnonzero(gain > GAIN)
         flat_old.append(star[good].ravel())
         flat_id.append(np.repeat(np.arange(len(good)) + base, star.shape[1]))
         gains.append(gain[good])
         news.extend(new[good])
+        new_scores.extend(each[good])
         base += len(good)
     if base == 0:
-        return cells, 0
+        return cells, score, 0
     flat_old, flat_id, gains = map(np.concatenate, (flat_old, flat_id, gains))
     rank = np.empty(base, dtype=np.int64)
     rank[np.argsort(-gains, kind="stable")] = np.arange(base)
@@ -209,7 +211,12 @@ def _apply(cells, candidates):
     keep = np.ones(len(cells), dtype=bool)
     keep[flat_old[np.isin(flat_id, won)]] = False
     added = np.concatenate([news[i] for i in won])
-    return np.concatenate([cells[keep], added]), len(won)
+    added_score = np.concatenate([new_scores[i] for i in won])
+    return (
+        np.concatenate([cells[keep], added]),
+        np.concatenate([score[keep], added_score]),
+        len(won),
+    )
 
 
 def flipped(points, cells, score, bad, *, ratio):
@@ -229,13 +236,15 @@ def flipped(points, cells, score, bad, *, ratio):
     Returns
     -------
     cells : (m', d + 1) int
-        A new array.
+        A new array: the untouched cells in their order, then the new ones.
+    score : (m',) float
+        Their scores.
     count : int
         Number of moves applied.
     """
     d = points.shape[1]
     if not bad.any():
-        return cells, 0
+        return cells, score, 0
     stars = Stars(cells, len(points))
     region = stars.cells_of(np.unique(cells[bad]))
     cand = [
@@ -245,4 +254,4 @@ def flipped(points, cells, score, bad, *, ratio):
         _face_removal(points, cells, region, bad, score, ratio, m)
         for m in range(4, MAX_RING.get(d, 3) + 1)
     ]
-    return _apply(cells, cand)
+    return _apply(cells, score, cand)

@@ -8,8 +8,6 @@
 * :func:`volume_error_sign` tells which way the mesh volume is off.
 """
 
-from math import factorial
-
 import numpy as np
 
 from ..simplices import boundary_facets
@@ -47,7 +45,7 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
     src, dst = bf[:, a].ravel(), bf[:, b].ravel()
     count = np.maximum(np.bincount(src, minlength=n), 1)
     stars = Stars(cells, n)
-    moved, spent = 0, 0.0
+    moved, spent = [], 0.0
     todo = np.unique(np.asarray(verts, dtype=np.int64))
     steps = np.array([0.0, 1.0, 0.5, 0.25])
     while len(todo):
@@ -69,16 +67,16 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
         hard, _, vol, _ = star_values(p, cells, stars, sel, trial, ratio)
         ok = admissible(domain, trial, everywhere, normal, h)
         ok &= hard >= np.minimum(hard[:, :1], floor)
-        cost = (vol - vol[:, :1]) * sign / factorial(d)
+        cost = (vol - vol[:, :1]) * sign
         ok[:, 1:] &= cost[:, 1:] <= VOLUME_TOL * h[:, None] ** d
         ok[:, 0] = False
         col = ok.argmax(axis=1)  # the longest admissible step
         rows = np.flatnonzero(ok.any(axis=1))
         p[sel[rows]] = trial[rows, col[rows]]
-        moved += len(rows)
+        moved.append(sel[rows])
         spent += float(cost[rows, col[rows]].sum())
         todo = np.setdiff1d(todo, sel, assume_unique=True)
-    return p, moved, spent
+    return p, np.concatenate(moved) if moved else np.zeros(0, np.int64), spent
 
 
 def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0.5):

@@ -34,15 +34,19 @@ VOLUME_TOL = 1e-12  # times h^d: volume changes below this do not count
 CHUNK = 400_000  # star-cell evaluations per batch (bounds the memory)
 
 
-def star_values(points, cells, stars, verts, trial, ratio, *, mean_q=False):
+def star_values(
+    points, cells, stars, verts, trial, ratio, *, mean_q=False, volume=None
+):
     """Each vertex's star evaluated with the vertex at ``trial (s, K, d)``.
 
     Returns four ``(s, K)`` arrays: the worst score, a smooth minimum of the
-    scores, ``d!`` times the star volume, and the mean radius ratio (``None``
-    unless ``mean_q``).
+    scores, the star volume (only where the ``volume (s,)`` mask is set, 0
+    elsewhere: an interior vertex's star keeps its volume), and the mean
+    radius ratio (``None`` unless ``mean_q``).
     """
     s, K, _ = trial.shape
-    hard, soft, vol = np.empty((s, K)), np.empty((s, K)), np.empty((s, K))
+    hard, soft, vol = np.empty((s, K)), np.empty((s, K)), np.zeros((s, K))
+    volume = np.ones(s, dtype=bool) if volume is None else volume
     qmean = np.empty((s, K)) if mean_q else None
     cum = np.cumsum(stars.degree(verts)) * K
     cuts = np.searchsorted(cum, np.arange(CHUNK, cum[-1] + CHUNK, CHUNK), side="right")
@@ -52,8 +56,8 @@ def star_values(points, cells, stars, verts, trial, ratio, *, mean_q=False):
         X = np.repeat(points[cells[c]][:, None], K, axis=1)  # (E, K, d + 1, d)
         X[np.arange(len(c)), :, slot] = trial[sub][owner]
         starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        d = X.shape[-1]
         if mean_q:
-            d = X.shape[-1]
             flat = X.reshape(-1, d)
             m = quality.metrics(flat, np.arange(len(flat)).reshape(-1, d + 1))
             S = np.minimum(m["min_dihedral_deg"], ratio * (180 - m["max_dihedral_deg"]))
@@ -61,14 +65,16 @@ def star_values(points, cells, stars, verts, trial, ratio, *, mean_q=False):
             count = np.diff(np.r_[starts, len(owner)])[:, None]
             q = m["radius_ratio"].reshape(len(c), K)
             qmean[sub] = np.add.reduceat(q, starts, axis=0) / count
+            V = m["volume"].reshape(len(c), K)
         else:
             S = simplex_scores(X, ratio)  # (E, K)
+            V = np.zeros(S.shape)
+            need = volume[sub][owner]
+            V[need] = np.linalg.det(X[need, :, 1:] - X[need, :, :1]) / factorial(d)
         lo = np.minimum.reduceat(S, starts, axis=0)
         w = np.add.reduceat(np.exp(-(S - lo[owner]) / SOFT), starts, axis=0)
         hard[sub], soft[sub] = lo, lo - SOFT * np.log(w)
-        vol[sub] = np.add.reduceat(
-            np.linalg.det(X[..., 1:, :] - X[..., :1, :]), starts, axis=0
-        )
+        vol[sub] = np.add.reduceat(V, starts, axis=0)
     return hard, soft, vol, qmean
 
 
@@ -118,7 +124,7 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
     probes = np.concatenate(sides, axis=1)
     probes = on_surface(domain, probes, bnd, normal)
     hard, soft, vol, qm = star_values(
-        points, cells, stars, verts, probes, ratio, mean_q=mean_q
+        points, cells, stars, verts, probes, ratio, mean_q=mean_q, volume=bnd
     )
     smooth = qm if mean_q else soft
     if mean_q:
@@ -133,7 +139,7 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
     )
     line = on_surface(domain, x[:, None] + alphas * g[:, None], bnd, normal)
     lhard, _, lvol, lqm = star_values(
-        points, cells, stars, verts, line, ratio, mean_q=mean_q
+        points, cells, stars, verts, line, ratio, mean_q=mean_q, volume=bnd
     )
     pos = np.concatenate([probes, line], axis=1)
     worst = np.concatenate([hard, lhard], axis=1)
@@ -141,7 +147,7 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
         [np.ones((s, 1), bool), admissible(domain, pos[:, 1:], bnd, normal, h)], 1
     )
     value = np.concatenate([qm, lqm], axis=1) if mean_q else worst
-    cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign / factorial(d)
+    cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign
     return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0)
 
 
@@ -168,7 +174,7 @@ def _sweep(points, cells, verts, rng, step):
     """Run ``step(p, stars, sel) -> (positions, accepted, cost)`` over independent sets."""
     p = np.array(points, dtype=np.float64, copy=True)
     stars = Stars(cells, len(p))
-    moved, spent = 0, 0.0
+    moved, spent = [], 0.0
     todo = np.unique(np.asarray(verts, dtype=np.int64))
     while len(todo):
         sel = independent(todo, stars, cells, rng)
@@ -176,10 +182,10 @@ def _sweep(points, cells, verts, rng, step):
             break
         pos, ok, cost = step(p, stars, sel, spent)
         p[sel[ok]] = pos[ok]
-        moved += int(ok.sum())
+        moved.append(sel[ok])
         spent += float(cost[ok].sum())
         todo = np.setdiff1d(todo, sel, assume_unique=True)
-    return p, moved, spent
+    return p, np.concatenate(moved) if moved else np.zeros(0, np.int64), spent
 
 
 def improve(
@@ -211,8 +217,8 @@ def improve(
     -------
     points : (n, d) float
         A new array.
-    moved : int
-        Number of accepted moves.
+    moved : (k,) int
+        The vertices that moved.
     spent : float
         Growth of the volume error (negative if it shrank).
     """

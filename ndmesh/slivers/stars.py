@@ -98,3 +98,13 @@ def independent(verts, stars, cells, rng):
     top = prio[cells[c]].max(axis=1)
     lost = np.bincount(owner, weights=top > prio[verts][owner], minlength=len(verts))
     return verts[lost == 0]
+
+
+def rescored(points, cells, score, moved, ratio):
+    """``score`` with the cells around the ``moved`` vertices scored again (a new array)."""
+    touched = np.zeros(len(points), dtype=bool)
+    touched[moved] = True
+    near = touched[cells].any(axis=1)
+    out = score.copy()
+    out[near] = scores(points, cells[near], ratio)
+    return out
