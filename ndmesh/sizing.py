@@ -186,8 +186,9 @@ def _thickness(surface, points, normals, t_max):
     """Distance from each surface point to the far side, along the inward normal.
 
     Sphere tracing with the signed distance: step by ``|d|`` (at least a
-    quarter grid cell) until the ray leaves the solid; ``t_max`` where it
-    does not within ``t_max``.
+    quarter grid cell and 5 % of the way so far, so grazing rays stay cheap)
+    until the ray leaves the solid; ``t_max`` where it does not within
+    ``t_max``.
     """
     step = 0.25 * surface.spacing
     t = np.full(len(points), 2 * step)
@@ -197,7 +198,7 @@ def _thickness(surface, points, normals, t_max):
         d = surface.distance(points[todo] - t[todo, None] * normals[todo])
         left = d >= 0
         out[todo[left]] = t[todo[left]]
-        t[todo] += np.maximum(-d, step)
+        t[todo] += np.maximum(np.maximum(-d, step), 0.05 * t[todo])
         todo = todo[~left & (t[todo] < t_max)]
     return out
 

@@ -8,9 +8,10 @@ import pytest
 from surface_shapes import cube, icosphere, torus
 
 import ndmesh
-from ndmesh.errors import GeometryError, MeshIOError, NdmeshError
+from ndmesh.errors import GeometryError, MeshIOError, NdmeshError, SizeError
 from ndmesh.geometry.surface_distance import closest_on_triangles
 from ndmesh.geometry.surface_topology import winding_numbers
+from ndmesh.sizing import gradient_limited, surface_size
 
 pv = pytest.importorskip("pyvista")
 NUT = os.path.join(os.path.dirname(pv.examples.__file__), "nut.ply")
@@ -302,3 +303,43 @@ def test_nut_reads_and_meshes_coarsely():
     assert abs(mesh.volumes().sum() / nut.volume - 1) < 0.02
     b = np.unique(mesh.boundary_facets())
     assert np.abs(nut.distance(mesh.points[b])).max() < 1e-3 * h
+
+
+# -- sizing from the surface ------------------------------------------------------------
+def test_gradient_limited_is_the_cone_minimum_with_bounded_slope():
+    rng = np.random.default_rng(6)
+    src = rng.random((30, 3))
+    hs = rng.uniform(0.03, 0.1, 30)
+    size = gradient_limited(src, hs, [[0, 0, 0], [1, 1, 1]], h_max=0.25, grading=0.3)
+    x = rng.random((20000, 3))
+    z = x + 1e-3 * rng.normal(size=x.shape)
+    slope = np.abs(size(x) - size(z)) / np.linalg.norm(x - z, axis=1)
+    assert slope.max() <= 0.3 * (1 + 1e-9)
+    g = 0.3 / np.sqrt(3)
+    exact = np.minimum(0.25, (hs + g * np.linalg.norm(x[:500, None] - src, axis=2)).min(axis=1))
+    assert np.abs(size(x[:500]) - exact).max() <= g * size.spacing * np.sqrt(3)
+    assert size(src).max() <= hs.max() + g * size.spacing * np.sqrt(3)
+    with pytest.raises(SizeError):
+        gradient_limited(src, -hs, [[0, 0, 0], [1, 1, 1]], h_max=0.25)
+
+
+def test_surface_size_refines_edges_and_thin_parts(box):
+    size = surface_size(box, 0.3, sharp=0.5)
+    edge = np.array([[0.5, 0.0, 0.0], [1.0, 0.5, 1.0]])
+    assert np.allclose(size(edge), 0.15, atol=0.03)
+    assert size(np.array([[0.5, 0.5, 0.5]]))[0] > size(edge).max() + 0.05
+    v, f = cube(3)
+    v[:, 2] *= 0.06  # a plate 0.06 thick
+    plate = surface_size(ndmesh.Surface(v, f), 0.3, layers=3, h_min=0.01)
+    assert plate(np.array([[0.5, 0.5, 0.03]]))[0] < 0.05
+
+
+def test_surface_size_of_a_smooth_torus_is_graded():
+    surf = ndmesh.Surface(*torus())
+    size = surface_size(surf, 0.5, tolerance=0.02)
+    rng = np.random.default_rng(7)
+    x = surf.bbox[0] + rng.random((20000, 3)) * np.ptp(surf.bbox, axis=0)
+    z = x + 1e-3 * rng.normal(size=x.shape)
+    h = size(x)
+    assert (h <= 0.5).all() and h.min() < 0.5
+    assert (np.abs(h - size(z)) / np.linalg.norm(x - z, axis=1)).max() <= 0.3 * (1 + 1e-9)
