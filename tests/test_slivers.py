@@ -214,11 +214,12 @@ def test_two_three_flip_kills_a_flat_pair():
     cells = np.array([[0, 1, 2, 3], [0, 2, 1, 4]])
     assert (signed_volumes(p, cells) > 0).all()
     s = scores(p, cells, RATIO)
-    new, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
+    new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
     assert count == 1 and len(new) == 3
     assert (signed_volumes(p, new) > 0).all()
     assert signed_volumes(p, new).sum() == pytest.approx(signed_volumes(p, cells).sum())
     assert scores(p, new, RATIO).min() > s.min()
+    assert np.allclose(new_s, scores(p, new, RATIO))
 
 
 def test_flip_rejected_when_union_not_convex():
@@ -231,5 +232,5 @@ def test_flip_rejected_when_union_not_convex():
         signed_volumes(p, cells)[:, None] < 0, cells[:, [1, 0, 2, 3]], cells
     )
     s = scores(p, cells, RATIO)
-    new, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
-    assert count == 0 and np.array_equal(new, cells)
+    new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
+    assert count == 0 and np.array_equal(new, cells) and np.array_equal(new_s, s)
