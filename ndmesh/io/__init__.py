@@ -23,6 +23,8 @@ the regular simplex); VTK's own ``radius_ratio`` filter reports ``R/(d·r) = 1/q
 import os
 from functools import partial
 
+import numpy as np
+
 from ..errors import MeshIOError, NdmeshError
 from ..mesh import Mesh
 from . import meshio_io, npz, surface
@@ -182,7 +184,26 @@ def _cell_data(mesh, suffix, quality, extra):
     return data
 
 
-def write(path, mesh, *, quality=True, cell_data=None, **options):
+# Suffixes that can carry the boundary facets and their patch ids.
+BOUNDARY_TAGS = {".vtu", ".vtk", ".msh"}
+
+
+def _checked_tags(mesh, suffix, tags):
+    if suffix not in BOUNDARY_TAGS:
+        raise MeshIOError(
+            f"{suffix} files cannot hold boundary tags: write {', '.join(sorted(BOUNDARY_TAGS))}"
+        )
+    t = np.asarray(tags)
+    n = len(mesh.boundary_facets())
+    if t.shape != (n,) or not np.issubdtype(t.dtype, np.integer) or (n and t.min() < 0):
+        raise MeshIOError(
+            f"boundary_tags must be {n} non-negative integers, one per boundary facet "
+            f"(from ndmesh.tags.boundary_tags), got shape {t.shape}"
+        )
+    return t
+
+
+def write(path, mesh, *, quality=True, cell_data=None, boundary_tags=None, **options):
     """Write ``mesh`` atomically; the format follows the suffix (see the module table).
 
     Parameters
@@ -195,6 +216,15 @@ def write(path, mesh, *, quality=True, cell_data=None, **options):
         with cell arrays, when :mod:`ndmesh.quality` provides them.
     cell_data : dict of str to (m,) array, optional
         More per-cell arrays; they win over quality arrays of the same name.
+    boundary_tags : (b,) int, optional
+        Patch id of each of ``mesh.boundary_facets()`` (see
+        :func:`ndmesh.tags.boundary_tags`); ``.vtu``, ``.vtk`` and ``.msh``
+        only. The facets are written as a second cell block (triangles in
+        3-D, lines in 2-D). In ``.vtu``/``.vtk`` they carry the cell array
+        ``boundary_id`` (-1 on the volume cells; in ParaView, threshold
+        ``boundary_id`` ≥ 0 to see the patches). In ``.msh`` they form the
+        physical groups ``boundary_<id>`` with tag id + 1 (the cells are
+        physical group 1, ``domain``), and no other cell arrays are written.
     **options
         Passed to the format's writer, e.g. ``binary=False`` for ``.vtk``.
 
@@ -210,6 +240,8 @@ def write(path, mesh, *, quality=True, cell_data=None, **options):
         raise MeshIOError(f"the mesh has no cells, {suffix} cannot hold that: write .npz")
     data = _cell_data(mesh, suffix, quality, cell_data)
     writer = FORMATS[suffix][1]
+    if boundary_tags is not None:
+        options["boundary_tags"] = _checked_tags(mesh, suffix, boundary_tags)
     try:
         with atomic_path(path) as tmp:
             writer(tmp, mesh, data, **options)

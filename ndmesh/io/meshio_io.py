@@ -106,7 +106,48 @@ def to_pyvista(mesh):
     return pv.UnstructuredGrid({kind: np.array(mesh.cells)}, _padded(mesh.points))
 
 
-def write(path, mesh, cell_data, *, file_format, **options):
+FACET_TYPE = {2: "line", 3: "triangle"}
+
+
+def _add_boundary_block(m, mesh, tags):
+    """Append the boundary facets as a second cell block carrying their patch ids.
+
+    The facets get ``boundary_id`` = tag (the cells -1), other cell arrays
+    NaN (or -1) on them. For Gmsh they get the physical group tag + 1 instead
+    (the cells are volume group 1), named in ``field_data``, and the other
+    cell arrays are left out: meshio reads no element data of mixed blocks.
+    """
+    import meshio
+
+    facets = mesh.boundary_facets()
+    b = len(facets)
+    gmsh = "gmsh:physical" in m.cell_data
+    if gmsh:  # meshio cannot read element data of mixed blocks back: keep the groups
+        dropped = [k for k in m.cell_data if not k.startswith("gmsh:")]
+        for k in dropped:
+            del m.cell_data[k]
+        if dropped:
+            log.info(".msh with boundary tags: cell arrays %s not written", dropped)
+    for name, blocks in m.cell_data.items():
+        a = np.asarray(blocks[0])
+        fill = np.nan if np.issubdtype(a.dtype, np.floating) else -1
+        if name in ("gmsh:physical", "gmsh:geometrical"):
+            fill = 0  # replaced below
+        blocks.append(np.full((b,) + a.shape[1:], fill, dtype=a.dtype))
+    m.cells.append(meshio.CellBlock(FACET_TYPE[mesh.dim], np.asarray(facets)))
+    ids = np.asarray(tags, dtype=np.int32)
+    if not gmsh:
+        m.cell_data["boundary_id"] = [np.full(len(mesh.cells), -1, dtype=np.int32), ids]
+    else:
+        for name in ("gmsh:physical", "gmsh:geometrical"):
+            m.cell_data[name][1] = ids + 1
+        m.field_data = {"domain": np.array([1, mesh.dim])}
+        m.field_data.update(
+            {f"boundary_{k}": np.array([k + 1, mesh.dim - 1]) for k in np.unique(ids).tolist()}
+        )
+
+
+def write(path, mesh, cell_data, *, file_format, boundary_tags=None, **options):
     """Write a 2-D or 3-D mesh with meshio.
 
     Parameters
@@ -116,6 +157,10 @@ def write(path, mesh, cell_data, *, file_format, **options):
     cell_data : dict of str to (m,) array
     file_format : str
         A key of :data:`FORMATS`.
+    boundary_tags : (b,) int, optional
+        Patch id of each of ``mesh.boundary_facets()`` (see
+        :func:`ndmesh.tags.boundary_tags`); the facets are then written as a
+        second cell block, see :func:`_add_boundary_block`.
     **options
         Passed to meshio's writer, overriding the defaults in :data:`FORMATS`.
     """
@@ -127,6 +172,8 @@ def write(path, mesh, cell_data, *, file_format, **options):
     if file_format == "gmsh":  # explicit tags, else meshio warns and pads zeros
         ones = np.ones(len(mesh.cells), dtype=np.int32)
         m.cell_data.update({"gmsh:physical": [ones], "gmsh:geometrical": [ones]})
+    if boundary_tags is not None:
+        _add_boundary_block(m, mesh, boundary_tags)
     opts = {"file_format": file_format, **FORMATS[file_format], **options}
     if file_format == "xdmf":
         _require_h5py()
@@ -220,7 +267,7 @@ def from_meshio(m, *, source="the file"):
     cells = np.concatenate([np.asarray(m.cells[i].data) for i in picked])
     cell_data = {}
     for name, blocks in m.cell_data.items():
-        if ":" in name or name == "facet_normals":
+        if ":" in name or name in ("facet_normals", "boundary_id"):
             continue
         arr = np.concatenate([np.asarray(blocks[i]) for i in picked])
         cell_data[name] = arr.astype(arr.dtype.newbyteorder("="))
