@@ -85,3 +85,40 @@ def test_bad_domain_is_refused(box_mesh):
         boundary_tags(mesh, lambda p: p[:, 0])
     with pytest.raises(NdmeshError, match="2-D domain"):
         boundary_tags(mesh, ndmesh.Ball([0, 0], 1.0))
+
+
+# -- tags in files ----------------------------------------------------------------------
+def test_tags_are_written_to_vtu_and_msh(tmp_path, box_mesh):
+    import meshio
+
+    box, mesh = box_mesh
+    tags = boundary_tags(mesh, box)
+    facets = mesh.boundary_facets()
+    for suffix in (".vtu", ".vtk"):
+        path = tmp_path / f"box{suffix}"
+        mesh.write(path, boundary_tags=tags)
+        m = meshio.read(path)
+        assert [b.type for b in m.cells] == ["tetra", "triangle"]
+        assert np.array_equal(m.cells[1].data, facets)
+        ids = m.cell_data["boundary_id"]
+        assert (ids[0] == -1).all() and np.array_equal(ids[1], tags)
+        assert np.isnan(m.cell_data["radius_ratio"][1]).all()
+        back, data = ndmesh.read(path, with_cell_data=True)  # reads the cells only
+        assert len(back.cells) == len(mesh.cells) and "boundary_id" not in data
+    path = tmp_path / "box.msh"
+    mesh.write(path, boundary_tags=tags)
+    m = meshio.read(path)
+    phys = m.cell_data["gmsh:physical"]
+    assert (phys[0] == 1).all() and np.array_equal(phys[1], tags + 1)
+    assert m.field_data["domain"].tolist() == [1, 3]
+    assert m.field_data["boundary_5"].tolist() == [6, 2]
+
+
+def test_bad_tags_are_refused(tmp_path, box_mesh):
+    box, mesh = box_mesh
+    tags = boundary_tags(mesh, box)
+    with pytest.raises(NdmeshError, match="cannot hold boundary tags"):
+        mesh.write(tmp_path / "box.npz", boundary_tags=tags)
+    with pytest.raises(NdmeshError, match="one per boundary facet"):
+        mesh.write(tmp_path / "box.vtu", boundary_tags=tags[1:])
+    assert not (tmp_path / "box.vtu").exists()
