@@ -1,9 +1,11 @@
 """Generate a mesh of a built-in shape or of a Geometry defined in a Python file.
 
 Examples: ``ndmesh generate ball --dim 2 --h 0.1 -o disk.vtu``,
-``ndmesh generate --geometry shapes.py:domain --h 0.05``.
+``ndmesh generate --geometry shapes.py:domain --h 0.05``,
+``ndmesh generate --surface part.stl --h auto --feature-angle 30 -o part.vtu``.
 """
 
+import argparse
 import importlib.util
 import math
 import os
@@ -59,8 +61,38 @@ def add_args(parser):
         metavar="FILE.py:NAME",
         help="a Geometry object, or a zero-argument function returning one, from a Python file",
     )
+    parser.add_argument(
+        "--surface",
+        metavar="FILE",
+        help="a closed triangle surface to mesh the inside of (.stl .ply .obj .off .vtk .vtp)",
+    )
+    parser.add_argument(
+        "--feature-angle",
+        type=float,
+        default=30.0,
+        metavar="DEG",
+        help="with --surface: edges sharper than this are kept (default 30)",
+    )
+    parser.add_argument(
+        "--repair", action="store_true", help="with --surface: merge near-duplicate vertices"
+    )
+    parser.add_argument(
+        "--graded",
+        action="store_true",
+        help="with --surface: grade the size from creases, sharp edges and thin parts",
+    )
+    parser.add_argument(
+        "--boundary-tags",
+        action="store_true",
+        help="write the boundary facets with their patch ids (.vtu, .vtk, .msh)",
+    )
     parser.add_argument("--dim", type=int, help="space dimension, 2 to 4 (default 3)")
-    parser.add_argument("--h", type=float, required=True, help="target edge length")
+    parser.add_argument(
+        "--h",
+        type=_h_arg,
+        required=True,
+        help="target edge length, or 'auto' for the box diagonal / 30",
+    )
     parser.add_argument(
         "-o",
         "--output",
@@ -70,6 +102,18 @@ def add_args(parser):
     parser.add_argument("--max-iter", type=int, help="force-iteration budget")
     parser.add_argument("--no-slivers", action="store_true", help="skip sliver removal")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+def _h_arg(text):
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
+
+
+AUTO_DIVISOR = 30  # --h auto: the bounding-box diagonal over this
 
 
 def _user_frame(exc, path):
@@ -133,10 +177,23 @@ def load_geometry(spec):
 
 
 def _domain(args):
-    if (args.shape is None) == (args.geometry is None):
+    given = [x is not None for x in (args.shape, args.geometry, args.surface)]
+    if sum(given) != 1:
         raise NdmeshError(
-            "give either a SHAPE (ball, box, torus, cylinder) or --geometry FILE.py:NAME"
+            "give either a SHAPE (ball, box, torus, cylinder), --geometry FILE.py:NAME "
+            "or --surface FILE"
         )
+    if args.surface is not None:
+        from ..geometry.surface import Surface
+
+        if args.dim not in (None, 3):
+            raise NdmeshError(f"--surface meshes 3-D solids, not --dim {args.dim}")
+        surface = Surface.from_file(
+            args.surface, feature_angle=args.feature_angle, repair=args.repair
+        )
+        return surface, os.path.splitext(os.path.basename(args.surface))[0]
+    if args.graded:
+        raise NdmeshError("--graded grades the size from a surface: use it with --surface")
     if args.geometry is not None:
         geometry, name = load_geometry(args.geometry)
         if args.dim is not None and args.dim != geometry.dim:
@@ -184,7 +241,7 @@ def _progress(quiet):
 
 
 def _check_numbers(args):
-    if not (math.isfinite(args.h) and args.h > 0):
+    if args.h != "auto" and not (math.isfinite(args.h) and args.h > 0):
         raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
     if args.max_iter is not None and args.max_iter < 1:
         raise NdmeshError(f"--max-iter must be at least 1, got {args.max_iter}")
@@ -199,21 +256,40 @@ def run(args):
     _check_numbers(args)
     domain, name = _domain(args)
     output = args.output or f"{name}.{'npz' if domain.dim > 3 else 'vtu'}"
-    io.check_writable(output, domain.dim)  # fail now, not after meshing
+    suffix = io.check_writable(output, domain.dim)  # fail now, not after meshing
+    if args.boundary_tags and suffix not in io.BOUNDARY_TAGS:
+        raise NdmeshError(
+            f"--boundary-tags needs a {', '.join(sorted(io.BOUNDARY_TAGS))} file, not {suffix}"
+        )
+    h = args.h
+    if h == "auto":
+        h = float(np.linalg.norm(np.ptp(domain.bbox, axis=0))) / AUTO_DIVISOR
+        if not args.quiet:
+            print(f"h auto: {h:.4g} (bounding-box diagonal / {AUTO_DIVISOR})")
+    size = h
+    if args.graded:
+        from ..sizing import surface_size
+
+        size = surface_size(domain, h)
     progress, callback = _progress(args.quiet)
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught, progress:
         warnings.simplefilter("always")
         mesh = generate(
             domain,
-            args.h,
+            size,
             seed=args.seed,
             max_iter=args.max_iter,
             callback=callback,
             slivers=not args.no_slivers,
         )
     elapsed = time.perf_counter() - start
-    io.write(output, mesh)
+    tags = None
+    if args.boundary_tags:
+        from ..tags import boundary_tags
+
+        tags = boundary_tags(mesh, domain)
+    io.write(output, mesh, boundary_tags=tags)
     if args.quiet:
         return 0
     for w in caught:
