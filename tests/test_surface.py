@@ -343,3 +343,24 @@ def test_surface_size_of_a_smooth_torus_is_graded():
     h = size(x)
     assert (h <= 0.5).all() and h.min() < 0.5
     assert (np.abs(h - size(z)) / np.linalg.norm(x - z, axis=1)).max() <= 0.3 * (1 + 1e-9)
+
+
+# -- command line -----------------------------------------------------------------------
+def test_cli_meshes_a_surface_file_with_auto_h_and_tags(tmp_path, capsys):
+    from ndmesh.cli import main
+
+    stl = tmp_path / "cube.stl"
+    meshio.write(stl, meshio.Mesh(*cube(2)[:1], [("triangle", cube(2)[1])]))
+    out = tmp_path / "cube.vtu"
+    argv = ["generate", "--surface", str(stl), "--h", "auto", "--boundary-tags",
+            "--no-slivers", "--max-iter", "10", "-o", str(out)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert f"h auto: {np.sqrt(3) * 1.04 / 30:.4g}" in printed  # the padded box diagonal
+    m = meshio.read(out)
+    assert set(m.cell_data["boundary_id"][1].tolist()) == set(range(6))
+    argv[4] = "0.25"
+    assert main(argv[:-2] + ["--feature-angle", "95", "-o", str(out)]) == 0
+    assert set(meshio.read(out).cell_data["boundary_id"][1].tolist()) == {0}
+    assert main(["generate", "ball", "--h", "0.3", "--graded"]) == 2
+    assert "use it with --surface" in capsys.readouterr().err
