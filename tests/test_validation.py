@@ -227,6 +227,7 @@ def test_verdict_names_every_column_ndmesh_loses():
             "below_10": 0, "volume_error": -1e-3, "hausdorff": 1e-3}
     case = {"rows": [{**base, "tool": "ndmesh", "label": "ndmesh"},
                      {**base, "tool": "peer", "label": "Peer", "seconds": 0.1, "volume_error": 5e-4}]}
+    assert list(tables.losses({"cases": [{**case, "name": "c", "title": "C"}]})) == ["time s", "volume error"]
     lines = tables.verdict(case)
     assert "time s" in lines[1] and "Peer" in lines[1]
     assert "volume error" in lines[2]

@@ -83,7 +83,7 @@ def verdict(case):
             won.append(header)
             continue
         winner = next(r for r in peers if _is_best(r, key, fmt, best))
-        lost.append(f"ndmesh does not win **{header}**: {winner['label']} has {fmt.format(winner[key])}, ndmesh {fmt.format(nd[key])}.")
+        lost.append(f"ndmesh does not win **{header}**: {winner['label']} has {_formatted(winner, key, fmt)}, ndmesh {_formatted(nd, key, fmt)}.")
     out = [f"ndmesh is best (or tied) in: {', '.join(won) if won else 'no column'}."]
     return out + [f"- {line}" for line in lost]
 
