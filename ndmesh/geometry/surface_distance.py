@@ -65,17 +65,9 @@ def closest_on_triangles(p, a, b, c):
     ]
     codes = [VERT_A, VERT_B, EDGE_AB, VERT_C, EDGE_CA, EDGE_BC]
     region = np.select(conds, codes, FACE).astype(np.int8)
-    # Barycentric weights of b and c for every region.
-    wb = np.select(
-        [region == VERT_B, region == EDGE_AB, region == EDGE_BC, region == FACE],
-        [1.0, t_ab, 1.0 - t_bc, v],
-        0.0,
-    )
-    wc = np.select(
-        [region == VERT_C, region == EDGE_CA, region == EDGE_BC, region == FACE],
-        [1.0, t_ca, t_bc, w],
-        0.0,
-    )
+    # Barycentric weights of b and c, in region-code order.
+    wb = np.choose(region, [v, 0.0, 1.0, 0.0, t_ab, 1.0 - t_bc, 0.0])
+    wc = np.choose(region, [w, 0.0, 0.0, 1.0, 0.0, t_bc, t_ca])
     q = a + wb[:, None] * ab + wc[:, None] * ac
     return q, region
 

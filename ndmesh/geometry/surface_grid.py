@@ -90,6 +90,8 @@ class SurfaceGrid:
         n = corners[:, 1] - corners[:, 0]
         n = np.cross(n, corners[:, 2] - corners[:, 0])
         n /= np.linalg.norm(n, axis=1)[:, None]
+        side = np.cross(np.roll(corners, -1, axis=1) - corners, n[:, None, :])
+        side /= np.linalg.norm(side, axis=2)[:, :, None]
         cells, tris, dists = [], [], []
         ends = np.cumsum(count)
         start = 0
@@ -103,8 +105,12 @@ class SurfaceGrid:
                 [local // (e[:, 1] * e[:, 2]), (local // e[:, 2]) % e[:, 1], local % e[:, 2]], 1
             )
             c = self.lower + dx * (ijk + 0.5)
-            plane = np.abs(np.einsum("ij,ij->i", c - corners[f, 0], n[f])) <= reach
-            f, ijk, c = f[plane], ijk[plane], c[plane]
+            # Cheap rejections first: the triangle's plane and its three edges'
+            # outward side planes each bound the distance from below.
+            near = np.abs(np.einsum("ij,ij->i", c - corners[f, 0], n[f])) <= reach
+            for k in range(3):
+                near &= np.einsum("ij,ij->i", c - corners[f, k], side[f, k]) <= reach
+            f, ijk, c = f[near], ijk[near], c[near]
             t = corners[f]
             d = np.sqrt(((c - closest_on_triangles(c, t[:, 0], t[:, 1], t[:, 2])[0]) ** 2).sum(1))
             ok = d <= reach
