@@ -147,6 +147,8 @@ def remove(
     }
     stats = {"passes": 0, "flips": 0, "peeled": 0, "moves": 0}
 
+    clock = {"setup": time.perf_counter() - tic}
+    lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
     t, s, stats["peeled"] = _peel(p, t, s, target, boundary, fixed, domain)
     for _ in range(RELAX_SWEEPS):
@@ -158,12 +160,15 @@ def remove(
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
+    clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior
     p, t, s = _fix(
         p, t, s, target, free, boundary, fixed, volume0, ctx, stats, max_passes
     )
+    clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(polish):
         p, t, s = _polish(p, t, s, target, free, boundary, ctx, stats)
+    clock["polish"] = time.perf_counter() - lap
 
     stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
     p, t = compacted(p, t)
@@ -177,6 +182,7 @@ def remove(
         "below_target": int((np.minimum(lo, RATIO * (180.0 - hi)) < target).sum()),
         **stats,
         "seconds": time.perf_counter() - tic,
+        "phase_seconds": clock,
     }
     log.info("slivers: %s", report)
     return Mesh(p, t, {**mesh.info, "slivers": report})

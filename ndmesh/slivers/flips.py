@@ -26,10 +26,8 @@ from .stars import Stars, simplex_scores
 
 GAIN = 1e-3  # degrees: a move must raise the worst score by at least this
 VOLUME_RTOL = 1e-9  # |Σ|V_new| - Σ V_old| <= VOLUME_RTOL · Σ V_old: a valid replacement
-MAX_RING = {
-    3: 5,
-    4: 3,
-}  # largest link cycle tried by face removal (4-D: it never helped)
+# Largest link cycle tried by face removal, per dimension (in 4-D it never helped).
+MAX_RING = {3: 5, 4: 3}
 
 
 def _grouped_faces(cells, region, size):

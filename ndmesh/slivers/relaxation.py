@@ -34,9 +34,9 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
 
     Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
     (projected onto the surface) that does not grow the volume error (``sign``
-    as in :func:`improve`) and keeps the cells around it at or above
+    as in :func:`.smoothing.improve`) and keeps the cells around it at or above
     ``min(their worst score, floor)``. Returns ``(points, moved, spent)`` like
-    :func:`improve`, with ``spent <= 0`` up to round-off.
+    :func:`.smoothing.improve`, with ``spent <= 0`` up to round-off.
     """
     n, d = points.shape
     p = np.array(points, dtype=np.float64, copy=True)
