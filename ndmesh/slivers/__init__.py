@@ -45,6 +45,7 @@ STALL = 2  # stop fixing after this many passes without progress
 POLISH_SWEEPS = 2  # mean-quality sweeps after the worst cells are fixed
 POLISH_Q = 0.7  # they work around the cells whose radius ratio is below this
 
+
 __all__ = ["RATIO", "TARGET", "remove"]
 
 
@@ -218,8 +219,10 @@ def _fix(p, t, s, target, free, boundary, fixed, volume0, ctx, stats, max_passes
 def _polish(p, t, s, target, free, boundary, ctx, stats):
     """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
     floor = max(target, float(s.min()))
-    low = quality.radius_ratio(p, t) < POLISH_Q
-    t, s, n_flip = flips.flipped(p, t, s, low, ratio=RATIO)
+    q = quality.radius_ratio(p, t)
+    low = q < POLISH_Q
+    judge = flips.mean_judge(s, q, RATIO, floor)
+    t, s, n_flip = flips.flipped(p, t, s, low, ratio=RATIO, judge=judge)
     stats["flips"] += n_flip
     if n_flip:
         low = quality.radius_ratio(p, t) < POLISH_Q

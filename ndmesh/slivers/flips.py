@@ -1,7 +1,9 @@
 """Local reconnection in any dimension: bistellar flips and face removal.
 
-Two families of moves, both chosen only where they raise the worst score of
-the cells they replace:
+Two families of moves, each taken only where it helps: by default where it
+raises the worst score of the cells it replaces (:func:`worst_judge`), or,
+for polishing, where it raises the mean radius ratio without pushing a cell
+below the target (:func:`mean_judge`):
 
 * **Bistellar flips.** A k-face ``σ`` (``k + 1`` vertices) whose star is
   ``σ * ∂τ`` for a simplex ``τ`` of ``d - k + 1`` vertices is replaced by
@@ -21,6 +23,7 @@ from functools import cache
 
 import numpy as np
 
+from .. import quality
 from ..simplices import signed_volumes
 from .stars import Stars, simplex_scores
 
@@ -73,25 +76,58 @@ def _oriented(points, new):
     return flat.reshape(new.shape), np.abs(v).reshape(new.shape[:-1])
 
 
-def _judge(points, cells, star, new, score, ratio):
-    """Best valid option per candidate.
-
-    ``new (N, T, b, d + 1)`` lists T alternative replacements of ``star (N, c)``.
-    Returns ``(star, new cells (N, b, d + 1), their scores (N, b), gain (N,))``.
-    """
+def _options(points, cells, star, new):
+    """Valid replacements: ``new (N, T, b, d + 1)`` oriented, and a ``(N, T)`` validity mask."""
     old_v = signed_volumes(points, cells[star.ravel()]).reshape(star.shape).sum(axis=1)
     new, vol = _oriented(points, new)
     valid = np.abs(vol.sum(axis=2) - old_v[:, None]) <= VOLUME_RTOL * old_v[:, None]
-    valid &= (vol > 0).all(axis=2)
-    each = simplex_scores(points[new], ratio)  # (N, T, b)
-    sc = np.where(valid, each.min(axis=2), -np.inf)
-    best = sc.argmax(axis=1)
-    rows = np.arange(len(star))
-    gain = sc[rows, best] - score[star].min(axis=1)
-    return star, new[rows, best], each[rows, best], gain
+    return new, valid & (vol > 0).all(axis=2)
 
 
-def _bistellar(points, cells, region, bad, score, ratio, k):
+def worst_judge(score, ratio):
+    """Judge replacements by the rise of the worst score (the sliver objective)."""
+
+    def judge(points, cells, star, new):
+        new, valid = _options(points, cells, star, new)
+        each = simplex_scores(points[new], ratio)  # (N, T, b)
+        value = np.where(valid, each.min(axis=2), -np.inf)
+        best = value.argmax(axis=1)
+        rows = np.arange(len(star))
+        gain = value[rows, best] - score[star].min(axis=1)
+        return star, new[rows, best], each[rows, best], gain
+
+    return judge
+
+
+def mean_judge(score, q, ratio, floor):
+    """Judge replacements by the rise of the mesh's mean radius ratio.
+
+    A replacement of ``c`` cells by ``b`` changes ``Σ (q - q̄)`` by its gain;
+    it must keep every new cell at or above ``min(the old worst score, floor)``.
+    """
+    qbar = float(q.mean())
+
+    def judge(points, cells, star, new):
+        new, valid = _options(points, cells, star, new)
+        d = points.shape[1]
+        flat = points[new].reshape(-1, d)
+        m = quality.metrics(flat, np.arange(len(flat)).reshape(-1, d + 1))
+        each = np.minimum(m["min_dihedral_deg"], ratio * (180 - m["max_dihedral_deg"]))
+        each, qn = (
+            each.reshape(new.shape[:-1]),
+            m["radius_ratio"].reshape(new.shape[:-1]),
+        )
+        valid &= each.min(axis=2) >= np.minimum(score[star].min(axis=1), floor)[:, None]
+        value = np.where(valid, (qn - qbar).sum(axis=2), -np.inf)
+        best = value.argmax(axis=1)
+        rows = np.arange(len(star))
+        gain = (value[rows, best] - (q[star] - qbar).sum(axis=1)) * 100  # in % of q
+        return star, new[rows, best], each[rows, best], gain
+
+    return judge
+
+
+def _bistellar(points, cells, region, bad, judge, k):
     """Candidate flips of the k-faces of bad cells."""
     d = points.shape[1]
     faces, owner, start, count = _grouped_faces(cells, region, k + 1)
@@ -111,7 +147,7 @@ def _bistellar(points, cells, region, bad, score, ratio, k):
     new = np.concatenate(
         [sub, np.broadcast_to(tau[:, None], (len(sigma), k + 1, d - k + 1))], 2
     )
-    return _judge(points, cells, star, new[:, None], score, ratio)
+    return judge(points, cells, star, new[:, None])
 
 
 @cache
@@ -157,7 +193,7 @@ def _cycles(links):
     return cyc, ok
 
 
-def _face_removal(points, cells, region, bad, score, ratio, m):
+def _face_removal(points, cells, region, bad, judge, m):
     """Candidate removals of (d-2)-faces of bad cells whose link is an m-cycle."""
     d = points.shape[1]
     faces, owner, start, count = _grouped_faces(cells, region, d - 1)
@@ -176,7 +212,7 @@ def _face_removal(points, cells, region, bad, score, ratio, m):
     a = np.broadcast_to(sub[:, None, :, None], (N, T, d - 1, m - 2, d - 2))
     b = np.broadcast_to(tri[:, :, None], (N, T, d - 1, m - 2, 3))
     new = np.concatenate([a, b], axis=4).reshape(N, T, (d - 1) * (m - 2), d + 1)
-    return _judge(points, cells, star, new, score, ratio)
+    return judge(points, cells, star, new)
 
 
 def _apply(cells, score, candidates):
@@ -217,7 +253,7 @@ def _apply(cells, score, candidates):
     )
 
 
-def flipped(points, cells, score, bad, *, ratio):
+def flipped(points, cells, score, bad, *, ratio, judge=None):
     """One round of quality-improving flips and face removals around ``bad`` cells.
 
     Parameters
@@ -230,6 +266,9 @@ def flipped(points, cells, score, bad, *, ratio):
     bad : (m,) bool
         Cells to improve; only faces of these are tried.
     ratio : float
+    judge : callable, optional
+        How replacements are valued: :func:`worst_judge` (the default) or
+        :func:`mean_judge`.
 
     Returns
     -------
@@ -243,13 +282,12 @@ def flipped(points, cells, score, bad, *, ratio):
     d = points.shape[1]
     if not bad.any():
         return cells, score, 0
+    judge = worst_judge(score, ratio) if judge is None else judge
     stars = Stars(cells, len(points))
     region = stars.cells_of(np.unique(cells[bad]))
-    cand = [
-        _bistellar(points, cells, region, bad, score, ratio, k) for k in range(1, d)
-    ]
+    cand = [_bistellar(points, cells, region, bad, judge, k) for k in range(1, d)]
     cand += [
-        _face_removal(points, cells, region, bad, score, ratio, m)
+        _face_removal(points, cells, region, bad, judge, m)
         for m in range(4, MAX_RING.get(d, 3) + 1)
     ]
     return _apply(cells, score, cand)
