@@ -24,7 +24,7 @@ def main(out=os.path.join(os.path.dirname(__file__), "nut.png")):
 
     pl = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1400, 650), border=False)
     pl.subplot(0, 0)
-    pl.add_mesh(grid.extract_surface(), show_edges=True, color="lightsteelblue",
+    pl.add_mesh(grid.extract_surface(algorithm="dataset_surface"), show_edges=True, color="lightsteelblue",
                 edge_color="#202020", line_width=0.6)
     pl.add_mesh(pv.PolyData(edges, lines=lines), color="crimson", line_width=3)
     pl.add_text(f"nut.ply, h = {H:g}: {len(mesh.cells):,} tetrahedra\n"

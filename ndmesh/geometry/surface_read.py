@@ -51,7 +51,10 @@ def _read_pyvista(path):
     pv = require("pyvista", "viz")
     data = pv.read(path)
     if not isinstance(data, pv.PolyData):
-        data = data.extract_surface()
+        try:
+            data = data.extract_surface(algorithm="dataset_surface")
+        except TypeError:  # pyvista before 0.47 has no algorithm keyword
+            data = data.extract_surface()
     data = data.triangulate()
     faces = np.asarray(data.faces, dtype=np.int64)
     if len(faces) and (faces.reshape(-1, 4)[:, 0] != 3).any():
