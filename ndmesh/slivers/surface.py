@@ -120,21 +120,21 @@ def _boundary_face_keys(cells, nbr, size):
     return np.unique(_keys(rows, int(cells.max()) + 1))
 
 
-def peeled(points, cells, bad, *, boundary, fixed, domain):
+def peeled(points, cells, bad, *, smooth, domain):
     """Remove flat cells that lie on the surface, keeping the boundary a manifold.
 
-    A cell is peeled when it is ``bad``, all its vertices are on the boundary in
-    a smooth spot (their surface normals agree), at least two of its facets are
-    boundary facets, and the face spanned by the vertices opposite those facets
-    is not on the boundary yet (otherwise the boundary would pinch). A cell
-    that would take a fixed vertex with it is kept.
+    A cell is peeled when it is ``bad``, all its vertices are boundary vertices
+    in smooth spots (``smooth``, as from :func:`classify`: never fixed or
+    feature vertices) whose surface normals agree, at least two of its facets
+    are boundary facets, and the face spanned by the vertices opposite those
+    facets is not on the boundary yet (otherwise the boundary would pinch).
 
     Parameters
     ----------
     points : (n, d) float
     cells : (m, d + 1) int
     bad : (m,) bool
-    boundary, fixed : (n,) bool
+    smooth : (n,) bool
     domain : Geometry
 
     Returns
@@ -146,19 +146,15 @@ def peeled(points, cells, bad, *, boundary, fixed, domain):
     nbr = cell_neighbors(cells)
     open_ = nbr < 0
     k = open_.sum(axis=1)
-    cand = np.flatnonzero(bad & (k >= 2) & boundary[cells].all(axis=1))
+    cand = np.flatnonzero(bad & (k >= 2) & smooth[cells].all(axis=1))
     out = np.ones(len(cells), dtype=bool)
     if len(cand) == 0:
         return out
-    normals = unit_gradient(domain, points[cells[cand]].reshape(-1, d)).reshape(
-        len(cand), -1, d
-    )
+    normals = unit_gradient(domain, points[cells[cand]].reshape(-1, d))
+    normals = normals.reshape(len(cand), -1, d)
     mean = normals.sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
-    smooth = (np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS).all(axis=1)
-    cand = cand[smooth]
-    if len(cand) == 0:
-        return out
+    cand = cand[(np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS).all(axis=1)]
     keep = np.ones(len(cand), dtype=bool)
     n = int(cells.max()) + 1
     for size in range(2, d):  # the opposite face must not be on the boundary yet
@@ -167,9 +163,6 @@ def peeled(points, cells, bad, *, boundary, fixed, domain):
             rows = np.sort(cells[cand[sel]][open_[cand[sel]]].reshape(-1, size), axis=1)
             taken = np.isin(_keys(rows, n), _boundary_face_keys(cells, nbr, size))
             keep[np.flatnonzero(sel)[taken]] = False
-    # With d boundary facets, the vertex they share leaves the mesh: never a fixed one.
-    lone = np.where(open_[cand], -1, cells[cand]).max(axis=1)
-    keep &= ~((k[cand] == d) & fixed[lone])
     cand = cand[keep]
     # One cell per vertex per round: the conditions were checked on the old boundary.
     claim = np.full(len(points), len(cand))
