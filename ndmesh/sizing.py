@@ -86,22 +86,13 @@ class GridSize:
         self.values = np.asarray(values, dtype=np.float64)
         self.lower = np.asarray(lower, dtype=np.float64)
         self.spacing = float(spacing)
-        d = self.values.ndim
-        self._corners = np.array(np.meshgrid(*[[0, 1]] * d, indexing="ij")).reshape(d, -1).T
-        self._strides = np.array(self.values.strides) // self.values.itemsize
 
     def __call__(self, p):
-        p = np.asarray(p, dtype=np.float64)
-        n = np.array(self.values.shape)
-        u = np.clip((p - self.lower) / self.spacing, 0, n - 1)
-        i0 = np.minimum(np.floor(u).astype(np.int64), n - 2)
-        t = u - i0
-        flat = self.values.ravel()
-        out = np.zeros(len(p))
-        for c in self._corners:
-            w = np.prod(np.where(c == 1, t, 1 - t), axis=1)
-            out += w * flat[(i0 + c) @ self._strides]
-        return out
+        from scipy import ndimage
+
+        n = np.array(self.values.shape) - 1
+        u = np.clip((np.asarray(p, dtype=np.float64) - self.lower) / self.spacing, 0, n)
+        return ndimage.map_coordinates(self.values, u.T, order=1, prefilter=False)
 
 
 def gradient_limited(points, sizes, bbox, *, h_max, grading=0.3, spacing=None,
