@@ -46,7 +46,8 @@ def test_closest_point_on_triangle_beats_every_sample_of_the_triangle():
     p = 2 * rng.normal(size=(n, 3))
     q, region = closest_on_triangles(p, a, b, c)
     # q lies on the triangle: barycentric weights in [0, 1] that reproduce it.
-    w = np.linalg.solve(np.stack([b - a, c - a, np.cross(b - a, c - a)], axis=2), (q - a)[..., None])[..., 0]
+    frame = np.stack([b - a, c - a, np.cross(b - a, c - a)], axis=2)
+    w = np.linalg.solve(frame, (q - a)[..., None])[..., 0]
     assert np.all(w[:, :2] >= -1e-9) and np.all(w[:, :2].sum(axis=1) <= 1 + 1e-9)
     assert np.abs(w[:, 2]).max() < 1e-9
     s = np.linspace(0, 1, 41)

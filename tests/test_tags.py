@@ -24,7 +24,7 @@ def box_mesh():
 
 def test_box_faces_get_their_own_ids(box_mesh):
     box, mesh = box_mesh
-    f, c, n = facet_data(mesh)
+    f, _, n = facet_data(mesh)
     tags = boundary_tags(mesh, box)
     assert tags.shape == (len(f),)
     assert set(tags.tolist()) == set(range(6))
@@ -54,7 +54,7 @@ def test_transformed_leaves_keep_their_faces():
     moved = box.translated([2.0, 0.0, 0.0]).scaled(2.0)
     mesh = ndmesh.generate(moved, 0.6, slivers=False)
     tags = boundary_tags(mesh, moved)
-    _, c, n = facet_data(mesh)
+    _, _, n = facet_data(mesh)
     assert set(tags.tolist()) == set(range(6))
     assert (n[tags == 1, 0] > 0.99).all()  # the upper x face
 
@@ -72,7 +72,7 @@ def test_surface_patches_follow_feature_edges():
     surf = ndmesh.Surface(*cube(3))
     mesh = ndmesh.generate(surf, 0.25, slivers=False)
     tags = boundary_tags(mesh, surf)
-    _, c, n = facet_data(mesh)
+    _, _, n = facet_data(mesh)
     assert set(tags.tolist()) == set(range(6))
     for t in range(6):  # one patch, one normal
         assert np.abs(n[tags == t] - n[tags == t][0]).max() < 1e-6

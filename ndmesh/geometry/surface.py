@@ -15,8 +15,8 @@ import numpy as np
 from ..errors import GeometryError
 from .base import Geometry
 from .surface_distance import ClosestPoints, triangle_samples
-from .surface_grid import SurfaceGrid
 from .surface_features import feature_curves, patches, resampled, sharp_edges
+from .surface_grid import SurfaceGrid
 from .surface_read import read_triangles
 from .surface_topology import checked, face_areas, signed_volume
 
@@ -73,7 +73,8 @@ class Surface(Geometry):
             raise GeometryError(f"feature_angle must be in [0, 180] degrees, got {feature_angle}")
         lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
         if resolution is None:  # cells of about two median edges, within limits
-            e = np.linalg.norm(self.vertices[self.faces[:, 1]] - self.vertices[self.faces[:, 0]], axis=1)
+            corner = self.vertices[self.faces]
+            e = np.linalg.norm(corner[:, 1] - corner[:, 0], axis=1)
             resolution = np.clip(float((hi - lo).max()) / (2 * np.median(e)), *_RESOLUTION)
         if not 8 <= int(resolution) <= 1024:
             raise GeometryError(f"resolution must be 8 to 1024 grid cells, got {resolution}")
@@ -276,9 +277,11 @@ def _arrays(vertices, faces):
         raise GeometryError(
             f"Surface faces must be a non-empty (m, 3) array of vertex indices, got {f.shape}"
         )
-    if not np.issubdtype(f.dtype, np.integer):
-        if not np.issubdtype(f.dtype, np.floating) or (f != np.round(f)).any():
-            raise GeometryError("Surface faces must hold integer vertex indices")
+    integral = np.issubdtype(f.dtype, np.integer) or (
+        np.issubdtype(f.dtype, np.floating) and (f == np.round(f)).all()
+    )
+    if not integral:
+        raise GeometryError("Surface faces must hold integer vertex indices")
     f = f.astype(np.int64)
     if f.min() < 0 or f.max() >= len(v):
         raise GeometryError(

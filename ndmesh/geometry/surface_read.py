@@ -97,7 +97,7 @@ def read_triangles(path):
             break
         except NdmeshError:
             raise
-        except Exception as exc:  # meshio, numpy, VTK: all mean an unreadable file
+        except Exception as exc:  # noqa: BLE001  (meshio, numpy, VTK: an unreadable file)
             errors.append(f"{type(exc).__name__}: {exc}")
     else:
         raise MeshIOError(

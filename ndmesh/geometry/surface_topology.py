@@ -53,7 +53,8 @@ def merged_vertices(vertices, faces, *, tol=0.0):
 
 def dropped_degenerate(vertices, faces, *, area_tol):
     """Remove faces with a repeated vertex, zero area or a duplicate face."""
-    f = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+    distinct = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
+    f = faces[distinct & (faces[:, 0] != faces[:, 2])]
     f = f[face_areas(vertices, f) > area_tol]
     _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
     return f[np.sort(first)]
@@ -86,7 +87,7 @@ def edge_table(faces, n):
 
 def check_closed_manifold(vertices, faces):
     """Raise unless every edge has exactly two faces."""
-    key, uniq, count = edge_table(faces, len(vertices))
+    _, uniq, count = edge_table(faces, len(vertices))
     mid = vertices[uniq].mean(axis=1)
     problems = []
     if (count == 1).any():
