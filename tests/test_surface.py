@@ -169,6 +169,13 @@ def test_nan_coordinates_are_refused(tmp_path):
         ndmesh.Surface.from_file(path)
 
 
+def test_overlapping_shells_are_refused():
+    v, f = icosphere(2)
+    s = ndmesh.Surface(np.vstack([v, v + [0.8, 0, 0]]), np.vstack([f, f + len(v)]))
+    with pytest.raises(GeometryError, match="intersects itself"):
+        ndmesh.generate(s, 0.3)
+
+
 @pytest.mark.parametrize("suffix", [".stl", ".ply", ".obj", ".off", ".vtp"])
 def test_empty_file_is_refused(tmp_path, suffix):
     path = tmp_path / f"empty{suffix}"
