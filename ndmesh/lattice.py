@@ -14,7 +14,7 @@ from .geometry.base import as_points
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 
 
-def lattice(bbox, h0, *, rng, max_points):
+def lattice(bbox, h0, *, rng, max_points, with_levels=False):
     """Staggered starting points filling ``bbox`` at density ``1/h0^d``.
 
     2-D uses the hexagonal lattice of the paper; higher dimensions use the
@@ -24,6 +24,10 @@ def lattice(bbox, h0, *, rng, max_points):
     Returns
     -------
     (n, d) float
+        The points.
+    (n,) int
+        With ``with_levels``: the coarsest level L at which each point still
+        belongs to the same lattice scaled by ``2**L`` (see :func:`levels`).
     """
     d = bbox.shape[1]
     if d == 2:
@@ -43,10 +47,43 @@ def lattice(bbox, h0, *, rng, max_points):
             "Use a larger h, or pass a larger max_points= if the memory allows "
             "(about 1 kB per point)."
         )
-    axes = [np.arange(c) * s for c, s in zip(counts, steps)]
-    base = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
+    axes = [np.arange(c) for c in counts]
+    index = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
+    base = index * steps
     p = np.vstack([base + s for s in shifts]) + bbox[0]
-    return p + JITTER * h0 * (rng.random(p.shape) - 0.5)
+    p += JITTER * h0 * (rng.random(p.shape) - 0.5)
+    if not with_levels:
+        return p
+    return p, levels(np.vstack([2 * index, 2 * index + 1]))
+
+
+def levels(doubled, max_level=12):
+    """Coarsest sub-lattice level of each staggered-lattice point.
+
+    ``doubled (n, d) int`` holds twice the cell index of a grid point and twice
+    plus one for a shifted point. The lattice scaled by ``2**L`` consists of
+    the points whose doubled indices are all 0, or all ``2**L``, modulo
+    ``2**(L+1)``; these sub-lattices nest, so a size function can thin the
+    lattice level by level and keep it locally regular.
+    """
+    lev = np.zeros(len(doubled), dtype=np.int64)
+    for L in range(1, max_level + 1):
+        r = doubled % 2 ** (L + 1)
+        lev[(r == 0).all(axis=1) | (r == 2**L).all(axis=1)] = L
+    return lev
+
+
+def thinned(hp, h0, lev, d, rng):
+    """Mask of lattice points kept for the size ``hp (n,)``, level by level.
+
+    A point of level L is kept when the size asks for spacing ``<= h0 2**L``;
+    at the finest level a point still needs, it is kept with the probability
+    that makes the density ``(h0 / hp)**d`` exact on average.
+    """
+    r = np.log2(np.maximum(hp / h0, 1.0))
+    f = np.floor(r)
+    prob = (2 ** (-d * r) - 2 ** (-d * (f + 1))) / (2 ** (-d * f) - 2 ** (-d * (f + 1)))
+    return (lev > f) | ((lev == f) & (rng.random(len(hp)) < prob))
 
 
 def fixed_points(domain, h, fixed_points, geps):
@@ -73,12 +110,18 @@ def fixed_points(domain, h, fixed_points, geps):
 
 
 def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
-    """Steps 1 and 2: the staggered lattice, kept inside, rejected by size."""
-    p = lattice(domain.bbox, h0, rng=rng, max_points=max_points)
-    p = p[domain.distance(p) < geps]
+    """Steps 1 and 2: the staggered lattice, kept inside, thinned by size.
+
+    Thinning keeps whole coarser sub-lattices where h is large (see
+    :func:`thinned`) instead of the paper's independent random rejection, so
+    graded meshes start locally regular and settle in fewer iterations.
+    """
+    p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
+    inside = domain.distance(p) < geps
+    p, lev = p[inside], lev[inside]
     if not uniform:
         hp = size(p)
-        p = p[rng.random(len(p)) < (hp.min() / hp) ** domain.dim]
+        p = p[thinned(hp, hp.min(), lev, domain.dim, rng)]
     if len(pfix):
         near = cKDTree(pfix).query(p, distance_upper_bound=0.5 * h0)[0]
         p = p[~np.isfinite(near)]
