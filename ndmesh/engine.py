@@ -26,11 +26,11 @@ log = logging.getLogger(__name__)
 
 # The constants, each stated once (distmeshnd values unless noted).
 # Retriangulate when a point moved more than TTOL·h since the last time. The
-# paper's 0.1 is kept in 2-D; in 3-D and 4-D 0.3 gives the same quality with a
+# paper's 0.1 is kept in 2-D; 0.3 in 3-D and 0.5 in 4-D give the same quality with a
 # third of the Qhull calls, which dominate the run time. The first time after
 # the start uses TTOL_FIRST everywhere: the lattice's own Delaunay is a spring
 # equilibrium, and an early second one lets the points leave it.
-TTOL = {2: 0.1, 3: 0.3, 4: 0.3}
+TTOL = {2: 0.1, 3: 0.3, 4: 0.5}
 TTOL_FIRST = 0.1
 # Converged when every interior point moves less than DPTOL·h in a step of the
 # paper's size 0.2; with a smaller step the bound shrinks in proportion, so the
