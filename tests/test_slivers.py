@@ -1,10 +1,12 @@
 """Properties of sliver removal: quality floor, validity, fidelity, no mutation."""
 
 import warnings
+from itertools import combinations
 from math import gamma, pi
 
 import numpy as np
 import pytest
+from surface_shapes import cube
 
 import ndmesh
 from ndmesh import quality
@@ -14,6 +16,7 @@ from ndmesh.simplices import boundary_facets, cell_neighbors, facets, signed_vol
 from ndmesh.slivers import RATIO, TARGET, remove
 from ndmesh.slivers.flips import flipped, polygon_triangulations
 from ndmesh.slivers.stars import scores
+from ndmesh.slivers.surface import peeled
 
 
 def ball_volume(d, r=1.0):
@@ -141,6 +144,71 @@ def test_fixed_points_stay(case):
         corners = domain.corners()
         dist = np.abs(after.points[:, None] - corners[None]).max(axis=2).min(axis=0)
         assert (dist == 0).all()
+
+
+def fixed_boundary_edges(mesh):
+    """Sorted ``(i, j)`` boundary edges of ``mesh`` between two fixed points, as a set."""
+    k = mesh.info["n_fixed"]
+    bf = mesh.boundary_facets()
+    pairs = list(combinations(range(bf.shape[1]), 2))
+    e = np.sort(bf[:, pairs].reshape(-1, 2), axis=1)
+    return set(map(tuple, e[(e < k).all(axis=1)].tolist()))
+
+
+def box_edge_segments(points, k, lower, upper):
+    """Pairs of consecutive fixed points (of the first ``k``) along the 12 box edges."""
+    X = points[:k]
+    on = (np.abs(X - lower) < 1e-12) | (np.abs(X - upper) < 1e-12)  # (k, 3)
+    pairs = []
+    for axis in range(3):
+        others = [a for a in range(3) if a != axis]
+        rows = np.flatnonzero(on[:, others].all(axis=1))
+        for key in {tuple(X[i, others]) for i in rows}:
+            line = rows[(X[rows][:, others] == key).all(axis=1)]
+            line = line[np.argsort(X[line, axis])]
+            pairs += [tuple(sorted(p)) for p in zip(line[:-1].tolist(), line[1:].tolist())]
+    return pairs
+
+
+def test_boundary_edges_between_fixed_points_kept(case):
+    _, _, before, after = case
+    assert fixed_boundary_edges(before) <= fixed_boundary_edges(after)
+
+
+def test_box_edge_segments_kept(case):
+    domain, _, _, after = case
+    if domain is not CUBE:
+        pytest.skip("cube only")
+    pairs = box_edge_segments(after.points, after.info["n_fixed"], 0.0, 1.0)
+    assert len(pairs) >= 12  # every edge of the box is sampled
+    assert set(pairs) <= fixed_boundary_edges(after)
+
+
+def test_surface_cube_feature_edges_kept():
+    """A cube given as a triangle surface: no sliver move cuts across its sharp edges."""
+    domain = ndmesh.Surface(*cube(4, lower=(-0.5, -0.5, -0.5)))
+    before = raw(domain, 0.2)
+    after = remove(before, domain, h=0.2)
+    assert (after.volumes() > 0).all()
+    assert fixed_boundary_edges(before) <= fixed_boundary_edges(after)
+    pairs = box_edge_segments(after.points, after.info["n_fixed"], -0.5, 0.5)
+    assert len(pairs) >= 12 and set(pairs) <= fixed_boundary_edges(after)
+
+
+def test_peel_keeps_edges_between_fixed_points():
+    """A flat cap cell on the sphere is peeled unless two of its vertices are pinned."""
+    a = np.radians(8.0)
+    u = np.array([0.0, 1.6, 3.2, 4.8])
+    x = np.c_[np.sin(a) * np.cos(u), np.sin(a) * np.sin(u), np.full(4, np.cos(a))]
+    cells = np.array([[0, 1, 2, 3]])
+    if signed_volumes(x, cells)[0] < 0:
+        cells = cells[:, [1, 0, 2, 3]]
+    kw = {"smooth": np.ones(4, dtype=bool), "domain": BALL3}
+    assert not peeled(x, cells, np.array([True]), **kw).any()
+    one = np.array([True, False, False, False])
+    assert not peeled(x, cells, np.array([True]), pinned=one, **kw).any()
+    two = np.array([True, False, True, False])
+    assert peeled(x, cells, np.array([True]), pinned=two, **kw).all()
 
 
 def test_never_worse_even_when_target_unreachable():

@@ -151,7 +151,7 @@ def remove(
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
-    t, s, stats["peeled"] = _peel(p, t, s, target, slide, domain)
+    t, s, stats["peeled"] = _peel(p, t, s, target, slide, domain, fixed)
     for _ in range(RELAX_SWEEPS):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
@@ -163,7 +163,7 @@ def remove(
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior
-    p, t, s = _fix(p, t, s, target, free, boundary, volume0, ctx, stats, max_passes)
+    p, t, s = _fix(p, t, s, target, (free, boundary, fixed), volume0, ctx, stats, max_passes)
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(polish):
         p, t, s = _polish(p, t, s, target, free, boundary, ctx, stats)
@@ -187,8 +187,12 @@ def remove(
     return Mesh(p, t, {**mesh.info, "slivers": report})
 
 
-def _fix(p, t, s, target, free, boundary, volume0, ctx, stats, max_passes):
-    """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps."""
+def _fix(p, t, s, target, masks, volume0, ctx, stats, max_passes):
+    """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
+
+    ``masks`` are the ``(n,)`` bool masks ``(free, boundary, fixed)`` of the points.
+    """
+    free, boundary, fixed = masks
     best, stall = (-np.inf, -np.inf), 0
     for _ in range(max_passes):
         bad = s < target
@@ -202,7 +206,7 @@ def _fix(p, t, s, target, free, boundary, volume0, ctx, stats, max_passes):
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
         stats["flips"] += n_flip
-        t, s, n_peel = _peel(p, t, s, target, free & boundary, ctx["domain"])
+        t, s, n_peel = _peel(p, t, s, target, free & boundary, ctx["domain"], fixed)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         slack = -(float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
@@ -233,11 +237,11 @@ def _polish(p, t, s, target, free, boundary, ctx, stats):
     return p, t, s
 
 
-def _peel(p, t, s, target, smooth, domain, rounds=200):
+def _peel(p, t, s, target, smooth, domain, pinned, rounds=200):
     """Peel flat surface cells round by round; returns cells, scores and the number removed."""
     m = len(t)
     for _ in range(rounds):
-        keep = surface.peeled(p, t, s < target, smooth=smooth, domain=domain)
+        keep = surface.peeled(p, t, s < target, smooth=smooth, domain=domain, pinned=pinned)
         if keep.all():
             break
         t, s = t[keep], s[keep]

@@ -120,12 +120,14 @@ def _boundary_face_keys(cells, nbr, size):
     return np.unique(_keys(rows, int(cells.max()) + 1))
 
 
-def peeled(points, cells, bad, *, smooth, domain):
+def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     """Remove flat cells that lie on the surface, keeping the boundary a manifold.
 
     A cell is peeled when it is ``bad``, all its vertices are boundary vertices
     in smooth spots (``smooth``, as from :func:`classify`: never fixed or
-    feature vertices) whose surface normals agree, at least two of its facets
+    feature vertices) whose surface normals agree, at most one of them is
+    ``pinned`` (so no edge between two fixed points, e.g. a segment of a sharp
+    feature curve, ever leaves the boundary), at least two of its facets
     are boundary facets, and the face spanned by the vertices opposite those
     facets is not on the boundary yet (otherwise the boundary would pinch).
 
@@ -136,6 +138,8 @@ def peeled(points, cells, bad, *, smooth, domain):
     bad : (m,) bool
     smooth : (n,) bool
     domain : Geometry
+    pinned : (n,) bool, optional
+        The fixed points (none by default).
 
     Returns
     -------
@@ -146,7 +150,10 @@ def peeled(points, cells, bad, *, smooth, domain):
     nbr = cell_neighbors(cells)
     open_ = nbr < 0
     k = open_.sum(axis=1)
-    cand = np.flatnonzero(bad & (k >= 2) & smooth[cells].all(axis=1))
+    ok = bad & (k >= 2) & smooth[cells].all(axis=1)
+    if pinned is not None:
+        ok &= pinned[cells].sum(axis=1) < 2
+    cand = np.flatnonzero(ok)
     out = np.ones(len(cells), dtype=bool)
     if len(cand) == 0:
         return out
