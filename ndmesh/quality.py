@@ -26,7 +26,7 @@ from numbers import Real
 
 import numpy as np
 
-from . import simplices
+from . import linalg, simplices
 from .errors import NdmeshError
 from .report import THRESHOLDS, QualityReport, stats
 
@@ -103,7 +103,7 @@ class _Cells:
         if not self.nonzero.all():
             E = np.where(self.nonzero[:, None, None], E, np.eye(self.d))
         G = np.empty((self.d + 1, self.d, self.m))
-        G[1:] = np.linalg.inv(E).transpose(2, 1, 0)  # G[k+1, a] = (E^-1)[a, k]
+        G[1:] = linalg.inv(E).transpose(2, 1, 0)  # G[k+1, a] = (E^-1)[a, k]
         G[0] = -G[1:].sum(axis=0)
         return G
 

@@ -8,6 +8,8 @@ from math import factorial
 
 import numpy as np
 
+from .linalg import det
+
 
 def signed_volumes(points, cells):
     """Signed d-volumes of the cells, ``(m,)``; positive for positive orientation.
@@ -23,7 +25,7 @@ def signed_volumes(points, cells):
     if len(c) == 0:
         return np.zeros(0)
     A = p[c[:, 1:]] - p[c[:, :1]]
-    return np.linalg.det(A) / factorial(d)
+    return det(A) / factorial(d)
 
 
 def edges(cells):

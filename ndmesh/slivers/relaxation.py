@@ -10,6 +10,7 @@
 
 import numpy as np
 
+from .. import linalg
 from ..simplices import boundary_facets
 from . import surface
 from .smoothing import VOLUME_TOL, admissible, on_surface, star_values
@@ -25,7 +26,7 @@ def volume_error_sign(points, cells, domain):
     bf = boundary_facets(cells)
     X = points[bf]
     E = X[:, 1:] - X[:, :1]
-    area = np.sqrt(np.abs(np.linalg.det(np.einsum("fik,fjk->fij", E, E))))
+    area = np.sqrt(np.abs(linalg.det(np.einsum("fik,fjk->fij", E, E))))
     return float(np.sign((area * domain.distance(X.mean(axis=1))).sum()))
 
 
@@ -111,7 +112,7 @@ def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0
     n, d = points.shape
     if score is None:
         score = scores(points, cells, ratio)
-    vol = np.abs(np.linalg.det(points[cells[:, 1:]] - points[cells[:, :1]]))
+    vol = np.abs(linalg.det(points[cells[:, 1:]] - points[cells[:, :1]]))
     w = np.repeat(vol, d + 1)
     centre = np.repeat(points[cells].mean(axis=1), d + 1, axis=0)
     flat = cells.ravel()

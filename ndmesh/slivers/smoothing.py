@@ -20,7 +20,7 @@ from math import factorial
 
 import numpy as np
 
-from .. import quality
+from .. import linalg, quality
 from . import surface
 from .stars import Stars, independent, simplex_scores
 
@@ -70,7 +70,7 @@ def star_values(
             S = simplex_scores(X, ratio)  # (E, K)
             V = np.zeros(S.shape)
             need = volume[sub][owner]
-            V[need] = np.linalg.det(X[need, :, 1:] - X[need, :, :1]) / factorial(d)
+            V[need] = linalg.det(X[need, :, 1:] - X[need, :, :1]) / factorial(d)
         lo = np.minimum.reduceat(S, starts, axis=0)
         w = np.add.reduceat(np.exp(-(S - lo[owner]) / SOFT), starts, axis=0)
         hard[sub], soft[sub] = lo, lo - SOFT * np.log(w)

@@ -11,6 +11,7 @@ from itertools import combinations
 
 import numpy as np
 
+from .. import linalg
 from ..simplices import boundary_facets, cell_neighbors
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
@@ -29,7 +30,7 @@ def facet_normals(points, facets):
     n = np.empty((len(facets), d))
     for k in range(d):
         minor = np.delete(E, k, axis=2)
-        n[:, k] = (-1) ** k * np.linalg.det(minor)
+        n[:, k] = (-1) ** k * linalg.det(minor)
     norm = np.sqrt((n**2).sum(axis=1))
     return n / np.where(norm > 0, norm, 1.0)[:, None]
 
