@@ -26,17 +26,19 @@ log = logging.getLogger(__name__)
 
 # The constants, each stated once (distmeshnd values unless noted).
 # Retriangulate when a point moved more than TTOL·h since the last time. The
-# paper's 0.1 is kept in 2-D; 0.3 in 3-D and 0.5 in 4-D give the same quality with a
-# third of the Qhull calls, which dominate the run time. The first time after
-# the start uses TTOL_FIRST everywhere: the lattice's own Delaunay is a spring
-# equilibrium, and an early second one lets the points leave it.
-TTOL = {2: 0.1, 3: 0.3, 4: 0.5}
+# paper uses 0.1; 0.3 (0.5 in 4-D) gives the same quality with a third of the
+# Qhull calls, which dominate the run time. The first time after the start
+# uses TTOL_FIRST: the lattice's own Delaunay is a spring equilibrium, and an
+# early second retriangulation lets the points leave it.
+TTOL = {2: 0.3, 3: 0.3, 4: 0.5}
 TTOL_FIRST = 0.1
 # Converged when every interior point moves less than DPTOL·h in a step of the
 # paper's size 0.2; with a smaller step the bound shrinks in proportion, so the
 # test measures the force, not the step (else small steps stop too early).
 DPTOL = 1e-3
-DELTAT = {2: 0.2, 3: 0.1, 4: 0.1}  # forward-Euler step (distmesh2d / distmeshnd)
+# Forward-Euler step: distmeshnd's 0.1 above 2-D; in 2-D 0.3 (distmesh2d has
+# 0.2) is still stable and settles in two thirds of the iterations.
+DELTAT = {2: 0.3, 3: 0.1, 4: 0.1}
 GEPS = {2: 1e-3}  # "inside" tolerance, times h (0.1·h in n-D, 0.001·h in 2-D)
 GEPS_ND = 0.1
 # The final triangulation keeps every cell whose centroid is inside by more than
