@@ -152,6 +152,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="small sizes")
     ap.add_argument("--no-sweep", action="store_true", help="skip the 20k-1M tet growth sweep")
     ap.add_argument("--peers", help="comma-separated peer tools (default per case; '' for none)")
+    ap.add_argument("--cases", help="comma-separated shapes to run (ball, disk, ball4; default all)")
     ap.add_argument("--timeout", type=float, default=900.0, help="per run, seconds")
     ap.add_argument("--out", default=os.path.join(ROOT, "benchmarks", "speed-results.md"))
     ap.add_argument("--child", nargs=2, metavar=("SHAPE", "H"), help=argparse.SUPPRESS)
@@ -162,6 +163,8 @@ def main(argv=None):
     lines = [f"## Speed ({time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores)", "",
              f"`python -m benchmarks.speed{' --quick' if args.quick else ''}`", ""]
     for shape, h, default_peers in QUICK if args.quick else CASES:
+        if args.cases and shape not in args.cases.split(","):
+            continue
         print(f"ndmesh {shape} h={h} ...", file=sys.stderr, flush=True)
         nd = run_ndmesh(shape, h, args.timeout)
         if "error" in nd:
