@@ -14,6 +14,19 @@ from .errors import GeometryError
 from .simplices import signed_volumes
 
 
+FLAT = 0.1  # volume-length ratio below which an all-boundary cell counts as flat
+
+
+def volume_length(points, cells):
+    """``|V| / (V_regular · l_rms^d)`` per cell, ``(m,)``: 1 regular, 0 flat."""
+    d = points.shape[1]
+    X = points[cells]
+    i, j = np.triu_indices(d + 1, 1)
+    lrms = np.sqrt(((X[:, i] - X[:, j]) ** 2).sum(axis=2).mean(axis=1))
+    vreg = np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
+    return np.abs(signed_volumes(points, cells)) / (vreg * lrms**d)
+
+
 def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None):
     """Delaunay cells of ``points`` that lie inside the domain.
 
@@ -29,10 +42,12 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=Non
     vol_tol : float
         Cells with ``|V| < vol_tol * V_regular(h)`` are dropped.
     on_boundary : (n,) bool, optional
-        Points known to lie on the boundary. A cell whose vertices all do must
-        pass the stricter test ``distance(centroid) < -flat_geps``: this drops
-        the flat cells that co-planar boundary points make, and keeps corner
-        and edge cells, whose centroids lie deep inside.
+        Points known to lie on the boundary. A cell whose vertices all do is
+        kept only if it is not flat (volume-length ratio above FLAT) or its
+        centroid passes the stricter ``distance(centroid) < -flat_geps``: this
+        drops the flat cells that co-planar boundary points make (a cylinder's
+        side) and keeps well-shaped cells between boundary points, such as
+        those under a sampled feature curve or at corners and edges.
 
     Returns
     -------
@@ -49,7 +64,8 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=Non
     dc = distance(points[t].mean(axis=1))
     keep = dc < -geps
     if on_boundary is not None:
-        keep &= ~on_boundary[t].all(axis=1) | (dc < -flat_geps)
+        doubt = np.flatnonzero(keep & on_boundary[t].all(axis=1) & (dc >= -flat_geps))
+        keep[doubt] = volume_length(points, t[doubt]) > FLAT
     t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)
