@@ -1,5 +1,6 @@
 """Properties of sliver removal: quality floor, validity, fidelity, no mutation."""
 
+import functools
 import warnings
 from itertools import combinations
 from math import gamma, pi
@@ -43,15 +44,28 @@ CASES = {
 }
 
 
-@pytest.fixture(scope="module", params=list(CASES), ids=list(CASES))
-def case(request):
-    domain, h, seed = CASES[request.param]
+@functools.lru_cache(maxsize=None)
+def _run(key):
+    domain, h, seed = CASES[key]
     before = raw(domain, h, seed)
     points, cells, info = before.points.copy(), before.cells.copy(), dict(before.info)
     after = remove(before, domain, h=h)
     assert np.array_equal(before.points, points) and np.array_equal(before.cells, cells)
     assert before.info.keys() == info.keys()  # the input mesh is not touched
     return domain, h, before, after
+
+
+@pytest.fixture(scope="module", params=list(CASES), ids=list(CASES))
+def case(request):
+    return _run(request.param)
+
+
+CUBES = [k for k in CASES if CASES[k][0] is CUBE]
+
+
+@pytest.fixture(scope="module", params=CUBES, ids=CUBES)
+def cube_case(request):
+    return _run(request.param)
 
 
 # The issue's floors: 3-D min dihedral >= 25°, max <= 150°, no q < 0.3; 4-D min >= 10°.
@@ -125,10 +139,8 @@ def test_volume_error_not_worse(case):
     assert err1 <= err0 * (1 + 1e-9) + 1e-12
 
 
-def test_cube_edges_stay_sharp(case):
-    domain, _, _, after = case
-    if domain is not CUBE:
-        pytest.skip("cube only")
+def test_cube_edges_stay_sharp(cube_case):
+    _, _, _, after = cube_case
     X = after.points[after.boundary_facets()]  # (b, 3, 3)
     on_face = ((np.abs(X) < 1e-12) | (np.abs(X - 1) < 1e-12)).all(axis=1)
     assert on_face.any(
@@ -175,10 +187,8 @@ def test_boundary_edges_between_fixed_points_kept(case):
     assert fixed_boundary_edges(before) <= fixed_boundary_edges(after)
 
 
-def test_box_edge_segments_kept(case):
-    domain, _, _, after = case
-    if domain is not CUBE:
-        pytest.skip("cube only")
+def test_box_edge_segments_kept(cube_case):
+    _, _, _, after = cube_case
     pairs = box_edge_segments(after.points, after.info["n_fixed"], 0.0, 1.0)
     assert len(pairs) >= 12  # every edge of the box is sampled
     assert set(pairs) <= fixed_boundary_edges(after)
