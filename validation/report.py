@@ -23,10 +23,11 @@ def atomic_write(path, data):
 
 
 def write_json(path, results):
-    atomic_write(path, json.dumps(results, indent=1, ensure_ascii=False, default=_plain) + "\n")
+    atomic_write(path, json.dumps(results, indent=1, ensure_ascii=False, default=plain) + "\n")
 
 
-def _plain(x):
+def plain(x):
+    """JSON fallback for numpy scalars and arrays (anything else as text)."""
     if isinstance(x, np.generic):
         return x.item()
     if isinstance(x, np.ndarray):

@@ -17,20 +17,14 @@ import traceback
 
 import numpy as np
 
+from .report import plain
+
 
 def _write_json(path, data):
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
-        json.dump(data, f, default=_plain)
+        json.dump(data, f, default=plain)
     os.replace(tmp, path)
-
-
-def _plain(x):
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    return str(x)
 
 
 def run_job(job):
