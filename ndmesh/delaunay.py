@@ -14,7 +14,7 @@ from .errors import GeometryError
 from .simplices import signed_volumes
 
 
-FLAT = 0.1  # volume-length ratio below which an all-boundary cell counts as flat
+FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
 
 
 def volume_length(points, cells):
