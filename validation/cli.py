@@ -27,7 +27,11 @@ def add_args(parser):
     parser.add_argument("--quick", action="store_true", help="small cases only (what CI runs)")
     parser.add_argument("--cases", nargs="+", metavar="NAME", help="case names (ball-h0.1) or shapes (torus)")
     parser.add_argument("--tools", nargs="+", metavar="NAME", help="peers to run (ndmesh always runs)")
-    parser.add_argument("--out", default=DEFAULT_OUT, help="folder for REPORT.md, results.json and PNGs")
+    parser.add_argument(
+        "--out",
+        help="folder for REPORT.md, results.json and PNGs (default: validation/ for the full "
+        "run, ./validation-quick with --quick, so a quick run never replaces the full report)",
+    )
     parser.add_argument("--timeout", type=float, help="seconds per tool run (default 600, quick 60)")
     parser.add_argument("--report-only", action="store_true", help="redraw the report from results.json")
     return parser
@@ -67,7 +71,7 @@ def run_args(args, *, command):
     from . import cases, harness, report
     from .tools import TOOLS
 
-    out = os.path.abspath(args.out)
+    out = os.path.abspath(args.out or ("validation-quick" if args.quick else DEFAULT_OUT))
     if args.report_only:
         with open(os.path.join(out, "results.json"), encoding="utf-8") as f:
             results = json.load(f)
