@@ -5,6 +5,7 @@ simplices that belong to the domain: centroid inside by more than ``geps``
 and volume clearly above zero. Kept cells are positively oriented.
 """
 
+import itertools
 from math import factorial
 
 import numpy as np
@@ -25,6 +26,20 @@ def volume_length(points, cells):
     lrms = np.sqrt(((X[:, i] - X[:, j]) ** 2).sum(axis=2).mean(axis=1))
     vreg = np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
     return np.abs(signed_volumes(points, cells)) / (vreg * lrms**d)
+
+
+def _far_corners(points):
+    """The ``2**d`` corners of a box three times the points' extent.
+
+    Boundary points projected onto a sphere are co-spherical: lifted to the
+    paraboloid they are co-planar, one huge degenerate facet of the upper
+    hull, and Qhull slows down five- to sixfold merging it. Far corners put
+    every real point strictly inside the lifted hull; cells that use them are
+    dropped, and interior Delaunay cells (empty circumspheres) do not change.
+    """
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    c, r = (lo + hi) / 2, 3 * float((hi - lo).max())
+    return np.array(list(itertools.product(*[(ci - r, ci + r) for ci in c])))
 
 
 def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None):
@@ -55,12 +70,13 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=Non
     """
     d = points.shape[1]
     try:
-        t = Delaunay(points).simplices
+        t = Delaunay(np.vstack([points, _far_corners(points)])).simplices
     except QhullError as exc:
         raise GeometryError(
             f"Delaunay triangulation failed on {len(points)} points: the domain may be "
             "too small for h (fewer than d + 1 points inside)"
         ) from exc
+    t = t[(t < len(points)).all(axis=1)]
     dc = distance(points[t].mean(axis=1))
     keep = dc < -geps
     if on_boundary is not None:
