@@ -12,7 +12,7 @@ import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
 from .errors import GeometryError
-from .simplices import signed_volumes
+from .simplices import regular_volume, signed_volumes
 
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
@@ -24,8 +24,7 @@ def volume_length(points, cells):
     X = points[cells]
     i, j = np.triu_indices(d + 1, 1)
     lrms = np.sqrt(((X[:, i] - X[:, j]) ** 2).sum(axis=2).mean(axis=1))
-    vreg = np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
-    return np.abs(signed_volumes(points, cells)) / (vreg * lrms**d)
+    return np.abs(signed_volumes(points, cells)) / (regular_volume(d) * lrms**d)
 
 
 def _far_corners(points):

@@ -11,7 +11,6 @@ import logging
 import time
 import warnings
 from dataclasses import dataclass
-from math import factorial
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from . import delaunay, lattice
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
 from .geometry.base import Geometry
 from .mesh import Mesh
-from .simplices import boundary_facets, compacted, edges, signed_volumes
+from .simplices import boundary_facets, compacted, edges, regular_volume, signed_volumes
 from .sizing import as_size_function
 
 log = logging.getLogger(__name__)
@@ -270,14 +269,11 @@ def generate(
     )
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
-        import importlib.util
+        from . import slivers as _slivers
 
-        if importlib.util.find_spec("ndmesh.slivers"):  # TODO(lead): hard import once it lands
-            from . import slivers as _slivers
-
-            tic = time.perf_counter()
-            mesh = _slivers.remove(mesh, domain, h=h, min_dihedral=min_dihedral)
-            mesh.info["timings"]["slivers"] = time.perf_counter() - tic
+        tic = time.perf_counter()
+        mesh = _slivers.remove(mesh, domain, h=h, min_dihedral=min_dihedral)
+        mesh.info["timings"]["slivers"] = time.perf_counter() - tic
     mesh.info["timings"]["total"] = time.perf_counter() - t_start
     for stage, sec in mesh.info["timings"].items():
         log.debug("stage %-10s %.3fs", stage, sec)
@@ -290,8 +286,7 @@ def _mean_quality(p, t):
     v = np.abs(signed_volumes(p, t))
     e = p[t[:, 1:]] - p[t[:, :1]]  # edges from vertex 0 only: a cheap length scale
     lrms = np.sqrt((e**2).sum(axis=2).mean(axis=1))
-    vreg = np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
-    return float(np.mean(v / (vreg * lrms**d)))
+    return float(np.mean(v / (regular_volume(d) * lrms**d)))
 
 
 def _finish(domain, p, t, nfix, geps, h0):

@@ -21,12 +21,12 @@ Large meshes are processed in chunks so that temporaries stay small.
 
 import itertools
 from functools import cached_property
-from math import factorial
 from numbers import Real
 
 import numpy as np
 
 from . import linalg, simplices
+from .simplices import regular_volume  # noqa: F401  (part of this module's API too)
 from .errors import NdmeshError
 from .report import THRESHOLDS, QualityReport, stats
 
@@ -35,11 +35,6 @@ ZERO_VOLUME = 1e-12  # |V| / (V_d l_max^d) at or below this: a zero-volume cell
 RATIO_CAP = 1e6
 _CHUNK_FLOATS = 2**22  # about 32 MB per (chunk, d+1, d+1) temporary
 _MIN_CHUNK = 1024
-
-
-def regular_volume(d):
-    """Volume of the unit-edge regular d-simplex, ``sqrt(d+1) / (d! 2^(d/2))``."""
-    return np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
 
 
 def _pairs(k):

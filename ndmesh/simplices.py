@@ -11,6 +11,11 @@ import numpy as np
 from .linalg import det
 
 
+def regular_volume(d):
+    """Volume of the unit-edge regular d-simplex, ``sqrt(d+1) / (d! 2^(d/2))``."""
+    return np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
+
+
 def signed_volumes(points, cells):
     """Signed d-volumes of the cells, ``(m,)``; positive for positive orientation.
 
