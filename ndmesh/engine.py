@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import delaunay, lattice
+from . import delaunay, lattice, triangles
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
 from .geometry.base import Geometry
 from .mesh import Mesh
@@ -47,6 +47,10 @@ GEPS_ND = 0.1
 # boundary points.
 GEPS_FINAL = 1e-3
 MAX_ITER = {2: 1000, 3: 300, 4: 300}
+# 2-D stops when the QUANTILE of the interior moves passes the DPTOL test:
+# the largest moves are a few points gliding along lattice defects, which
+# changes no angle; the angle polish after the loop settles the rest.
+QUANTILE = 0.9
 # 3-D and 4-D: after WARMUP iterations, measure the mean quality every CHECK
 # iterations and stop after PLATEAU checks without a gain. 2-D keeps the paper's
 # movement test: stopping on a plateau there leaves boundary triangles unsettled.
@@ -136,7 +140,7 @@ def generate(
     max_points : int
         Guard on the size of the starting lattice.
     slivers : bool
-        Run sliver removal after the loop (3-D and 4-D).
+        Run sliver removal (3-D, 4-D) / angle polish (2-D) after the loop.
     min_dihedral : float, optional
         Target minimum dihedral angle in degrees for sliver removal.
 
@@ -183,16 +187,26 @@ def generate(
         retriangulated = (moved / (h0 if uniform else hp)).max() > (TTOL_FIRST if retri < 2 else TTOL[d])
         if retriangulated:
             pold = p.copy()
-            t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
+            # 2-D: once the points settle, Delaunay flips of the last
+            # triangulation are much cheaper than Qhull (None if they fail).
+            t = triangles.retriangulated(p, t, domain.distance, geps) if d == 2 and retri else None
+            if t is None:
+                t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
             # 4. The bars are the unique edges of the kept simplices.
             bars = edges(t)
             retri += 1
+            if d == 2:  # points in a gap of the boundary sampling go onto it now
+                gap = triangles.gap_apexes(p, t)
+                gap[:nfix] = False
+                if gap.any():
+                    p = _project(domain, p, gap)
+                    pold[gap] = p[gap]
         timings["delaunay"] += time.perf_counter() - tic
 
         # 5. Repulsive bar forces F = max(L0 - L, 0), with L0 scaled so that the
         #    bars' total d-volume matches the size function's: nearly all push.
         tic = time.perf_counter()
-        barvec = p[bars[:, 0]] - p[bars[:, 1]]
+        barvec = np.take(p, bars[:, 0], axis=0) - np.take(p, bars[:, 1], axis=0)
         L = np.sqrt((barvec**2).sum(axis=1))
         hbars = h0 if uniform else size((p[bars[:, 0]] + p[bars[:, 1]]) / 2)
         hb_sum = len(L) * h0**d if uniform else (hbars**d).sum()
@@ -225,7 +239,12 @@ def generate(
         #    movement test is rarely met, the mean quality stopped improving.
         step = deltat * np.sqrt((Ftot**2).sum(axis=1)) / (h0 if uniform else hp)
         interior = dist < -geps
-        move = float(step[interior].max()) if interior.any() else 0.0
+        if not interior.any():
+            move = 0.0
+        elif d == 2:
+            move = float(np.quantile(step[interior], QUANTILE))
+        else:
+            move = float(step[interior].max())
         history.append((it, move, bool(retriangulated)))
         if callback is not None:
             state = IterationState(
@@ -253,7 +272,7 @@ def generate(
         log.warning(msg)
 
     tic = time.perf_counter()
-    points, cells = _finish(domain, p, t, nfix, geps, h0)
+    points, cells, fixed = _finish(domain, p, t, nfix, geps, h0)
     timings["finish"] = time.perf_counter() - tic
     info = dict(
         converged=converged,
@@ -267,6 +286,14 @@ def generate(
         seed=seed if isinstance(seed, int) else None,
         n_fixed=nfix,
     )
+    if slivers and d == 2:
+        tic = time.perf_counter()
+        on = triangles.boundary_vertices(len(points), cells)
+        points, cells, info["angles"] = triangles.angle_polish(
+            points, cells, ~(fixed | on), slide=on & ~fixed,
+            project=lambda q: _project(domain, q, np.ones(len(q), dtype=bool), steps=6),
+        )
+        timings["angles"] = info["angles"]["seconds"] = time.perf_counter() - tic
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
         from . import slivers as _slivers
@@ -317,4 +344,7 @@ def _finish(domain, p, t, nfix, geps, h0):
         if (v > 0).all():
             break
         log.debug("final projection inverted %d cells; retriangulating", int((v <= 0).sum()))
-    return compacted(p, t)
+    fixed = np.arange(len(p)) < nfix
+    used = np.zeros(len(p), dtype=bool)
+    used[t.ravel()] = True
+    return (*compacted(p, t), fixed[used])

@@ -1,0 +1,370 @@
+"""2-D triangle polish: edge flips, smoothing and a min-angle vertex polish.
+
+Plain functions on ``points (n, 2) float`` and positively oriented
+``cells (m, 3) int``, vectorised over independent sets (flips that share no
+triangle, vertices that share no edge). Boundary edges never flip and only
+the vertices the caller marks ``movable`` move, so the domain's boundary and
+its corners stay exactly where they are.
+"""
+
+import numpy as np
+
+from .simplices import boundary_facets, cell_neighbors, edges
+
+# An interior vertex facing a boundary edge with an angle above GAP_ANGLE
+# (degrees) is a point on its way into a gap of the boundary sampling.
+GAP_ANGLE = 120.0
+FLIP_ROUNDS = 30  # cap on rounds of independent flips
+# Candidate positions of the polish: RINGS circles of DIRECTIONS points, radii
+# a fraction of the shortest star edge, shrunk by SHRINK on every refinement.
+RINGS, DIRECTIONS, SHRINK = (0.25, 0.1, 0.04, 0.015), 12, 1.0
+
+
+def min_angles(points, cells):
+    """Smallest angle of each triangle in degrees, ``(m,)``; 0 for non-positive ones."""
+    return _min_angle(*(points[cells[:, k]] for k in range(3)))
+
+
+def _min_angle(a, b, c):
+    """Smallest angle (degrees) of triangles ``a, b, c`` ``(..., 2)``; 0 if not positive."""
+    la = ((b - c) ** 2).sum(axis=-1)
+    lb = ((c - a) ** 2).sum(axis=-1)
+    lc = ((a - b) ** 2).sum(axis=-1)
+    # The smallest angle is opposite the shortest edge (law of cosines).
+    s = np.minimum(np.minimum(la, lb), lc)
+    big = la + lb + lc - s  # the sum of the two other squared edges
+    prod = np.sqrt(np.maximum((la * lb * lc) / np.maximum(s, 1e-300), 0.0))
+    cos = np.clip((big - s) / np.maximum(2 * prod, 1e-300), -1.0, 1.0)
+    area2 = (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
+        c[..., 0] - a[..., 0]
+    )
+    return np.where(area2 > 0, np.degrees(np.arccos(cos)), 0.0)
+
+
+def boundary_vertices(n, cells):
+    """Mask ``(n,)`` of the vertices on a boundary edge of ``cells``."""
+    on = np.zeros(n, dtype=bool)
+    on[boundary_facets(cells)] = True
+    return on
+
+
+def gap_apexes(points, cells, *, angle=GAP_ANGLE):
+    """Interior vertices that see a boundary edge under more than ``angle`` degrees.
+
+    Such a vertex sits in a gap of the boundary sampling and will end on the
+    boundary; projecting it there at once saves the loop the slow approach.
+
+    Returns
+    -------
+    (n,) bool
+    """
+    f, own = boundary_facets(cells, with_cells=True)
+    apex = cells[own].sum(axis=1) - f.sum(axis=1)
+    u, v = points[f[:, 0]] - points[apex], points[f[:, 1]] - points[apex]
+    cos = (u * v).sum(axis=1) / np.sqrt((u * u).sum(axis=1) * (v * v).sum(axis=1))
+    on = np.zeros(len(points), dtype=bool)
+    on[f] = True
+    hit = apex[(cos < np.cos(np.radians(angle))) & ~on[apex]]
+    mask = np.zeros(len(points), dtype=bool)
+    mask[hit] = True
+    return mask
+
+
+def _incircle(a, b, c, p):
+    """Positive where ``p`` lies inside the circumcircle of the positive ``a, b, c``."""
+    A, B, C = a - p, b - p, c - p
+    la, lb, lc = (A**2).sum(axis=1), (B**2).sum(axis=1), (C**2).sum(axis=1)
+    return (
+        la * (B[:, 0] * C[:, 1] - B[:, 1] * C[:, 0])
+        - lb * (A[:, 0] * C[:, 1] - A[:, 1] * C[:, 0])
+        + lc * (A[:, 0] * B[:, 1] - A[:, 1] * B[:, 0])
+    )
+
+
+def flipped(points, cells, *, active=None, tol=1e-10):
+    """Lawson flips of the interior edges until every one is locally Delaunay.
+
+    Each round flips an independent set (no two flips share a triangle) of the
+    edges whose opposite vertex lies inside the neighbour's circumcircle by
+    more than ``tol`` (relative to ``h^4``), largest violation first; a flip
+    happens only if both new triangles are positive. Boundary edges stay.
+    With ``active (m,) bool`` only edges between active cells are considered
+    (the cells around moved vertices), which is much cheaper.
+
+    Returns
+    -------
+    (m, 3) int
+        New cells (the input is not changed) and the number of flips.
+    """
+    t = np.array(cells, dtype=np.int64, copy=True)
+    sub = np.arange(len(t)) if active is None else np.flatnonzero(active)
+    total = 0
+    if len(sub) == 0:
+        return t, 0
+    e = t[sub, :2]
+    h2 = float(((points[e[:, 0]] - points[e[:, 1]]) ** 2).sum(axis=1).mean())
+    for _ in range(FLIP_ROUNDS):
+        ts = t[sub]
+        m = len(ts)
+        nbr = cell_neighbors(ts)
+        c, i = np.nonzero(nbr > np.arange(m)[:, None])  # each interior edge once
+        n = nbr[c, i]
+        a, u, v = ts[c, i], ts[c, (i + 1) % 3], ts[c, (i + 2) % 3]
+        b = ts[n].sum(axis=1) - u - v
+        viol = _incircle(points[a], points[u], points[v], points[b]) / h2**2
+        ok = viol > tol
+        ok[ok] = (_area2(points, a[ok], u[ok], b[ok]) > 0) & (_area2(points, a[ok], b[ok], v[ok]) > 0)
+        if not ok.any():
+            break
+        c, n, a, u, v, b, viol = c[ok], n[ok], a[ok], u[ok], v[ok], b[ok], viol[ok]
+        rank = np.empty(len(c), dtype=np.int64)
+        rank[np.argsort(-viol, kind="stable")] = np.arange(len(c))
+        best = np.full(m, len(c), dtype=np.int64)
+        np.minimum.at(best, c, rank)
+        np.minimum.at(best, n, rank)
+        go = (best[c] == rank) & (best[n] == rank)
+        t[sub[c[go]]] = np.stack([a[go], u[go], b[go]], axis=1)
+        t[sub[n[go]]] = np.stack([a[go], b[go], v[go]], axis=1)
+        total += int(go.sum())
+        sub = np.flatnonzero(_around(t, np.concatenate([a[go], b[go]]), len(points)))
+    return t, total
+
+
+def _area2(points, a, b, c):
+    pa, pb, pc = points[a], points[b], points[c]
+    return (pb[:, 0] - pa[:, 0]) * (pc[:, 1] - pa[:, 1]) - (pb[:, 1] - pa[:, 1]) * (pc[:, 0] - pa[:, 0])
+
+
+def _independent(keys, cand, e):
+    """Candidates that have the smallest key among their candidate neighbours."""
+    sel = cand.copy()
+    both = cand[e[:, 0]] & cand[e[:, 1]]
+    u, v = e[both, 0], e[both, 1]
+    lose = np.where((keys[u] > keys[v]) | ((keys[u] == keys[v]) & (u > v)), u, v)
+    sel[lose] = False
+    return sel
+
+
+def _star_best(p, t, verts, steps, slide=None, project=None, bf=None):
+    """Best position of each vertex in ``verts`` for the minimum angle of its star.
+
+    A pattern search: candidates on rings around the current best, radii a
+    fraction of the shortest star edge, shrunk after every step. Vertices in
+    ``slide`` try points along their boundary tangent instead, mapped onto the
+    boundary by ``project``.
+    """
+    rows_c, rows_k = np.nonzero(np.isin(t, verts))
+    order = np.argsort(t[rows_c, rows_k], kind="stable")
+    rows_c, rows_k = rows_c[order], rows_k[order]
+    v = t[rows_c, rows_k]
+    a, b = p[t[rows_c, (rows_k + 1) % 3]], p[t[rows_c, (rows_k + 2) % 3]]
+    starts = np.flatnonzero(np.append(True, v[1:] != v[:-1]))
+    group = np.cumsum(np.append(True, v[1:] != v[:-1])) - 1
+    lmin = np.minimum.reduceat(
+        np.minimum(((a - p[v]) ** 2).sum(axis=1), ((b - p[v]) ** 2).sum(axis=1)), starts
+    ) ** 0.5
+    best = p[v[starts]].copy()
+    score = np.minimum.reduceat(_min_angle(p[v], a, b), starts)
+    start_score = score.copy()
+    phi = 2 * np.pi * np.arange(DIRECTIONS) / DIRECTIONS
+    ring = np.concatenate([r * np.stack([np.cos(phi + r), np.sin(phi + r)], axis=1) for r in RINGS])
+    vs = v[starts]
+    sl = np.zeros(len(vs), dtype=bool) if slide is None else slide[vs]
+    if sl.any():
+        prv, nxt = np.zeros(len(p), dtype=np.int64), np.zeros(len(p), dtype=np.int64)
+        prv[bf[:, 1]], nxt[bf[:, 0]] = bf[:, 0], bf[:, 1]
+        tan = p[nxt[vs[sl]]] - p[prv[vs[sl]]]
+        tan /= np.linalg.norm(tan, axis=1)[:, None]
+        line = np.linspace(-1, 1, len(ring)) * 2 * max(RINGS)
+    for _ in range(steps):
+        X = best[:, None, :] + lmin[:, None, None] * ring[None]  # (g, K, 2)
+        if sl.any():
+            Y = best[sl][:, None, :] + (lmin[sl, None] * line[None])[:, :, None] * tan[:, None, :]
+            X[sl] = project(Y.reshape(-1, 2)).reshape(Y.shape)
+        s = np.minimum.reduceat(_min_angle(X[group], a[:, None], b[:, None]), starts, axis=0)
+        k = s.argmax(axis=1)
+        gain = s[np.arange(len(k)), k] > score
+        best[gain] = X[gain, k[gain]]
+        score[gain] = s[gain, k[gain]]
+        if sl.any():
+            line = line / 2
+    return vs, best, score, start_score
+
+
+def polished(points, cells, movable, *, target=45.0, rounds=8, steps=4, slide=None, project=None):
+    """Raise the smallest angles: move vertices of the worst triangles, then flip.
+
+    Each round takes the ``movable`` vertices of triangles below ``target``
+    degrees, keeps an independent set of them (worst star first), moves each
+    to the position found best for the minimum angle of its star (accepted
+    only if that minimum rises), then restores the Delaunay property with
+    :func:`flipped`, which never lowers the smallest angle.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+    cells : (m, 3) int
+        Positively oriented.
+    movable : (n,) bool
+        Vertices that may move (interior, not fixed).
+    slide : (n,) bool, optional
+        Boundary vertices that may slide along the boundary, mapped back onto
+        it by ``project((k, 2)) -> (k, 2)``.
+
+    Returns
+    -------
+    points : (n, 2) float
+    cells : (m, 3) int
+    moves : int
+    flips : int
+    """
+    p, t = np.array(points, dtype=np.float64, copy=True), np.asarray(cells)
+    e = edges(t)
+    moves = flips = 0
+    bf = boundary_facets(t) if slide is not None else None  # flips keep it
+    stuck = np.zeros(len(p), dtype=bool)  # tried without gain: let neighbours try
+    for _ in range(rounds):
+        ang = min_angles(p, t)
+        bad = ang < target
+        if not bad.any():
+            break
+        vmin = np.full(len(p), np.inf)
+        np.minimum.at(vmin, t.ravel(), np.repeat(ang, 3))
+        cand = np.zeros(len(p), dtype=bool)
+        cand[t[bad]] = True
+        cand &= (movable if slide is None else movable | slide) & ~stuck
+        sel = np.flatnonzero(_independent(vmin, cand, e))
+        if len(sel) == 0:
+            break
+        v, best, score, before = _star_best(p, t, sel, steps, slide, project, bf)
+        gain = score > before + 1e-9
+        stuck[v[~gain]] = True
+        if not gain.any():
+            continue
+        p[v[gain]] = best[gain]
+        moves += int(gain.sum())
+        t, nf = flipped(p, t, active=_around(t, v[gain], len(p)))
+        flips += nf
+        if nf:
+            e = edges(t)
+    return p, t, moves, flips
+
+
+def _around(t, verts, n):
+    """Cells with a vertex in the closed one-ring of ``verts``."""
+    near = np.zeros(n, dtype=bool)
+    near[verts] = True
+    near[t[near[t].any(axis=1)]] = True
+    return near[t].any(axis=1)
+
+
+def odt_smoothed(points, cells, movable):
+    """One Jacobi sweep of optimal-Delaunay smoothing (Chen & Xu).
+
+    Each movable vertex goes to the area-weighted mean of the circumcentres of
+    its triangles; moves that would invert a triangle are undone.
+
+    Returns
+    -------
+    (n, 2) float
+    """
+    p = np.asarray(points, dtype=np.float64)
+    t = np.asarray(cells)
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    ba, ca = b - a, c - a
+    D = 2 * (ba[:, 0] * ca[:, 1] - ba[:, 1] * ca[:, 0])
+    b2, c2 = (ba**2).sum(axis=1), (ca**2).sum(axis=1)
+    cc = a + np.stack([ca[:, 1] * b2 - ba[:, 1] * c2, ba[:, 0] * c2 - ca[:, 0] * b2], axis=1) / D[:, None]
+    w = np.repeat(np.abs(D), 3)
+    idx = t.ravel()
+    wsum = np.bincount(idx, w, len(p))
+    free = movable & (wsum > 0)
+    new = p.copy()
+    for k in range(2):
+        s = np.bincount(idx, w * np.repeat(cc[:, k], 3), len(p))
+        new[free, k] = s[free] / wsum[free]
+    for _ in range(5):  # undo the moves around triangles they would invert
+        bad = _area2(new, t[:, 0], t[:, 1], t[:, 2]) <= 0
+        if not bad.any():
+            break
+        back = np.zeros(len(p), dtype=bool)
+        back[t[bad]] = True
+        new[back] = p[back]
+    return new
+
+
+def retriangulated(points, cells, distance, geps):
+    """Delaunay cells of moved ``points`` from their previous ``cells``, or None.
+
+    The boundary follows the points, as a fresh restricted Delaunay would:
+    a cell an interior vertex has popped through (inverted, owning a boundary
+    edge) is dropped, the vertex joining the boundary; a boundary vertex
+    pushed inside the chord of its two boundary neighbours gets the notch
+    closed by a cell, if that cell's centroid is inside by more than ``geps``.
+    :func:`flipped` repairs the rest. Returns None when other cells are
+    inverted: the caller must triangulate from scratch.
+    """
+    t = np.asarray(cells)
+    n = len(points)
+    f, own = boundary_facets(t, with_cells=True)
+    on = np.bincount(f.ravel(), minlength=n)
+    bad = _area2(points, t[:, 0], t[:, 1], t[:, 2]) <= 0
+    if bad.any():
+        apex = t[own].sum(axis=1) - f.sum(axis=1)
+        pop = np.zeros(len(t), dtype=bool)
+        pop[own[bad[own] & (on[apex] == 0)]] = True
+        if (bad & ~pop).any() or (np.bincount(own, minlength=len(t))[pop] != 1).any():
+            return None
+        t = t[~pop]
+        f, own = boundary_facets(t, with_cells=True)
+        on = np.bincount(f.ravel(), minlength=n)
+    simple = on[f[:, 0]] == 2  # boundary vertices on exactly two boundary edges
+    prv = np.full(n, -1)
+    nxt = np.full(n, -1)
+    prv[f[:, 1]], nxt[f[:, 0]] = f[:, 0], f[:, 1]
+    b2 = f[simple, 0]
+    b1, b3 = prv[b2], nxt[b2]
+    dent = (_area2(points, b1, b2, b3) < 0) & (b1 != b3)
+    b1, b2, b3 = b1[dent], b2[dent], b3[dent]
+    inside = distance((points[b1] + points[b2] + points[b3]) / 3) < -geps
+    b1, b2, b3 = b1[inside], b2[inside], b3[inside]
+    cap = np.zeros(n, dtype=bool)
+    cap[b2] = True
+    keep = ~(cap[b3] & (b3 < b2)) & ~(cap[b1] & (b1 < b2))  # no two caps share an edge
+    caps = np.stack([b1[keep], b3[keep], b2[keep]], axis=1)
+    return flipped(points, np.vstack([t, caps]))[0]
+
+
+def angle_polish(points, cells, movable, *, slide=None, project=None, sweeps=1, target=45.0):
+    """The 2-D mesh polish: ODT smoothing sweeps, flips, then :func:`polished`.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+    cells : (m, 3) int
+        A valid, positively oriented triangulation.
+    movable : (n,) bool
+        Vertices that may move (not on the boundary, not fixed).
+    slide, project
+        Boundary vertices that may slide along the boundary, and the map
+        ``(k, 2) -> (k, 2)`` onto it (see :func:`polished`).
+
+    Returns
+    -------
+    points : (n, 2) float
+    cells : (m, 3) int
+    info : dict
+        ``min_before``, ``min_after`` (degrees), ``moves``, ``flips``.
+    """
+    before = float(min_angles(points, cells).min(initial=180.0))
+    p, t, flips = np.asarray(points, dtype=np.float64), np.asarray(cells), 0
+    for _ in range(sweeps):
+        p = odt_smoothed(p, t, movable)
+        t, nf = flipped(p, t)
+        flips += nf
+    p, t, moves, nf = polished(p, t, movable, target=target, slide=slide, project=project)
+    after = float(min_angles(p, t).min(initial=180.0))
+    if after < before:  # never make the mesh worse
+        return np.array(points, dtype=np.float64), np.asarray(cells), dict(
+            min_before=before, min_after=before, moves=0, flips=0)
+    return p, t, dict(min_before=before, min_after=after, moves=moves, flips=flips + nf)
