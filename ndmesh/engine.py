@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import delaunay, lattice, triangles
+from . import delaunay, flips2d, lattice, triangles
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
 from .geometry.base import Geometry
 from .mesh import Mesh
@@ -187,9 +187,9 @@ def generate(
         retriangulated = (moved / (h0 if uniform else hp)).max() > (TTOL_FIRST if retri < 2 else TTOL[d])
         if retriangulated:
             pold = p.copy()
-            # 2-D: once the points settle, Delaunay flips of the last
-            # triangulation are much cheaper than Qhull (None if they fail).
-            t = triangles.retriangulated(p, t, domain.distance, geps) if d == 2 and retri else None
+            # 2-D, after the TTOL_FIRST phase: repairing the last triangulation
+            # by flips is cheaper than Qhull (None if it cannot be repaired).
+            t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 else None
             if t is None:
                 t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
             # 4. The bars are the unique edges of the kept simplices.
@@ -321,8 +321,9 @@ def _finish(domain, p, t, nfix, geps, h0):
 
     Points within SNAP·h of the boundary and the boundary vertices of the
     loop's last triangulation ``t`` are projected first, so the final Delaunay
-    sees them where they will stay; if projecting the final boundary vertices
-    still inverts a cell, the points are retriangulated once more.
+    sees them where they will stay (in 2-D by repairing ``t``, as in the loop;
+    Qhull if that fails); if projecting the final boundary vertices still
+    inverts a cell, the points are retriangulated once more.
     """
     move = np.zeros(len(p), dtype=bool)
     move[boundary_facets(t)] = True
@@ -330,10 +331,13 @@ def _finish(domain, p, t, nfix, geps, h0):
     for _ in range(3):
         move[:nfix] = False  # fixed points stay exactly where they are
         p = _project(domain, p, move, steps=6)
-        on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
-        t = delaunay.inside_simplices(
-            p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps
-        )
+        # 2-D: flips of the loop's triangulation (None if they cannot repair it).
+        t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if p.shape[1] == 2 else None
+        if t is None:
+            on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
+            t = delaunay.inside_simplices(
+                p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps
+            )
         move[:] = False
         move[boundary_facets(t)] = True
         move[:nfix] = False

@@ -68,19 +68,25 @@ def facets(cells):
     return out.reshape(m * k, k - 1)
 
 
-def _row_groups(rows):
+def _row_groups(rows, *, stable=True):
     """Sort order and group starts of the rows taken as vertex sets.
 
-    Rows become single int64 keys when ``n ** k`` fits (a stable argsort of
-    one array is much cheaper than ``lexsort`` of k); otherwise lexsort.
+    Rows become single int64 keys when ``n ** k`` fits (an argsort of one
+    array is much cheaper than ``lexsort`` of k); otherwise lexsort. With
+    ``stable=False`` the order inside a group is unspecified (but still
+    deterministic), and the sort is about twice as fast.
     """
-    s = np.sort(rows, axis=1).astype(np.int64)
+    if rows.shape[1] == 2:  # edges: min/max is cheaper than a row sort
+        r = rows.astype(np.int64)
+        s = np.stack([np.minimum(r[:, 0], r[:, 1]), np.maximum(r[:, 0], r[:, 1])], axis=1)
+    else:
+        s = np.sort(rows, axis=1).astype(np.int64)
     n = int(s.max()) + 1 if len(s) else 1
     if n ** s.shape[1] < 2**62:
         keys = s[:, 0]
         for k in range(1, s.shape[1]):
             keys = keys * n + s[:, k]
-        order = np.argsort(keys, kind="stable")
+        order = np.argsort(keys, kind="stable" if stable else None)
         keys = keys[order]
         new = np.append(True, keys[1:] != keys[:-1])
         return order, new
@@ -102,7 +108,7 @@ def boundary_facets(cells, *, with_cells=False):
     if len(f) == 0:
         empty = f.reshape(0, k - 1)
         return (empty, np.zeros(0, dtype=np.int64)) if with_cells else empty
-    order, new = _row_groups(f)
+    order, new = _row_groups(f, stable=False)  # only groups of one are used
     starts = np.flatnonzero(new)
     counts = np.diff(np.append(starts, len(f)))
     once = order[starts[counts == 1]]

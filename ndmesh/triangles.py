@@ -9,12 +9,12 @@ its corners stay exactly where they are.
 
 import numpy as np
 
-from .simplices import boundary_facets, cell_neighbors, edges
+from .flips2d import _area2, _around, flipped
+from .simplices import boundary_facets, edges
 
 # An interior vertex facing a boundary edge with an angle above GAP_ANGLE
 # (degrees) is a point on its way into a gap of the boundary sampling.
 GAP_ANGLE = 120.0
-FLIP_ROUNDS = 30  # cap on rounds of independent flips
 # Candidate positions of the polish: RINGS circles of DIRECTIONS points, radii
 # a fraction of the shortest star edge, shrunk by SHRINK on every refinement.
 RINGS, DIRECTIONS, SHRINK = (0.25, 0.1, 0.04, 0.015), 12, 1.0
@@ -68,71 +68,6 @@ def gap_apexes(points, cells, *, angle=GAP_ANGLE):
     mask = np.zeros(len(points), dtype=bool)
     mask[hit] = True
     return mask
-
-
-def _incircle(a, b, c, p):
-    """Positive where ``p`` lies inside the circumcircle of the positive ``a, b, c``."""
-    A, B, C = a - p, b - p, c - p
-    la, lb, lc = (A**2).sum(axis=1), (B**2).sum(axis=1), (C**2).sum(axis=1)
-    return (
-        la * (B[:, 0] * C[:, 1] - B[:, 1] * C[:, 0])
-        - lb * (A[:, 0] * C[:, 1] - A[:, 1] * C[:, 0])
-        + lc * (A[:, 0] * B[:, 1] - A[:, 1] * B[:, 0])
-    )
-
-
-def flipped(points, cells, *, active=None, tol=1e-10):
-    """Lawson flips of the interior edges until every one is locally Delaunay.
-
-    Each round flips an independent set (no two flips share a triangle) of the
-    edges whose opposite vertex lies inside the neighbour's circumcircle by
-    more than ``tol`` (relative to ``h^4``), largest violation first; a flip
-    happens only if both new triangles are positive. Boundary edges stay.
-    With ``active (m,) bool`` only edges between active cells are considered
-    (the cells around moved vertices), which is much cheaper.
-
-    Returns
-    -------
-    (m, 3) int
-        New cells (the input is not changed) and the number of flips.
-    """
-    t = np.array(cells, dtype=np.int64, copy=True)
-    sub = np.arange(len(t)) if active is None else np.flatnonzero(active)
-    total = 0
-    if len(sub) == 0:
-        return t, 0
-    e = t[sub, :2]
-    h2 = float(((points[e[:, 0]] - points[e[:, 1]]) ** 2).sum(axis=1).mean())
-    for _ in range(FLIP_ROUNDS):
-        ts = t[sub]
-        m = len(ts)
-        nbr = cell_neighbors(ts)
-        c, i = np.nonzero(nbr > np.arange(m)[:, None])  # each interior edge once
-        n = nbr[c, i]
-        a, u, v = ts[c, i], ts[c, (i + 1) % 3], ts[c, (i + 2) % 3]
-        b = ts[n].sum(axis=1) - u - v
-        viol = _incircle(points[a], points[u], points[v], points[b]) / h2**2
-        ok = viol > tol
-        ok[ok] = (_area2(points, a[ok], u[ok], b[ok]) > 0) & (_area2(points, a[ok], b[ok], v[ok]) > 0)
-        if not ok.any():
-            break
-        c, n, a, u, v, b, viol = c[ok], n[ok], a[ok], u[ok], v[ok], b[ok], viol[ok]
-        rank = np.empty(len(c), dtype=np.int64)
-        rank[np.argsort(-viol, kind="stable")] = np.arange(len(c))
-        best = np.full(m, len(c), dtype=np.int64)
-        np.minimum.at(best, c, rank)
-        np.minimum.at(best, n, rank)
-        go = (best[c] == rank) & (best[n] == rank)
-        t[sub[c[go]]] = np.stack([a[go], u[go], b[go]], axis=1)
-        t[sub[n[go]]] = np.stack([a[go], b[go], v[go]], axis=1)
-        total += int(go.sum())
-        sub = np.flatnonzero(_around(t, np.concatenate([a[go], b[go]]), len(points)))
-    return t, total
-
-
-def _area2(points, a, b, c):
-    pa, pb, pc = points[a], points[b], points[c]
-    return (pb[:, 0] - pa[:, 0]) * (pc[:, 1] - pa[:, 1]) - (pb[:, 1] - pa[:, 1]) * (pc[:, 0] - pa[:, 0])
 
 
 def _independent(keys, cand, e):
@@ -250,14 +185,6 @@ def polished(points, cells, movable, *, target=45.0, rounds=8, steps=4, slide=No
     return p, t, moves, flips
 
 
-def _around(t, verts, n):
-    """Cells with a vertex in the closed one-ring of ``verts``."""
-    near = np.zeros(n, dtype=bool)
-    near[verts] = True
-    near[t[near[t].any(axis=1)]] = True
-    return near[t].any(axis=1)
-
-
 def odt_smoothed(points, cells, movable):
     """One Jacobi sweep of optimal-Delaunay smoothing (Chen & Xu).
 
@@ -291,48 +218,6 @@ def odt_smoothed(points, cells, movable):
         back[t[bad]] = True
         new[back] = p[back]
     return new
-
-
-def retriangulated(points, cells, distance, geps):
-    """Delaunay cells of moved ``points`` from their previous ``cells``, or None.
-
-    The boundary follows the points, as a fresh restricted Delaunay would:
-    a cell an interior vertex has popped through (inverted, owning a boundary
-    edge) is dropped, the vertex joining the boundary; a boundary vertex
-    pushed inside the chord of its two boundary neighbours gets the notch
-    closed by a cell, if that cell's centroid is inside by more than ``geps``.
-    :func:`flipped` repairs the rest. Returns None when other cells are
-    inverted: the caller must triangulate from scratch.
-    """
-    t = np.asarray(cells)
-    n = len(points)
-    f, own = boundary_facets(t, with_cells=True)
-    on = np.bincount(f.ravel(), minlength=n)
-    bad = _area2(points, t[:, 0], t[:, 1], t[:, 2]) <= 0
-    if bad.any():
-        apex = t[own].sum(axis=1) - f.sum(axis=1)
-        pop = np.zeros(len(t), dtype=bool)
-        pop[own[bad[own] & (on[apex] == 0)]] = True
-        if (bad & ~pop).any() or (np.bincount(own, minlength=len(t))[pop] != 1).any():
-            return None
-        t = t[~pop]
-        f, own = boundary_facets(t, with_cells=True)
-        on = np.bincount(f.ravel(), minlength=n)
-    simple = on[f[:, 0]] == 2  # boundary vertices on exactly two boundary edges
-    prv = np.full(n, -1)
-    nxt = np.full(n, -1)
-    prv[f[:, 1]], nxt[f[:, 0]] = f[:, 0], f[:, 1]
-    b2 = f[simple, 0]
-    b1, b3 = prv[b2], nxt[b2]
-    dent = (_area2(points, b1, b2, b3) < 0) & (b1 != b3)
-    b1, b2, b3 = b1[dent], b2[dent], b3[dent]
-    inside = distance((points[b1] + points[b2] + points[b3]) / 3) < -geps
-    b1, b2, b3 = b1[inside], b2[inside], b3[inside]
-    cap = np.zeros(n, dtype=bool)
-    cap[b2] = True
-    keep = ~(cap[b3] & (b3 < b2)) & ~(cap[b1] & (b1 < b2))  # no two caps share an edge
-    caps = np.stack([b1[keep], b3[keep], b2[keep]], axis=1)
-    return flipped(points, np.vstack([t, caps]))[0]
 
 
 def angle_polish(points, cells, movable, *, slide=None, project=None, sweeps=1, target=45.0):

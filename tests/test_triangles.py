@@ -83,6 +83,7 @@ def test_generated_2d_meshes_have_angles_above_40(shape_mesh):
     assert info["min_after"] >= info["min_before"]
     assert "angles" in m.info["timings"]
     assert (m.volumes() > 0).all()
+    assert (domain(m.points[m.cells].mean(axis=1)) < 0).all()  # no cell left in a hole
 
 
 def test_generated_2d_boundary_on_the_boundary_and_corners_kept(shape_mesh):
