@@ -21,6 +21,7 @@ Large meshes are processed in chunks so that temporaries stay small.
 
 import itertools
 from functools import cached_property
+from math import factorial
 from numbers import Real
 
 import numpy as np
@@ -150,6 +151,42 @@ class _Cells:
         return np.where(ok, R / np.where(ok, lmin, 1.0), RATIO_CAP)
 
 
+class _Simplices(_Cells):
+    """A chunk of simplices given by their vertex coordinates ``(m, d + 1, d)`` (internal).
+
+    Same arithmetic as :class:`_Cells` (so the same bits), without the
+    gather of points through cells: the sliver stage scores many trial
+    simplices that exist only as coordinates.
+    """
+
+    def __init__(self, coords):
+        self.coords = coords
+        self.m, self.d = coords.shape[0], coords.shape[2]
+        self.ij = _pairs(self.d + 1)
+
+    @cached_property
+    def X(self):
+        X = np.ascontiguousarray(self.coords.transpose(2, 1, 0))  # (d, d+1, m)
+        if not np.isfinite(X).all():
+            raise NdmeshError("simplex coordinates contain NaN or inf")
+        return X
+
+    @cached_property
+    def volume(self):
+        return linalg.det(self.coords[:, 1:] - self.coords[:, :1]) / factorial(self.d)
+
+
+def _simplex_chunks(coords):
+    """Chunks of ``coords (..., d + 1, d)``, flattened to ``(m, d + 1, d)``."""
+    coords = np.asarray(coords, dtype=np.float64)
+    k, d = coords.shape[-2:]
+    if k != d + 1 or d < 2:
+        raise NdmeshError(f"simplex coordinates must have shape (..., d + 1, d), got {coords.shape}")
+    flat = coords.reshape(-1, k, d)
+    step = max(_MIN_CHUNK, _CHUNK_FLOATS // k**2)
+    return [_Simplices(flat[start : start + step]) for start in range(0, len(flat), step)]
+
+
 def _as_arrays(points, cells):
     if cells is None:
         if not hasattr(points, "cells"):
@@ -260,8 +297,22 @@ def min_max_dihedral(points, cells=None):
 
     Inverted and zero-volume cells give 0° and 180°.
     """
+    return _min_max(_chunks(points, cells))
+
+
+def simplex_min_max_dihedral(coords):
+    """:func:`min_max_dihedral` of simplices given as coordinates ``(..., d + 1, d)``.
+
+    Returns two arrays of shape ``coords.shape[:-2]``.
+    """
+    lo, hi = _min_max(_simplex_chunks(coords))
+    lead = np.shape(coords)[:-2]
+    return lo.reshape(lead), hi.reshape(lead)
+
+
+def _min_max(chunks):
     lo, hi = [], []
-    for chunk in _chunks(points, cells):
+    for chunk in chunks:
         cos = chunk.dihedral_cos()
         lo.append(np.degrees(np.arccos(cos.max(axis=0))))
         hi.append(np.degrees(np.arccos(cos.min(axis=0))))
@@ -316,6 +367,14 @@ def metrics(points, cells=None):
     ``max_dihedral_deg``, ``edge_ratio``, ``radius_edge_ratio``, ``volume``.
     """
     return {k: v for k, v in _metric_arrays(points, cells).items() if k in METRICS}
+
+
+def simplex_metrics(coords):
+    """:func:`metrics` of simplices given as coordinates ``(m, d + 1, d)``."""
+    parts = [_all_metrics(chunk) for chunk in _simplex_chunks(coords)]
+    if not parts:
+        return {k: np.zeros(0) for k in METRICS}
+    return {k: np.concatenate([p[k] for p in parts]) for k in METRICS}
 
 
 def _metric_arrays(points, cells):

@@ -524,3 +524,30 @@ def test_report_json_round_trip():
     assert data == r.to_dict()
     assert type(r).from_dict(data) == r
     assert data["dim"] == 4 and data["metrics"]["radius_ratio"]["max"] <= 1
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_simplex_coordinates_give_the_same_bits_as_points_and_cells(d):
+    rng = np.random.default_rng(d)
+    p = rng.random((40, d))
+    t = Delaunay(p).simplices
+    t = np.vstack([t, t[:3, ::-1], np.zeros((1, d + 1), dtype=t.dtype)])  # inverted and flat too
+    X = p[t]
+    ref = quality.metrics(p, t)
+    got = quality.simplex_metrics(X)
+    assert set(got) == set(ref)
+    for key in ref:
+        np.testing.assert_array_equal(got[key], ref[key])
+    even = 2 * (len(X) // 2)
+    lo, hi = quality.simplex_min_max_dihedral(X[:even].reshape(2, -1, d + 1, d))
+    ref_lo, ref_hi = quality.min_max_dihedral(p, t[:even])
+    assert lo.shape == (2, even // 2)
+    np.testing.assert_array_equal(lo.ravel(), ref_lo)
+    np.testing.assert_array_equal(hi.ravel(), ref_hi)
+
+
+def test_simplex_coordinates_are_checked():
+    with pytest.raises(NdmeshError, match="d \\+ 1, d"):
+        quality.simplex_metrics(np.zeros((5, 3, 3)))
+    with pytest.raises(NdmeshError, match="NaN"):
+        quality.simplex_metrics(np.full((1, 4, 3), np.nan))

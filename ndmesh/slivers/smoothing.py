@@ -58,8 +58,7 @@ def star_values(
         starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
         d = X.shape[-1]
         if mean_q:
-            flat = X.reshape(-1, d)
-            m = quality.metrics(flat, np.arange(len(flat)).reshape(-1, d + 1))
+            m = quality.simplex_metrics(X.reshape(-1, d + 1, d))
             S = np.minimum(m["min_dihedral_deg"], ratio * (180 - m["max_dihedral_deg"]))
             S = S.reshape(len(c), K)
             count = np.diff(np.r_[starts, len(owner)])[:, None]

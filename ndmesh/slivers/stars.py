@@ -29,10 +29,8 @@ def scores(points, cells, ratio):
 
 def simplex_scores(X, ratio):
     """Scores of simplices given by coordinates ``X (..., d + 1, d)``, shape ``X.shape[:-2]``."""
-    *lead, k, d = X.shape
-    flat = X.reshape(-1, d)
-    out = scores(flat, np.arange(len(flat)).reshape(-1, k), ratio)
-    return out.reshape(lead)
+    lo, hi = quality.simplex_min_max_dihedral(X)
+    return np.minimum(lo, ratio * (180.0 - hi))
 
 
 class Stars:
