@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import ndmesh
-from ndmesh import quality, slivers
+from ndmesh import quality
 from ndmesh.errors import ConvergenceWarning
 
 BALL3 = 4 / 3 * math.pi
@@ -215,16 +215,15 @@ def run_ndmesh(case, seed):
     domain = case.make()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        t0 = time.perf_counter()
         raw = ndmesh.generate(domain, case.h, seed=seed, slivers=False)
-        t1 = time.perf_counter()
-        mesh = slivers.remove(raw, domain, h=case.h)
-        t2 = time.perf_counter()
+        mesh = ndmesh.generate(domain, case.h, seed=seed)  # the default pipeline
     row = measure(mesh.points, mesh.cells, case.exact)
     before = measure(raw.points, raw.cells, case.exact)
+    timings = mesh.info["timings"]
+    stage = timings.get("odt", 0.0) + timings["slivers"]  # 4-D: ODT sweeps first
     row.update(
-        t_loop=t1 - t0,
-        t_slivers=t2 - t1,
+        t_loop=timings["total"] - stage,
+        t_slivers=stage,
         raw_min=before["min_dih"],
         raw_q=before["q_mean"],
     )
@@ -325,8 +324,8 @@ def _header(args):
         f"`PYTHONPATH=. python benchmarks/quality.py{' --quick' if args.quick else ''}` on "
         f"{platform.machine()} ({os.cpu_count()} cores, shared), Python {platform.python_version()}, "
         f"{', '.join(versions)}.\n\n"
-        "ndmesh time is `DistMesh loop + sliver stage`; 'raw' is the mesh before the sliver "
-        "stage. Live peers are calibrated once toward ndmesh's seed-0 cell count; the TetGen "
+        "ndmesh time is `DistMesh loop + sliver removal` of the default `ndmesh.generate` (in 4-D "
+        "sliver removal starts with ODT sweeps); 'raw' is `generate(..., slivers=False)`. Live peers are calibrated once toward ndmesh's seed-0 cell count; the TetGen "
         "input surface is gmsh's surface mesh of the same shape at h. Every metric is computed "
         "by `ndmesh.quality` (q = d·r/R). Single runs on a shared machine: times are noisy.\n"
     )

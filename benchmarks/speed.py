@@ -22,7 +22,7 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-STAGES = ("lattice", "delaunay", "forces", "projection", "finish", "slivers", "angles")
+STAGES = ("lattice", "delaunay", "forces", "projection", "finish", "odt", "slivers", "angles")
 CASES = [("ball", 0.05, ("gmsh-netgen", "gmsh-hxt", "tetgen", "pytetwild")), ("disk", 0.02, ("gmsh-frontal",)),
          ("ball4", 0.2, ())]
 QUICK = [("ball", 0.12, ("gmsh-netgen", "gmsh-hxt", "tetgen")), ("disk", 0.05, ("gmsh-frontal",)),

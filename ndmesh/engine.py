@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import delaunay, flips2d, lattice, triangles
+from . import delaunay, flips2d, lattice, odt, triangles
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
 from .geometry.base import Geometry
 from .mesh import Mesh
@@ -57,6 +57,12 @@ QUANTILE = 0.9
 WARMUP, CHECK, PLATEAU = 30, 10, 3
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
 SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
+# 4-D: the loop's spring equilibria are disordered (interior cells q ~ 0.81;
+# the A4* lattice has 0.89 but the loop does not keep it). ODT sweeps, each
+# followed by the final triangulation, lift the mean radius ratio on the unit
+# ball at h=0.2 from 0.79 to 0.82 before sliver removal, and make that stage
+# faster. In 3-D they gain under 0.003 for the cost of one Qhull call each.
+ODT_SWEEPS = {4: 8}
 
 
 def l0mult(d):
@@ -140,7 +146,8 @@ def generate(
     max_points : int
         Guard on the size of the starting lattice.
     slivers : bool
-        Run sliver removal (3-D, 4-D) / angle polish (2-D) after the loop.
+        Run sliver removal (3-D, 4-D; in 4-D preceded by ODT smoothing
+        sweeps) / angle polish (2-D) after the loop.
     min_dihedral : float, optional
         Target minimum dihedral angle in degrees for sliver removal.
 
@@ -294,6 +301,11 @@ def generate(
             project=lambda q: _project(domain, q, np.ones(len(q), dtype=bool), steps=6),
         )
         timings["angles"] = info["angles"]["seconds"] = time.perf_counter() - tic
+    if slivers and d in ODT_SWEEPS:
+        tic = time.perf_counter()
+        points, cells, fixed = _odt(domain, points, cells, fixed, size, geps, h0)
+        info["n_fixed"] = int(fixed.sum())
+        timings["odt"] = time.perf_counter() - tic
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
         from . import slivers as _slivers
@@ -314,6 +326,28 @@ def _mean_quality(p, t):
     e = p[t[:, 1:]] - p[t[:, :1]]  # edges from vertex 0 only: a cheap length scale
     lrms = np.sqrt((e**2).sum(axis=2).mean(axis=1))
     return float(np.mean(v / (regular_volume(d) * lrms**d)))
+
+
+def _odt(domain, p, t, fixed, size, geps, h0):
+    """ODT_SWEEPS[d] sweeps of ODT smoothing (:mod:`.odt`), each followed by :func:`_finish`.
+
+    Interior vertices move, boundary vertices on smooth parts of the surface
+    slide along it, fixed and sharp-feature vertices stay; the fixed points
+    remain the first ones.
+    """
+    from .slivers import surface
+
+    def project(q):
+        return _project(domain, q, np.ones(len(q), dtype=bool), steps=6)
+
+    for _ in range(ODT_SWEEPS[p.shape[1]]):
+        nfix = int(fixed.sum())
+        boundary, sliding = surface.classify(p, t, domain, nfix, size)
+        p = odt.sweep(
+            p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed, project=project
+        )
+        p, t, fixed = _finish(domain, p, t, nfix, geps, h0)
+    return p, t, fixed
 
 
 def _finish(domain, p, t, nfix, geps, h0):

@@ -1,0 +1,69 @@
+"""ODT smoothing: circumcentres, the update's fixed points, and the 4-D pipeline."""
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+import ndmesh
+from ndmesh import odt, quality
+from ndmesh.simplices import boundary_facets, oriented
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_circumcentre_is_equidistant_from_the_vertices(d):
+    rng = np.random.default_rng(d)
+    p = rng.random((30, d))
+    t = oriented(p, Delaunay(p).simplices)
+    c = odt.circumcentres(p, t)
+    dist = np.sqrt(((p[t] - c[:, None]) ** 2).sum(axis=2))  # (m, d + 1)
+    assert np.allclose(dist, dist[:, :1], rtol=1e-8)
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_symmetric_star_centre_is_its_own_target(d):
+    # The centre of a point-symmetric cloud is the volume-weighted circumcentre
+    # mean of its star: the (unique) Delaunay cells around it come in pairs ±τ.
+    half = np.random.default_rng(d).uniform(-1, 1, (4 * d, d))
+    p = np.vstack([np.zeros(d), half, -half])
+    t = oriented(p, Delaunay(p).simplices)
+    goal = odt.targets(p, t)
+    assert np.allclose(goal[0], 0.0, atol=1e-9)
+
+
+def test_sweep_moves_a_displaced_centre_back_and_keeps_the_rest():
+    corners = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
+    p = np.vstack([[0.2, -0.1, 0.15], corners])
+    t = oriented(p, Delaunay(p).simplices)
+    interior = np.zeros(len(p), dtype=bool)
+    interior[0] = True
+    before = p.copy()
+    q = odt.sweep(p, t, ndmesh.Box([-1] * 3, [1] * 3), interior=interior,
+                  sliding=np.zeros(len(p), dtype=bool), project=lambda x: x)
+    assert np.array_equal(p, before)  # the input is not changed
+    assert np.array_equal(q[1:], p[1:])  # only the interior vertex moved
+    assert np.linalg.norm(q[0]) < np.linalg.norm(p[0])
+
+
+def test_sliding_vertices_stay_on_the_surface():
+    ball = ndmesh.Ball([0, 0, 0], 1.0)
+    mesh = ndmesh.generate(ball, 0.35, slivers=False)
+    p, t = mesh.points, mesh.cells
+    on = np.zeros(len(p), dtype=bool)
+    on[boundary_facets(t)] = True
+    q = odt.sweep(p, t, ball, interior=~on, sliding=on, project=ball.project)
+    assert np.abs(ball(q[on])).max() < 1e-9
+    assert not np.array_equal(q[on], p[on])  # they did slide
+
+
+def test_four_d_pipeline_runs_odt_and_stays_valid():
+    ball = ndmesh.Ball([0, 0, 0, 0], 1.0)
+    mesh = ndmesh.generate(ball, 0.45, seed=1)
+    assert mesh.info["timings"]["odt"] > 0
+    assert (mesh.volumes() > 0).all()
+    bnd = np.unique(mesh.boundary_facets())
+    assert np.abs(ball(mesh.points[bnd])).max() <= 1e-3 * 0.45
+    raw = ndmesh.generate(ball, 0.45, seed=1, slivers=False)
+    assert quality.radius_ratio(mesh).mean() > quality.radius_ratio(raw).mean()
+    assert "odt" not in raw.info["timings"]
