@@ -306,6 +306,7 @@ def generate(
         points, cells, fixed = _odt(domain, points, cells, fixed, size, geps, h0)
         info["n_fixed"] = int(fixed.sum())
         timings["odt"] = time.perf_counter() - tic
+        info["odt"] = {"sweeps": ODT_SWEEPS[d], "omega": odt.OMEGA, "seconds": timings["odt"]}
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
         from . import slivers as _slivers

@@ -61,9 +61,10 @@ def test_four_d_pipeline_runs_odt_and_stays_valid():
     ball = ndmesh.Ball([0, 0, 0, 0], 1.0)
     mesh = ndmesh.generate(ball, 0.45, seed=1)
     assert mesh.info["timings"]["odt"] > 0
+    assert mesh.info["odt"]["sweeps"] >= 1
     assert (mesh.volumes() > 0).all()
     bnd = np.unique(mesh.boundary_facets())
     assert np.abs(ball(mesh.points[bnd])).max() <= 1e-3 * 0.45
     raw = ndmesh.generate(ball, 0.45, seed=1, slivers=False)
     assert quality.radius_ratio(mesh).mean() > quality.radius_ratio(raw).mean()
-    assert "odt" not in raw.info["timings"]
+    assert "odt" not in raw.info["timings"] and "odt" not in raw.info
