@@ -298,7 +298,7 @@ def generate(
         on = triangles.boundary_vertices(len(points), cells)
         points, cells, info["angles"] = triangles.angle_polish(
             points, cells, ~(fixed | on), slide=on & ~fixed,
-            project=lambda q: _project(domain, q, np.ones(len(q), dtype=bool), steps=6),
+            project=_onto(domain),
         )
         timings["angles"] = info["angles"]["seconds"] = time.perf_counter() - tic
     if slivers and d in ODT_SWEEPS:
@@ -329,6 +329,11 @@ def _mean_quality(p, t):
     return float(np.mean(v / (regular_volume(d) * lrms**d)))
 
 
+def _onto(domain):
+    """``project(x (s, d)) -> (s, d)``: every point onto the boundary (Newton, as in :func:`_finish`)."""
+    return lambda x: _project(domain, x, np.ones(len(x), dtype=bool), steps=6)
+
+
 def _odt(domain, p, t, fixed, size, geps, h0):
     """ODT_SWEEPS[d] sweeps of ODT smoothing (:mod:`.odt`), each followed by :func:`_finish`.
 
@@ -338,9 +343,7 @@ def _odt(domain, p, t, fixed, size, geps, h0):
     """
     from .slivers import surface
 
-    def project(q):
-        return _project(domain, q, np.ones(len(q), dtype=bool), steps=6)
-
+    project = _onto(domain)
     for _ in range(ODT_SWEEPS[p.shape[1]]):
         nfix = int(fixed.sum())
         boundary, sliding = surface.classify(p, t, domain, nfix, size)
