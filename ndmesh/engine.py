@@ -58,11 +58,13 @@ WARMUP, CHECK, PLATEAU = 30, 10, 3
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
 SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
 # 4-D: the loop's spring equilibria are disordered (interior cells q ~ 0.81;
-# the A4* lattice has 0.89 but the loop does not keep it). ODT sweeps, each
-# followed by the final triangulation, lift the mean radius ratio on the unit
-# ball at h=0.2 from 0.79 to 0.82 before sliver removal, and make that stage
-# faster. In 3-D they gain under 0.003 for the cost of one Qhull call each.
-ODT_SWEEPS = {4: 8}
+# the A4* lattice has 0.89 but the loop does not keep it). ODT rounds, each of
+# a few sweeps on a fixed triangulation and then the final triangulation, lift
+# the mean radius ratio on the unit ball at h=0.2 from 0.79 to 0.82 before
+# sliver removal, and make that stage faster. A sweep costs 1/7 of a round
+# (the Qhull call): 8 rounds of 2 sweeps gain 0.001-0.002 over 8 of 1.
+# In 3-D they gain under 0.003 for the cost of one Qhull call a round.
+ODT_ROUNDS = {4: (8, 2)}  # dimension: (rounds, sweeps per round)
 
 
 def l0mult(d):
@@ -301,12 +303,15 @@ def generate(
             project=_onto(domain),
         )
         timings["angles"] = info["angles"]["seconds"] = time.perf_counter() - tic
-    if slivers and d in ODT_SWEEPS:
+    if slivers and d in ODT_ROUNDS:
         tic = time.perf_counter()
         points, cells, fixed = _odt(domain, points, cells, fixed, size, geps, h0)
         info["n_fixed"] = int(fixed.sum())
         timings["odt"] = time.perf_counter() - tic
-        info["odt"] = {"sweeps": ODT_SWEEPS[d], "omega": odt.OMEGA, "seconds": timings["odt"]}
+        rounds, sweeps = ODT_ROUNDS[d]
+        info["odt"] = {
+            "rounds": rounds, "sweeps": rounds * sweeps, "omega": odt.OMEGA, "seconds": timings["odt"]
+        }
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
         from . import slivers as _slivers
@@ -335,21 +340,23 @@ def _onto(domain):
 
 
 def _odt(domain, p, t, fixed, size, geps, h0):
-    """ODT_SWEEPS[d] sweeps of ODT smoothing (:mod:`.odt`), each followed by :func:`_finish`.
+    """ODT smoothing (:mod:`.odt`): ``ODT_ROUNDS[d]`` rounds of sweeps, each round then :func:`_finish`.
 
-    Interior vertices move, boundary vertices on smooth parts of the surface
-    slide along it, fixed and sharp-feature vertices stay; the fixed points
-    remain the first ones.
+    Within a round the triangulation stays fixed. Interior vertices move,
+    boundary vertices on smooth parts of the surface slide along it, fixed
+    and sharp-feature vertices stay; the fixed points remain the first ones.
     """
     from .slivers import surface
 
     project = _onto(domain)
-    for _ in range(ODT_SWEEPS[p.shape[1]]):
+    rounds, sweeps = ODT_ROUNDS[p.shape[1]]
+    for _ in range(rounds):
         nfix = int(fixed.sum())
         boundary, sliding = surface.classify(p, t, domain, nfix, size)
-        p = odt.sweep(
-            p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed, project=project
-        )
+        for _ in range(sweeps):
+            p = odt.sweep(
+                p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed, project=project
+            )
         p, t, fixed = _finish(domain, p, t, nfix, geps, h0)
     return p, t, fixed
 

@@ -211,7 +211,7 @@ def _fix(p, t, s, target, masks, volume0, ctx, stats, max_passes):
         verts = np.unique(t[s < target])
         slack = -(float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
         p, moved, _ = smoothing.improve(
-            p, t, verts[free[verts]], boundary=boundary, budget=slack, **ctx
+            p, t, verts[free[verts]], boundary=boundary, budget=slack, target=target, **ctx
         )
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)

@@ -35,8 +35,10 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
 
     Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
     (projected onto the surface) that does not grow the volume error (``sign``
-    as in :func:`.smoothing.improve`) and keeps the cells around it at or above
-    ``min(their worst score, floor)``. Returns ``(points, moved, spent)`` like
+    as in :func:`.smoothing.improve`), keeps the cells around it at or above
+    ``min(their worst score, floor)`` and does not lower their mean radius
+    ratio (evening out the surface for its own sake costs 0.001-0.005 of
+    the mesh's mean q, measured). Returns ``(points, moved, spent)`` like
     :func:`.smoothing.improve`, with ``spent <= 0`` up to round-off.
     """
     n, d = points.shape
@@ -65,9 +67,9 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
             everywhere,
             normal,
         )
-        hard, _, vol, _ = star_values(p, cells, stars, sel, trial, ratio)
+        hard, _, vol, qm = star_values(p, cells, stars, sel, trial, ratio, mean_q=True)
         ok = admissible(domain, trial, everywhere, normal, h)
-        ok &= hard >= np.minimum(hard[:, :1], floor)
+        ok &= (hard >= np.minimum(hard[:, :1], floor)) & (qm >= qm[:, :1])
         cost = (vol - vol[:, :1]) * sign
         ok[:, 1:] &= cost[:, 1:] <= VOLUME_TOL * h[:, None] ** d
         ok[:, 0] = False

@@ -98,13 +98,16 @@ def admissible(domain, trial, boundary, normal, h):
     return ok
 
 
-def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, mean_q):
+def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, mean_q, line_q=False):
     """Probe and line-search trials of each vertex.
 
-    Returns ``(positions (s, K, d), objective, worst, cost)``, each ``(s, K)``
-    but the first; column 0 is the current position. The objective is the
-    worst score (or the mean radius ratio with ``mean_q``), ``-inf`` where the
-    trial is inadmissible; ``cost`` is the change of mesh volume times ``sign``.
+    Returns ``(positions (s, K, d), objective, worst, cost, qmean)``, each
+    ``(s, K)`` but the first; column 0 is the current position. The objective
+    is the worst score (or the mean radius ratio with ``mean_q``), ``-inf``
+    where the trial is inadmissible; ``cost`` is the change of mesh volume
+    times ``sign``; ``qmean`` is the star's mean radius ratio (with ``mean_q``
+    or ``line_q``; ``line_q`` computes it for the current position and the
+    line-search trials only, ``-inf`` at the probes), else ``None``.
     """
     x = points[verts]
     s, d = x.shape
@@ -116,20 +119,15 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
         U[bnd, : d - 1] = surface.tangent_frames(normal[bnd])
         U[bnd, d - 1] = 0.0
     step = (PROBE * h)[:, None, None]
-    # Central differences for the worst score; forward ones for the smoother mean.
-    sides = [x[:, None], x[:, None] + step * U] + (
-        [] if mean_q else [x[:, None] - step * U]
-    )
+    # Forward differences: central ones cost d more trials for no gain (measured).
+    sides = [x[:, None], x[:, None] + step * U]
     probes = np.concatenate(sides, axis=1)
     probes = on_surface(domain, probes, bnd, normal)
     hard, soft, vol, qm = star_values(
         points, cells, stars, verts, probes, ratio, mean_q=mean_q, volume=bnd
     )
     smooth = qm if mean_q else soft
-    if mean_q:
-        grad = (smooth[:, 1:] - smooth[:, :1]) / (PROBE * h)[:, None]
-    else:
-        grad = (smooth[:, 1 : d + 1] - smooth[:, d + 1 :]) / (2 * PROBE * h)[:, None]
+    grad = (smooth[:, 1:] - smooth[:, :1]) / (PROBE * h)[:, None]
     g = np.einsum("sj,sjd->sd", grad, U)
     gn = np.sqrt((g**2).sum(axis=1))
     g = g / np.where(gn > 0, gn, 1.0)[:, None]
@@ -137,17 +135,24 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
         np.asarray(MEAN_ALPHAS if mean_q else ALPHAS)[None, :, None] * h[:, None, None]
     )
     line = on_surface(domain, x[:, None] + alphas * g[:, None], bnd, normal)
+    if line_q and not mean_q:  # the current position joins the line: its mean is needed
+        line = np.concatenate([x[:, None], line], axis=1)
     lhard, _, lvol, lqm = star_values(
-        points, cells, stars, verts, line, ratio, mean_q=mean_q, volume=bnd
+        points, cells, stars, verts, line, ratio, mean_q=mean_q or line_q, volume=bnd
     )
-    pos = np.concatenate([probes, line], axis=1)
+    if line_q and not mean_q:
+        qm = np.full(hard.shape, -np.inf)
+        qm[:, 0] = lqm[:, 0]
+        lhard, lvol, lqm = lhard[:, 1:], lvol[:, 1:], lqm[:, 1:]
+    pos = np.concatenate([probes, line[:, -len(alphas[0]):]], axis=1)
     worst = np.concatenate([hard, lhard], axis=1)
     ok = np.concatenate(
         [np.ones((s, 1), bool), admissible(domain, pos[:, 1:], bnd, normal, h)], 1
     )
-    value = np.concatenate([qm, lqm], axis=1) if mean_q else worst
+    qmean = np.concatenate([qm, lqm], axis=1) if (mean_q or line_q) else None
+    value = qmean if mean_q else worst
     cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign
-    return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0)
+    return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0), qmean
 
 
 def _choose(score, cost, budget, tol):
@@ -187,8 +192,26 @@ def _sweep(points, cells, verts, rng, step):
     return p, np.concatenate(moved) if moved else np.zeros(0, np.int64), spent
 
 
+def _kindest(score, cost, qm, col, target):
+    """Per vertex, of the trials that score at least ``min(chosen, target)`` at no more
+    cost than the chosen one, the one with the best star mean radius ratio ``(s,)``.
+
+    Raising the worst cell far above the target for its own sake costs the mean
+    quality around it (0.006 in 4-D, measured); the chosen column stays when
+    no line trial qualifies.
+    """
+    rows = np.arange(len(score))
+    enough = np.minimum(score[rows, col], target)[:, None]
+    good = (score >= enough) & (cost <= cost[rows, col][:, None]) & np.isfinite(qm)
+    good[rows, col] = True
+    pick = np.where(good, np.where(np.isfinite(qm), qm, -np.inf), -np.inf)
+    alt = pick.argmax(axis=1)
+    return np.where(np.isfinite(pick[rows, alt]) & (pick[rows, alt] > pick[rows, col]), alt, col)
+
+
 def improve(
-    points, cells, verts, *, boundary, domain, size, ratio, rng, sign=0.0, budget=0.0
+    points, cells, verts, *, boundary, domain, size, ratio, rng, sign=0.0, budget=0.0,
+    target=None,
 ):
     """Move ``verts`` so that the worst score around each one rises.
 
@@ -211,6 +234,9 @@ def improve(
         ``-1``: too little, ``0``: ignore the volume).
     budget : float
         How much the volume error may grow; moves that shrink it are free.
+    target : float, optional
+        Score that is enough: of the trials reaching ``min(best, target)``
+        the one with the best mean radius ratio of the star is taken.
 
     Returns
     -------
@@ -225,11 +251,14 @@ def improve(
 
     def step(p, stars, sel, spent):
         h = size(p[sel])
-        pos, score, _, cost = _search(
-            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=False
+        pos, score, _, cost, qm = _search(
+            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=False,
+            line_q=target is not None,
         )
         col, ok = _choose(score, cost, budget - spent, VOLUME_TOL * h**d)
         rows = np.arange(len(sel))
+        if target is not None:
+            col = _kindest(score, cost, qm, col, target)
         return pos[rows, col], ok, cost[rows, col]
 
     return _sweep(points, cells, verts, rng, step)
@@ -248,7 +277,7 @@ def polished(
 
     def step(p, stars, sel, spent):
         h = size(p[sel])
-        pos, qm, worst, cost = _search(
+        pos, qm, worst, cost, _ = _search(
             p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=True
         )
         ok = (worst >= np.minimum(worst[:, :1], floor)) & (
