@@ -43,7 +43,10 @@ RELAX_SWEEPS = 3
 MAX_PASSES = 12
 STALL = 2  # stop fixing after this many passes without progress
 POLISH_SWEEPS = 2  # mean-quality sweeps after the worst cells are fixed
-POLISH_Q = 0.7  # they work around the cells whose radius ratio is below this
+# They work around the cells whose radius ratio is below this. 4-D cells are
+# poorer (a 4-D ball's 5th percentile is 0.66): at 0.7 the polish moves 88 % of
+# its vertices; 0.6 gives the same mean (-0.0002, measured) in 70 % of the time.
+POLISH_Q = {3: 0.7, 4: 0.6}
 
 
 __all__ = ["RATIO", "TARGET", "remove"]
@@ -103,7 +106,7 @@ def remove(
         Budget of fix passes (flip, peel, smooth).
     polish : int
         Mean-quality sweeps afterwards (flips and smoothing around cells with
-        radius ratio below ``POLISH_Q``; they never push a cell below the target).
+        radius ratio below ``POLISH_Q[dim]``; they never push a cell below the target).
     seed : int
         Seed of the random order in which independent vertex sets are drawn.
 
@@ -222,12 +225,13 @@ def _polish(p, t, s, target, free, boundary, ctx, stats):
     """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
     floor = max(target, float(s.min()))
     q = quality.radius_ratio(p, t)
-    low = q < POLISH_Q
+    bar = POLISH_Q[p.shape[1]]
+    low = q < bar
     judge = flips.mean_judge(s, q, RATIO, floor)
     t, s, n_flip = flips.flipped(p, t, s, low, ratio=RATIO, judge=judge)
     stats["flips"] += n_flip
     if n_flip:
-        low = quality.radius_ratio(p, t) < POLISH_Q
+        low = quality.radius_ratio(p, t) < bar
     verts = np.unique(t[low])
     p, moved, _ = smoothing.polished(
         p, t, verts[free[verts]], boundary=boundary, floor=floor, **ctx
