@@ -303,7 +303,9 @@ def generate(
             project=_onto(domain),
         )
         timings["angles"] = info["angles"]["seconds"] = time.perf_counter() - tic
+    volume = None  # the volume error sliver removal must not exceed: the loop's
     if slivers and d in ODT_ROUNDS:
+        volume = float(signed_volumes(points, cells).sum())
         tic = time.perf_counter()
         points, cells, fixed = _odt(domain, points, cells, fixed, size, geps, h0)
         info["n_fixed"] = int(fixed.sum())
@@ -317,7 +319,7 @@ def generate(
         from . import slivers as _slivers
 
         tic = time.perf_counter()
-        mesh = _slivers.remove(mesh, domain, h=h, min_dihedral=min_dihedral)
+        mesh = _slivers.remove(mesh, domain, h=h, min_dihedral=min_dihedral, volume=volume)
         mesh.info["timings"]["slivers"] = time.perf_counter() - tic
     mesh.info["timings"]["total"] = time.perf_counter() - t_start
     for stage, sec in mesh.info["timings"].items():
@@ -345,6 +347,8 @@ def _odt(domain, p, t, fixed, size, geps, h0):
     Within a round the triangulation stays fixed. Interior vertices move,
     boundary vertices on smooth parts of the surface slide along it, fixed
     and sharp-feature vertices stay; the fixed points remain the first ones.
+    The sliding changes the volume error a little; sliver removal, told the
+    volume from before, wins it back first.
     """
     from .slivers import surface
 
@@ -368,7 +372,8 @@ def _finish(domain, p, t, nfix, geps, h0):
     loop's last triangulation ``t`` are projected first, so the final Delaunay
     sees them where they will stay (in 2-D by repairing ``t``, as in the loop;
     Qhull if that fails); if projecting the final boundary vertices still
-    inverts a cell, the points are retriangulated once more.
+    inverts a cell or puts its centroid outside the domain, the points are
+    retriangulated once more.
     """
     move = np.zeros(len(p), dtype=bool)
     move[boundary_facets(t)] = True
@@ -390,9 +395,15 @@ def _finish(domain, p, t, nfix, geps, h0):
             break
         p = _project(domain, p, move, steps=6)
         v = signed_volumes(p, t)
-        if (v > 0).all():
+        # A cell whose last free vertex went onto a concave part of the surface
+        # can end up outside the domain (in 4-D, 12 cells on a ball minus ball).
+        out = domain.distance(p[t].mean(axis=1)) >= 0
+        if (v > 0).all() and not out.any():
             break
-        log.debug("final projection inverted %d cells; retriangulating", int((v <= 0).sum()))
+        log.debug(
+            "final projection inverted %d cells and moved %d outside; retriangulating",
+            int((v <= 0).sum()), int(out.sum()),
+        )
     fixed = np.arange(len(p)) < nfix
     used = np.zeros(len(p), dtype=bool)
     used[t.ravel()] = True

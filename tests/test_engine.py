@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import ndmesh
+from ndmesh import engine
 from ndmesh.engine import GEPS, GEPS_ND, l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
 from ndmesh.simplices import boundary_facets
@@ -199,3 +200,19 @@ def test_empty_domain():
 
     with pytest.raises(GeometryError, match="empty"):
         ndmesh.generate(Nowhere([0, 0], 1), 0.1)
+
+
+def test_final_projection_never_leaves_a_cell_outside():
+    # A tet on a concave part of the surface: three vertices on the hole's
+    # sphere and a fourth just above them, whose centroid is inside the shell.
+    # Projecting that fourth vertex puts the whole tet inside the hole, so the
+    # final triangulation must drop it rather than keep a cell outside.
+    shell = ndmesh.Ball([0, 0, 0], 1.0) - ndmesh.Ball([0, 0, 0], 0.5)
+    ang = np.radians([0, 120, 240])
+    cap = np.c_[0.06 * np.cos(ang), 0.06 * np.sin(ang), np.full(3, 0.5)]
+    cap *= 0.5 / np.linalg.norm(cap, axis=1)[:, None]
+    p = np.vstack([cap, [0, 0, 0.56]])
+    assert shell(p.mean(axis=0, keepdims=True))[0] < 0  # inside before projection
+    h = 0.1
+    points, cells, _ = engine._finish(shell, p, np.zeros((0, 4), int), 0, 1e-3 * h, h)
+    assert len(cells) == 0 or (shell(points[cells].mean(axis=1)) < 0).all()

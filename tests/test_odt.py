@@ -68,3 +68,15 @@ def test_four_d_pipeline_runs_odt_and_stays_valid():
     raw = ndmesh.generate(ball, 0.45, seed=1, slivers=False)
     assert quality.radius_ratio(mesh).mean() > quality.radius_ratio(raw).mean()
     assert "odt" not in raw.info["timings"] and "odt" not in raw.info
+
+
+def test_four_d_shell_volume_error_not_worse_than_without_sliver_removal():
+    # The ODT sweeps slide boundary vertices, which moves the volume error;
+    # sliver removal is told the volume from before them and wins it back.
+    shell = ndmesh.Ball([0, 0, 0, 0], 1.0) - ndmesh.Ball([0, 0, 0, 0], 0.5)
+    exact = np.pi**2 / 2 * (1 - 0.5**4)
+    mesh = ndmesh.generate(shell, 0.3, seed=0)
+    raw = ndmesh.generate(shell, 0.3, seed=0, slivers=False)
+    assert mesh.info["odt"]["rounds"] >= 1
+    assert abs(mesh.volumes().sum() - exact) <= abs(raw.volumes().sum() - exact)
+    assert (shell(mesh.points[mesh.cells].mean(axis=1)) < 0).all()

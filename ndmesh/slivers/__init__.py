@@ -85,6 +85,7 @@ def remove(
     max_passes=MAX_PASSES,
     polish=POLISH_SWEEPS,
     seed=0,
+    volume=None,
 ):
     """Raise the worst dihedral angles of ``mesh``; returns a new Mesh.
 
@@ -109,6 +110,10 @@ def remove(
         radius ratio below ``POLISH_Q[dim]``; they never push a cell below the target).
     seed : int
         Seed of the random order in which independent vertex sets are drawn.
+    volume : float, optional
+        Volume of the mesh whose volume error must not be exceeded (default:
+        the input's). ``generate`` passes the volume from before its 4-D ODT
+        sweeps; boundary moves then first win back what those sweeps lost.
 
     Returns
     -------
@@ -139,7 +144,7 @@ def remove(
     lo, hi = quality.min_max_dihedral(p, t)
     before = float(lo.min()), float(hi.max())
     s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
-    volume0 = float(signed_volumes(p, t).sum())
+    volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
     boundary, slide = surface.classify(p, t, domain, n_fixed, size)
     interior = ~boundary & ~fixed
     ctx = {
@@ -159,8 +164,9 @@ def remove(
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
+    debt = max(0.0, (float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"])
     p, moved, _ = relaxation.uniformized(
-        p, t, np.flatnonzero(slide), floor=floor, **ctx
+        p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)

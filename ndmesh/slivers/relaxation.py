@@ -30,7 +30,7 @@ def volume_error_sign(points, cells, domain):
     return float(np.sign((area * domain.distance(X.mean(axis=1))).sum()))
 
 
-def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
+def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign, debt=0.0):
     """Slide boundary vertices toward the mean of their boundary neighbours.
 
     Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
@@ -38,7 +38,10 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
     as in :func:`.smoothing.improve`), keeps the cells around it at or above
     ``min(their worst score, floor)`` and does not lower their mean radius
     ratio (evening out the surface for its own sake costs 0.001-0.005 of
-    the mesh's mean q, measured). Returns ``(points, moved, spent)`` like
+    the mesh's mean q, measured). While the volume error exceeds the
+    reference's by ``debt`` (earlier smoothing grew it), vertices with no such
+    step may take the step that shrinks the error most even if the mean
+    drops, until the debt is paid. Returns ``(points, moved, spent)`` like
     :func:`.smoothing.improve`, with ``spent <= 0`` up to round-off.
     """
     n, d = points.shape
@@ -68,18 +71,33 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign):
             normal,
         )
         hard, _, vol, qm = star_values(p, cells, stars, sel, trial, ratio, mean_q=True)
-        ok = admissible(domain, trial, everywhere, normal, h)
-        ok &= (hard >= np.minimum(hard[:, :1], floor)) & (qm >= qm[:, :1])
         cost = (vol - vol[:, :1]) * sign
-        ok[:, 1:] &= cost[:, 1:] <= VOLUME_TOL * h[:, None] ** d
+        tol = VOLUME_TOL * h[:, None] ** d
+        ok = admissible(domain, trial, everywhere, normal, h) & (cost <= tol)
+        ok &= hard >= np.minimum(hard[:, :1], floor)
         ok[:, 0] = False
-        col = ok.argmax(axis=1)  # the longest admissible step
-        rows = np.flatnonzero(ok.any(axis=1))
+        kind = ok & (qm >= qm[:, :1])
+        col = kind.argmax(axis=1)  # the longest admissible step
+        rows = np.flatnonzero(kind.any(axis=1))
+        if spent > -debt:
+            col, rows = _repaying(ok & (cost < -tol), cost, col, rows, debt + spent)
         p[sel[rows]] = trial[rows, col[rows]]
         moved.append(sel[rows])
         spent += float(cost[rows, col[rows]].sum())
         todo = np.setdiff1d(todo, sel, assume_unique=True)
     return p, np.concatenate(moved) if moved else np.zeros(0, np.int64), spent
+
+
+def _repaying(restore, cost, col, rows, debt):
+    """Add to ``rows`` those with only error-shrinking steps, best first, until ``debt`` is repaid."""
+    extra = np.setdiff1d(np.flatnonzero(restore.any(axis=1)), rows)
+    best = np.where(restore, cost, np.inf).argmin(axis=1)
+    extra = extra[np.argsort(cost[extra, best[extra]], kind="stable")]
+    gain = -cost[extra, best[extra]]
+    extra = extra[np.cumsum(gain) - gain < debt]
+    col = col.copy()
+    col[extra] = best[extra]
+    return col, np.sort(np.concatenate([rows, extra]))
 
 
 def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0.5):
