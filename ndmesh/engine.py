@@ -63,8 +63,12 @@ SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto i
 # the mean radius ratio on the unit ball at h=0.2 from 0.79 to 0.82 before
 # sliver removal, and make that stage faster. A sweep costs 1/7 of a round
 # (the Qhull call): 8 rounds of 2 sweeps gain 0.001-0.002 over 8 of 1.
-# In 3-D they gain under 0.003 for the cost of one Qhull call a round.
-ODT_ROUNDS = {4: (8, 2)}  # dimension: (rounds, sweeps per round)
+# 3-D: a new triangulation would cost a Qhull call (1 s on the ball at h=0.05),
+# so its 2 sweeps keep the loop's; they gain 0.001-0.003 in mean q after
+# sliver removal at no extra time for it (4 sweeps left a smooth difference of
+# balls with 4 cells under the 30° aim, worst 21°).
+# dimension: (rounds, sweeps per round, triangulate again after each round)
+ODT_ROUNDS = {3: (1, 2, False), 4: (8, 2, True)}
 
 
 def l0mult(d):
@@ -148,8 +152,7 @@ def generate(
     max_points : int
         Guard on the size of the starting lattice.
     slivers : bool
-        Run sliver removal (3-D, 4-D; in 4-D preceded by ODT smoothing
-        sweeps) / angle polish (2-D) after the loop.
+        Run sliver removal (3-D, 4-D; preceded by ODT smoothing sweeps) / angle polish (2-D) after the loop.
     min_dihedral : float, optional
         Target minimum dihedral angle in degrees for sliver removal.
 
@@ -310,9 +313,10 @@ def generate(
         points, cells, fixed = _odt(domain, points, cells, fixed, size, geps, h0)
         info["n_fixed"] = int(fixed.sum())
         timings["odt"] = time.perf_counter() - tic
-        rounds, sweeps = ODT_ROUNDS[d]
+        rounds, sweeps, again = ODT_ROUNDS[d]
         info["odt"] = {
-            "rounds": rounds, "sweeps": rounds * sweeps, "omega": odt.OMEGA, "seconds": timings["odt"]
+            "rounds": rounds, "sweeps": rounds * sweeps, "retriangulated": again,
+            "omega": odt.OMEGA, "seconds": timings["odt"],
         }
     mesh = Mesh(points, cells, info)
     if slivers and d > 2:
@@ -342,9 +346,11 @@ def _onto(domain):
 
 
 def _odt(domain, p, t, fixed, size, geps, h0):
-    """ODT smoothing (:mod:`.odt`): ``ODT_ROUNDS[d]`` rounds of sweeps, each round then :func:`_finish`.
+    """ODT smoothing (:mod:`.odt`): ``ODT_ROUNDS[d]`` rounds of sweeps.
 
-    Within a round the triangulation stays fixed. Interior vertices move,
+    Within a round the triangulation stays fixed; after it the points are
+    triangulated again (:func:`_finish`) or, without that, a sweep never
+    inverts a cell (:func:`.odt.without_inversions`). Interior vertices move,
     boundary vertices on smooth parts of the surface slide along it, fixed
     and sharp-feature vertices stay; the fixed points remain the first ones.
     The sliding changes the volume error a little; sliver removal, told the
@@ -353,15 +359,17 @@ def _odt(domain, p, t, fixed, size, geps, h0):
     from .slivers import surface
 
     project = _onto(domain)
-    rounds, sweeps = ODT_ROUNDS[p.shape[1]]
+    rounds, sweeps, again = ODT_ROUNDS[p.shape[1]]
     for _ in range(rounds):
         nfix = int(fixed.sum())
         boundary, sliding = surface.classify(p, t, domain, nfix, size)
         for _ in range(sweeps):
-            p = odt.sweep(
+            new = odt.sweep(
                 p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed, project=project
             )
-        p, t, fixed = _finish(domain, p, t, nfix, geps, h0)
+            p = new if again else odt.without_inversions(p, new, t)
+        if again:
+            p, t, fixed = _finish(domain, p, t, nfix, geps, h0)
     return p, t, fixed
 
 

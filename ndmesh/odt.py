@@ -77,3 +77,21 @@ def sweep(points, cells, domain, *, interior, sliding, project, omega=OMEGA):
         tangential = step[slide] - (step[slide] * g).sum(axis=1)[:, None] * g
         p[slide] = project(p[slide] + tangential)
     return p
+
+
+def without_inversions(old, new, cells):
+    """``new (n, d)`` with the vertices of cells it would invert kept at ``old`` (a new array).
+
+    Reverting a vertex can flip a neighbouring cell in turn, so this repeats
+    until every cell of ``cells`` is positively oriented, as it is at ``old``.
+    """
+    p = np.array(new, dtype=np.float64, copy=True)
+    while True:
+        bad = signed_volumes(p, cells) <= 0
+        if not bad.any():
+            return p
+        back = np.unique(cells[bad])
+        back = back[(p[back] != old[back]).any(axis=1)]
+        if len(back) == 0:  # the inverted cells were inverted at ``old`` too
+            return p
+        p[back] = old[back]

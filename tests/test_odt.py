@@ -8,7 +8,7 @@ from scipy.spatial import Delaunay
 
 import ndmesh
 from ndmesh import odt, quality
-from ndmesh.simplices import boundary_facets, oriented
+from ndmesh.simplices import boundary_facets, oriented, signed_volumes
 
 
 @pytest.mark.parametrize("d", [2, 3, 4])
@@ -80,3 +80,25 @@ def test_four_d_shell_volume_error_not_worse_than_without_sliver_removal():
     assert mesh.info["odt"]["rounds"] >= 1
     assert abs(mesh.volumes().sum() - exact) <= abs(raw.volumes().sum() - exact)
     assert (shell(mesh.points[mesh.cells].mean(axis=1)) < 0).all()
+
+
+def test_without_inversions_reverts_only_the_vertices_of_inverted_cells():
+    # A square fan around a centre vertex: moving the centre past an edge
+    # inverts a triangle, so the centre goes back; a harmless move elsewhere stays.
+    p = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5], [2, 0.5]], dtype=float)
+    t = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [1, 5, 2]])
+    assert (signed_volumes(p, t) > 0).all()
+    new = p.copy()
+    new[4] = [0.5, -0.2]  # below the edge 0-1: triangle (0, 1, 4) inverts
+    new[5] = [2.1, 0.5]  # keeps (1, 5, 2) positive
+    kept = odt.without_inversions(p, new, t)
+    assert (signed_volumes(kept, t) > 0).all()
+    assert np.array_equal(kept[4], p[4]) and np.array_equal(kept[5], new[5])
+    assert np.array_equal(new[4], [0.5, -0.2])  # the input is not changed
+
+
+def test_three_d_pipeline_runs_fixed_triangulation_odt():
+    ball = ndmesh.Ball([0, 0, 0], 1.0)
+    mesh = ndmesh.generate(ball, 0.3, seed=0)
+    assert mesh.info["odt"]["sweeps"] >= 1 and not mesh.info["odt"]["retriangulated"]
+    assert (mesh.volumes() > 0).all()
