@@ -42,7 +42,9 @@ RATIO = 25.0 / 30.0  # a dihedral angle θ > 90° scores RATIO·(180° − θ): 
 RELAX_SWEEPS = 3
 MAX_PASSES = 12
 STALL = 2  # stop fixing after this many passes without progress
-POLISH_SWEEPS = 2  # mean-quality sweeps after the worst cells are fixed
+# Mean-quality sweeps after the worst cells are fixed. In 4-D a second sweep
+# adds 0.0002-0.001 to the mean q for 2 s on the 4-D ball at h=0.2 (measured).
+POLISH_SWEEPS = {3: 2, 4: 1}
 # They work around the cells whose radius ratio is below this. 4-D cells are
 # poorer (a 4-D ball's 5th percentile is 0.66): at 0.7 the polish moves 88 % of
 # its vertices; 0.6 gives the same mean (-0.0002, measured) in 70 % of the time.
@@ -83,7 +85,7 @@ def remove(
     h,
     min_dihedral=None,
     max_passes=MAX_PASSES,
-    polish=POLISH_SWEEPS,
+    polish=None,
     seed=0,
     volume=None,
 ):
@@ -105,9 +107,10 @@ def remove(
         its largest, reach it, or when no operation helps any more.
     max_passes : int
         Budget of fix passes (flip, peel, smooth).
-    polish : int
-        Mean-quality sweeps afterwards (flips and smoothing around cells with
-        radius ratio below ``POLISH_Q[dim]``; they never push a cell below the target).
+    polish : int, optional
+        Mean-quality sweeps afterwards, default ``POLISH_SWEEPS[dim]``: flips
+        and smoothing around cells with radius ratio below ``POLISH_Q[dim]``;
+        they never push a cell below the target.
     seed : int
         Seed of the random order in which independent vertex sets are drawn.
     volume : float, optional
@@ -174,7 +177,7 @@ def remove(
     free = slide | interior
     p, t, s = _fix(p, t, s, target, (free, boundary, fixed), volume0, ctx, stats, max_passes)
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
-    for _ in range(polish):
+    for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
         p, t, s = _polish(p, t, s, target, free, boundary, ctx, stats)
     clock["polish"] = time.perf_counter() - lap
 
