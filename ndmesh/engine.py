@@ -65,7 +65,7 @@ SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto i
 # (the Qhull call): 8 rounds of 2 sweeps gain 0.001-0.002 over 8 of 1.
 # 3-D: a new triangulation would cost a Qhull call (1 s on the ball at h=0.05),
 # so its 2 sweeps keep the loop's; they gain 0.001-0.003 in mean q after
-# sliver removal for ~0.5 s on that ball (4 sweeps left a smooth difference
+# sliver removal for ~0.4 s on that ball (4 sweeps left a smooth difference
 # of balls with 4 cells under the 30° aim, worst 21°).
 # dimension: (rounds, sweeps per round, triangulate again after each round)
 ODT_ROUNDS = {3: (1, 2, False), 4: (8, 2, True)}
