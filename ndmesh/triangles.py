@@ -9,7 +9,8 @@ its corners stay exactly where they are.
 
 import numpy as np
 
-from .flips2d import _area2, _around, flipped
+from .flips2d import _around, flipped
+from .odt import without_inversions
 from .simplices import boundary_facets, edges
 
 # An interior vertex facing a boundary edge with an angle above GAP_ANGLE
@@ -210,14 +211,7 @@ def odt_smoothed(points, cells, movable):
     for k in range(2):
         s = np.bincount(idx, w * np.repeat(cc[:, k], 3), len(p))
         new[free, k] = s[free] / wsum[free]
-    for _ in range(5):  # undo the moves around triangles they would invert
-        bad = _area2(new, t[:, 0], t[:, 1], t[:, 2]) <= 0
-        if not bad.any():
-            break
-        back = np.zeros(len(p), dtype=bool)
-        back[t[bad]] = True
-        new[back] = p[back]
-    return new
+    return without_inversions(p, new, t)
 
 
 def angle_polish(points, cells, movable, *, slide=None, project=None, sweeps=1, target=45.0):
