@@ -203,10 +203,9 @@ def _kindest(score, cost, qm, col, target):
     rows = np.arange(len(score))
     enough = np.minimum(score[rows, col], target)[:, None]
     good = (score >= enough) & (cost <= cost[rows, col][:, None]) & np.isfinite(qm)
-    good[rows, col] = True
-    pick = np.where(good, np.where(np.isfinite(qm), qm, -np.inf), -np.inf)
+    pick = np.where(good, qm, -np.inf)
     alt = pick.argmax(axis=1)
-    return np.where(np.isfinite(pick[rows, alt]) & (pick[rows, alt] > pick[rows, col]), alt, col)
+    return np.where(pick[rows, alt] > pick[rows, col], alt, col)
 
 
 def improve(
