@@ -16,6 +16,9 @@ from .simplices import regular_volume, signed_volumes
 
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
+# ... and it lies on one smooth part of the surface if its vertices' normals are
+# all within this angle of their mean (a cell spanning a sharp edge fills it).
+SAME_SIDE_COS = np.cos(np.radians(40.0))
 
 
 def volume_length(points, cells):
@@ -41,7 +44,17 @@ def _far_corners(points):
     return np.array(list(itertools.product(*[(ci - r, ci + r) for ci in c])))
 
 
-def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None):
+def _one_sided(normals, cells):
+    """``(m,)`` bool: the vertices' unit ``normals`` all lie within SAME_SIDE_COS of their mean."""
+    N = normals[cells]
+    mean = N.sum(axis=1)
+    mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
+    return (np.einsum("cvd,cd->cv", N, mean) > SAME_SIDE_COS).all(axis=1)
+
+
+def inside_simplices(
+    points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None, normals=None
+):
     """Delaunay cells of ``points`` that lie inside the domain.
 
     Parameters
@@ -62,6 +75,11 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=Non
         drops the flat cells that co-planar boundary points make (a cylinder's
         side) and keeps well-shaped cells between boundary points, such as
         those under a sampled feature curve or at corners and edges.
+    normals : (n, d) float, optional
+        Unit surface normals at the boundary points: a flat all-boundary cell
+        is then dropped only if they agree (it lies on one smooth part of the
+        surface); one whose vertices sit on faces meeting at a sharp edge
+        fills the edge (without it, a 4-D box lost notches along its 2-faces).
 
     Returns
     -------
@@ -80,7 +98,10 @@ def inside_simplices(points, distance, geps, *, h, vol_tol=1e-8, on_boundary=Non
     keep = dc < -geps
     if on_boundary is not None:
         doubt = np.flatnonzero(keep & on_boundary[t].all(axis=1) & (dc >= -flat_geps))
-        keep[doubt] = volume_length(points, t[doubt]) > FLAT
+        flat = volume_length(points, t[doubt]) <= FLAT
+        if normals is not None:
+            flat &= _one_sided(normals, t[doubt])
+        keep[doubt] = ~flat
     t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)

@@ -363,9 +363,11 @@ def _odt(domain, p, t, fixed, size, geps, h0):
     for _ in range(rounds):
         nfix = int(fixed.sum())
         boundary, sliding = surface.classify(p, t, domain, nfix, size)
+        flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~sliding & ~fixed))
         for _ in range(sweeps):
             new = odt.sweep(
-                p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed, project=project
+                p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed,
+                project=project, flat=flat,
             )
             p = new if again else odt.without_inversions(p, new, t)
         if again:
@@ -393,8 +395,12 @@ def _finish(domain, p, t, nfix, geps, h0):
         t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if p.shape[1] == 2 else None
         if t is None:
             on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
+            normals = np.zeros_like(p)
+            g = domain.gradient(p[on])
+            normals[on] = g / np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
             t = delaunay.inside_simplices(
-                p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps
+                p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps,
+                normals=normals,
             )
         move[:] = False
         move[boundary_facets(t)] = True

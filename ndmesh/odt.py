@@ -47,7 +47,7 @@ def targets(points, cells):
         return sums / weight[:, None]
 
 
-def sweep(points, cells, domain, *, interior, sliding, project, omega=OMEGA):
+def sweep(points, cells, domain, *, interior, sliding, project, omega=OMEGA, flat=None):
     """One ODT sweep; returns new points ``(n, d)`` (the input is not changed).
 
     Parameters
@@ -63,6 +63,11 @@ def sweep(points, cells, domain, *, interior, sliding, project, omega=OMEGA):
         ``project(x (s, d)) -> (s, d)`` onto the boundary.
     omega : float
         Relaxation factor in (0, 1].
+    flat : tuple, optional
+        ``(mask (n,), frames (n, d, d))`` as from
+        :func:`ndmesh.slivers.surface.flat_frames`: boundary vertices that move
+        by the part of the update within their flat faces, where it keeps them
+        on the surface.
     """
     p = np.array(points, dtype=np.float64, copy=True)
     goal = targets(p, cells)
@@ -76,6 +81,13 @@ def sweep(points, cells, domain, *, interior, sliding, project, omega=OMEGA):
         g /= np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
         tangential = step[slide] - (step[slide] * g).sum(axis=1)[:, None] * g
         p[slide] = project(p[slide] + tangential)
+    if flat is not None and (flat[0] & ok).any():
+        f = np.flatnonzero(flat[0] & ok)
+        U = flat[1][f]
+        x = p[f] + np.einsum("sjd,sj->sd", U, np.einsum("sjd,sd->sj", U, step[f]))
+        # A move out of the face's extent leaves the surface: such vertices stay.
+        stay = np.abs(domain.distance(x)) <= 1e-6 * np.sqrt((step[f] ** 2).sum(axis=1))
+        p[f[stay]] = x[stay]
     return p
 
 

@@ -216,3 +216,14 @@ def test_final_projection_never_leaves_a_cell_outside():
     h = 0.1
     points, cells, _ = engine._finish(shell, p, np.zeros((0, 4), int), 0, 1e-3 * h, h)
     assert len(cells) == 0 or (shell(points[cells].mean(axis=1)) < 0).all()
+
+
+@pytest.mark.parametrize("d, h", [(3, 0.2), (4, 0.3), (4, 0.25)])
+def test_box_filled_to_its_edges(d, h):
+    """No notch along a sharp edge: flat cells between two faces are kept (4-D lost them)."""
+    box = ndmesh.Box(np.zeros(d), np.ones(d))
+    mesh = ndmesh.generate(box, h, slivers=False)
+    X = mesh.points[boundary_facets(mesh.cells)]  # (b, d, d)
+    in_face = ((np.abs(X) < 1e-12) | (np.abs(X - 1) < 1e-12)).all(axis=1).any(axis=1)
+    assert in_face.all()
+    assert mesh.volumes().sum() == pytest.approx(1.0, rel=1e-12)

@@ -17,7 +17,7 @@ from ndmesh.simplices import boundary_facets, cell_neighbors, facets, signed_vol
 from ndmesh.slivers import RATIO, TARGET, remove
 from ndmesh.slivers.flips import flipped, polygon_triangulations
 from ndmesh.slivers.stars import scores
-from ndmesh.slivers.surface import peeled
+from ndmesh.slivers.surface import flat_frames, peeled
 
 
 def ball_volume(d, r=1.0):
@@ -31,7 +31,7 @@ def raw(domain, h, seed=0):
 
 
 BALL3, BALL4 = ndmesh.Ball([0, 0, 0], 1.0), ndmesh.Ball([0, 0, 0, 0], 1.0)
-CUBE = ndmesh.Box([0, 0, 0], [1, 1, 1])
+CUBE, BOX4 = ndmesh.Box([0, 0, 0], [1, 1, 1]), ndmesh.Box([0, 0, 0, 0], [1, 1, 1, 1])
 CASES = {
     "ball3-h0.3-s0": (BALL3, 0.3, 0),
     "ball3-h0.25-s1": (BALL3, 0.25, 1),
@@ -41,6 +41,7 @@ CASES = {
     "shell3-h0.25-s0": (BALL3 - ndmesh.Ball([0, 0, 0], 0.5), 0.25, 0),
     "ball4-h0.4-s0": (BALL4, 0.4, 0),
     "ball4-h0.45-s1": (BALL4, 0.45, 1),
+    "box4-h0.3-s0": (BOX4, 0.3, 0),  # vertices on its 2-faces slide within them
 }
 
 
@@ -60,7 +61,7 @@ def case(request):
     return _run(request.param)
 
 
-CUBES = [k for k in CASES if CASES[k][0] is CUBE]
+CUBES = [k for k in CASES if CASES[k][0] in (CUBE, BOX4)]  # unit boxes
 
 
 @pytest.fixture(scope="module", params=CUBES, ids=CUBES)
@@ -128,7 +129,7 @@ def test_boundary_on_surface(case):
 
 def test_volume_error_not_worse(case):
     domain, _, before, after = case
-    if domain is CUBE:
+    if domain in (CUBE, BOX4):
         exact = 1.0
     elif domain in (BALL3, BALL4):
         exact = ball_volume(domain.dim)
@@ -141,26 +142,26 @@ def test_volume_error_not_worse(case):
 
 def test_cube_edges_stay_sharp(cube_case):
     _, _, _, after = cube_case
-    X = after.points[after.boundary_facets()]  # (b, 3, 3)
+    X = after.points[after.boundary_facets()]  # (b, d, d)
     on_face = ((np.abs(X) < 1e-12) | (np.abs(X - 1) < 1e-12)).all(axis=1)
-    assert on_face.any(
-        axis=1
-    ).all()  # every boundary triangle lies in a face of the cube
+    assert on_face.any(axis=1).all()  # every boundary facet lies in a face of the box
+    assert after.volumes().sum() == pytest.approx(1.0, rel=1e-12)  # and they fill it
 
 
 def test_fixed_points_stay(case):
     domain, _, before, after = case
     k = before.info["n_fixed"]
     assert np.array_equal(after.points[:k], before.points[:k])
-    if domain is CUBE:
+    if domain in (CUBE, BOX4):
         corners = domain.corners()
         dist = np.abs(after.points[:, None] - corners[None]).max(axis=2).min(axis=0)
         assert (dist == 0).all()
 
 
-def fixed_boundary_edges(mesh):
-    """Sorted ``(i, j)`` boundary edges of ``mesh`` between two fixed points, as a set."""
-    k = mesh.info["n_fixed"]
+def fixed_boundary_edges(mesh, k=None):
+    """Sorted ``(i, j)`` boundary edges of ``mesh`` between two of its first ``k``
+    points (default: the fixed points), as a set."""
+    k = mesh.info["n_fixed"] if k is None else k
     bf = mesh.boundary_facets()
     pairs = list(combinations(range(bf.shape[1]), 2))
     e = np.sort(bf[:, pairs].reshape(-1, 2), axis=1)
@@ -168,12 +169,13 @@ def fixed_boundary_edges(mesh):
 
 
 def box_edge_segments(points, k, lower, upper):
-    """Pairs of consecutive fixed points (of the first ``k``) along the 12 box edges."""
+    """Pairs of consecutive points (of the first ``k``) along the edges of a box."""
     X = points[:k]
-    on = (np.abs(X - lower) < 1e-12) | (np.abs(X - upper) < 1e-12)  # (k, 3)
+    on = (np.abs(X - lower) < 1e-12) | (np.abs(X - upper) < 1e-12)  # (k, d)
     pairs = []
-    for axis in range(3):
-        others = [a for a in range(3) if a != axis]
+    d = X.shape[1]
+    for axis in range(d):
+        others = [a for a in range(d) if a != axis]
         rows = np.flatnonzero(on[:, others].all(axis=1))
         for key in {tuple(X[i, others]) for i in rows}:
             line = rows[(X[rows][:, others] == key).all(axis=1)]
@@ -189,9 +191,13 @@ def test_boundary_edges_between_fixed_points_kept(case):
 
 def test_box_edge_segments_kept(cube_case):
     _, _, _, after = cube_case
-    pairs = box_edge_segments(after.points, after.info["n_fixed"], 0.0, 1.0)
-    assert len(pairs) >= 12  # every edge of the box is sampled
-    assert set(pairs) <= fixed_boundary_edges(after)
+    # Every edge of the box is a chain of mesh edges through the points on it
+    # (fixed ones, and any the loop projected onto the edge: they slide along it).
+    n = len(after.points)
+    pairs = box_edge_segments(after.points, n, 0.0, 1.0)
+    d = after.dim
+    assert len(pairs) >= d * 2 ** (d - 1)
+    assert set(pairs) <= fixed_boundary_edges(after, n)
 
 
 def test_surface_cube_feature_edges_kept():
@@ -201,8 +207,9 @@ def test_surface_cube_feature_edges_kept():
     after = remove(before, domain, h=0.2)
     assert (after.volumes() > 0).all()
     assert fixed_boundary_edges(before) <= fixed_boundary_edges(after)
-    pairs = box_edge_segments(after.points, after.info["n_fixed"], -0.5, 0.5)
-    assert len(pairs) >= 12 and set(pairs) <= fixed_boundary_edges(after)
+    n = len(after.points)
+    pairs = box_edge_segments(after.points, n, -0.5, 0.5)
+    assert len(pairs) >= 12 and set(pairs) <= fixed_boundary_edges(after, n)
 
 
 def test_peel_keeps_edges_between_fixed_points():
@@ -312,3 +319,23 @@ def test_flip_rejected_when_union_not_convex():
     s = scores(p, cells, RATIO)
     new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
     assert count == 0 and np.array_equal(new, cells) and np.array_equal(new_s, s)
+
+
+@pytest.mark.parametrize("domain, h", [(CUBE, 0.25), (BOX4, 0.3)], ids=["cube", "box4"])
+def test_flat_frames_stay_in_every_face(domain, h):
+    """A boundary vertex of a box moves only within all the faces through it."""
+    mesh = raw(domain, h)
+    p, d = mesh.points, mesh.dim
+    bf = boundary_facets(mesh.cells)
+    mask, frames = flat_frames(p, mesh.cells, np.unique(bf))
+    on = (np.abs(p) < 1e-12) | (np.abs(p - 1) < 1e-12)  # (n, d): the faces through each point
+    k = on.sum(axis=1)
+    assert mask[k == 1].all() and mask[(k >= 2) & (k < d)].any()
+    assert not mask[k == d].any()  # corners stay
+    for v in np.flatnonzero(mask):
+        U = frames[v][: d - k[v]]
+        assert np.allclose(U @ U.T, np.eye(d - k[v]), atol=1e-9)
+        assert np.abs(frames[v][d - k[v]:]).max(initial=0) == 0
+        assert np.abs(U[:, on[v]]).max() < 1e-9  # the fixed coordinates stay fixed
+    ball = raw(BALL3, 0.3)
+    assert not flat_frames(ball.points, ball.cells, np.unique(ball.boundary_facets()))[0].any()

@@ -150,6 +150,7 @@ def remove(
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
     boundary, slide = surface.classify(p, t, domain, n_fixed, size)
     interior = ~boundary & ~fixed
+    flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~slide & ~fixed))
     ctx = {
         "domain": domain,
         "size": size,
@@ -174,11 +175,12 @@ def remove(
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
-    free = slide | interior
-    p, t, s = _fix(p, t, s, target, (free, boundary, fixed), volume0, ctx, stats, max_passes)
+    free = slide | interior | flat[0]
+    masks = (free, slide, boundary, fixed)
+    p, t, s = _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes)
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
-        p, t, s = _polish(p, t, s, target, free, boundary, ctx, stats)
+        p, t, s = _polish(p, t, s, target, free, boundary, flat, ctx, stats)
     clock["polish"] = time.perf_counter() - lap
 
     stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
@@ -199,12 +201,13 @@ def remove(
     return Mesh(p, t, {**mesh.info, "slivers": report})
 
 
-def _fix(p, t, s, target, masks, volume0, ctx, stats, max_passes):
+def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
 
-    ``masks`` are the ``(n,)`` bool masks ``(free, boundary, fixed)`` of the points.
+    ``masks`` are the ``(n,)`` bool masks ``(free, slide, boundary, fixed)`` of
+    the points; ``flat`` is from :func:`.surface.flat_frames`.
     """
-    free, boundary, fixed = masks
+    free, slide, boundary, fixed = masks
     best, stall = (-np.inf, -np.inf), 0
     for _ in range(max_passes):
         bad = s < target
@@ -218,19 +221,20 @@ def _fix(p, t, s, target, masks, volume0, ctx, stats, max_passes):
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
         stats["flips"] += n_flip
-        t, s, n_peel = _peel(p, t, s, target, free & boundary, ctx["domain"], fixed)
+        t, s, n_peel = _peel(p, t, s, target, slide, ctx["domain"], fixed)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         slack = -(float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
         p, moved, _ = smoothing.improve(
-            p, t, verts[free[verts]], boundary=boundary, budget=slack, target=target, **ctx
+            p, t, verts[free[verts]], boundary=boundary, budget=slack, target=target,
+            flat=flat, **ctx,
         )
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)
     return p, t, s
 
 
-def _polish(p, t, s, target, free, boundary, ctx, stats):
+def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
     """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
     floor = max(target, float(s.min()))
     q = quality.radius_ratio(p, t)
@@ -243,7 +247,7 @@ def _polish(p, t, s, target, free, boundary, ctx, stats):
         low = quality.radius_ratio(p, t) < bar
     verts = np.unique(t[low])
     p, moved, _ = smoothing.polished(
-        p, t, verts[free[verts]], boundary=boundary, floor=floor, **ctx
+        p, t, verts[free[verts]], boundary=boundary, floor=floor, flat=flat, **ctx
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)

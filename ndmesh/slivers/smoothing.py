@@ -86,19 +86,27 @@ def on_surface(domain, x, boundary, normal):
     return out
 
 
-def admissible(domain, trial, boundary, normal, h):
-    """``(s, K)`` mask: interior trials inside, boundary trials on the surface, normal kept."""
+def admissible(domain, trial, boundary, normal, h, flat=None):
+    """``(s, K)`` mask: interior trials inside, boundary trials on the surface, normal kept.
+
+    Rows in the ``flat (s,)`` mask (vertices moving within flat faces, not
+    projected) need only stay on the surface.
+    """
     s, K, d = trial.shape
     dist = domain.distance(trial.reshape(-1, d)).reshape(s, K)
     ok = np.where(boundary[:, None], np.abs(dist) <= 1e-6 * h[:, None], dist < 0)
-    if boundary.any():
-        nb = surface.unit_gradient(domain, trial[boundary].reshape(-1, d))
-        turn = (nb.reshape(-1, K, d) * normal[boundary][:, None, :]).sum(axis=2)
-        ok[boundary] &= turn > surface.KEEP_NORMAL_COS
+    turns = boundary if flat is None else boundary & ~flat
+    if turns.any():
+        nb = surface.unit_gradient(domain, trial[turns].reshape(-1, d))
+        turn = (nb.reshape(-1, K, d) * normal[turns][:, None, :]).sum(axis=2)
+        ok[turns] &= turn > surface.KEEP_NORMAL_COS
     return ok
 
 
-def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, mean_q, line_q=False):
+def _search(
+    points, cells, stars, verts, boundary, domain, h, ratio, sign, *, mean_q, line_q=False,
+    flat=None,
+):
     """Probe and line-search trials of each vertex.
 
     Returns ``(positions (s, K, d), objective, worst, cost, qmean)``, each
@@ -107,22 +115,28 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
     where the trial is inadmissible; ``cost`` is the change of mesh volume
     times ``sign``; ``qmean`` is the star's mean radius ratio (with ``mean_q``
     or ``line_q``; ``line_q`` computes it for the current position and the
-    line-search trials only, ``-inf`` at the probes), else ``None``.
+    line-search trials only, ``-inf`` at the probes), else ``None``. ``flat``
+    is ``(mask, frames)`` from :func:`.surface.flat_frames`: those boundary
+    vertices search within their flat faces and are not projected.
     """
     x = points[verts]
     s, d = x.shape
     bnd = boundary[verts]
+    fl = np.zeros(s, dtype=bool) if flat is None else flat[0][verts]
     normal = np.zeros_like(x)
     U = np.broadcast_to(np.eye(d), (s, d, d)).copy()
     if bnd.any():
         normal[bnd] = surface.unit_gradient(domain, x[bnd])
         U[bnd, : d - 1] = surface.tangent_frames(normal[bnd])
         U[bnd, d - 1] = 0.0
+    if fl.any():
+        U[fl] = flat[1][verts[fl]]
+    bnd_proj = bnd & ~fl
     step = (PROBE * h)[:, None, None]
     # Forward differences: central ones cost d more trials for no gain (measured).
     sides = [x[:, None], x[:, None] + step * U]
     probes = np.concatenate(sides, axis=1)
-    probes = on_surface(domain, probes, bnd, normal)
+    probes = on_surface(domain, probes, bnd_proj, normal)
     hard, soft, vol, qm = star_values(
         points, cells, stars, verts, probes, ratio, mean_q=mean_q, volume=bnd
     )
@@ -134,7 +148,7 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
     alphas = (
         np.asarray(MEAN_ALPHAS if mean_q else ALPHAS)[None, :, None] * h[:, None, None]
     )
-    line = on_surface(domain, x[:, None] + alphas * g[:, None], bnd, normal)
+    line = on_surface(domain, x[:, None] + alphas * g[:, None], bnd_proj, normal)
     if line_q and not mean_q:  # the current position joins the line: its mean is needed
         line = np.concatenate([x[:, None], line], axis=1)
     lhard, _, lvol, lqm = star_values(
@@ -147,7 +161,7 @@ def _search(points, cells, stars, verts, boundary, domain, h, ratio, sign, *, me
     pos = np.concatenate([probes, line[:, -len(alphas[0]):]], axis=1)
     worst = np.concatenate([hard, lhard], axis=1)
     ok = np.concatenate(
-        [np.ones((s, 1), bool), admissible(domain, pos[:, 1:], bnd, normal, h)], 1
+        [np.ones((s, 1), bool), admissible(domain, pos[:, 1:], bnd, normal, h, fl)], 1
     )
     qmean = np.concatenate([qm, lqm], axis=1) if (mean_q or line_q) else None
     value = qmean if mean_q else worst
@@ -210,7 +224,7 @@ def _kindest(score, cost, qm, col, target):
 
 def improve(
     points, cells, verts, *, boundary, domain, size, ratio, rng, sign=0.0, budget=0.0,
-    target=None,
+    target=None, flat=None,
 ):
     """Move ``verts`` so that the worst score around each one rises.
 
@@ -236,6 +250,9 @@ def improve(
     target : float, optional
         Score that is enough: of the trials reaching ``min(best, target)``
         the one with the best mean radius ratio of the star is taken.
+    flat : tuple, optional
+        ``(mask (n,), frames (n, d, d))`` from :func:`.surface.flat_frames`:
+        boundary vertices that move within flat faces (and may be in ``verts``).
 
     Returns
     -------
@@ -252,7 +269,7 @@ def improve(
         h = size(p[sel])
         pos, score, _, cost, qm = _search(
             p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=False,
-            line_q=target is not None,
+            line_q=target is not None, flat=flat,
         )
         col, ok = _choose(score, cost, budget - spent, VOLUME_TOL * h**d)
         rows = np.arange(len(sel))
@@ -264,7 +281,7 @@ def improve(
 
 
 def polished(
-    points, cells, verts, *, boundary, domain, size, ratio, floor, rng, sign=0.0
+    points, cells, verts, *, boundary, domain, size, ratio, floor, rng, sign=0.0, flat=None
 ):
     """Move ``verts`` to raise the mean radius ratio of their stars.
 
@@ -277,7 +294,7 @@ def polished(
     def step(p, stars, sel, spent):
         h = size(p[sel])
         pos, qm, worst, cost, _ = _search(
-            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=True
+            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=True, flat=flat
         )
         ok = (worst >= np.minimum(worst[:, :1], floor)) & (
             cost <= VOLUME_TOL * h[:, None] ** d

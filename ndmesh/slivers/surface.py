@@ -5,6 +5,9 @@ surface normal barely turns within ``PROBE · h`` of it along the surface, and
 no boundary facet around it is tilted far from that normal. Vertices on or
 next to sharp edges and corners (and the mesh's fixed points) stay put.
 Moved boundary vertices are put back on the surface by Newton projection.
+Vertices on or beside *flat* features (the faces, 2-faces and edges of a
+box) may still slide within every flat face through them (:func:`flat_frames`):
+that keeps them exactly on the surface with no projection.
 """
 
 from itertools import combinations
@@ -83,6 +86,78 @@ def classify(points, cells, domain, n_fixed, size):
     movable = smooth & (worst > FACET_COS)
     movable[:n_fixed] = False
     return boundary, movable
+
+
+FLAT_RTOL = 1e-9  # facet normals closer than this (1 - cos) lie in the same flat face
+CHUNK = 20_000  # vertices per batch in flat_frames (bounds the memory)
+
+
+def flat_frames(points, cells, verts):
+    """Directions in which ``verts`` can move while staying in every flat face through them.
+
+    A boundary vertex whose boundary facets lie in a few hyperplanes (their
+    normals take only a few distinct values, pairwise more than the
+    smoothness angle apart, so the surface is exactly flat around the vertex)
+    can move in the ``d - k`` dimensions orthogonal to all of them (``k``
+    their rank) and stay on the same faces: a vertex on a 2-face of a 4-D
+    box slides within that square. Vertices on curved surfaces or at corners
+    (``k = d``) get none.
+
+    Parameters
+    ----------
+    points : (n, d) float
+    cells : (m, d + 1) int
+    verts : (s,) int
+        Boundary vertices to examine.
+
+    Returns
+    -------
+    mask : (n,) bool
+        Vertices that have such directions.
+    frames : (n, d, d) float
+        For those, an orthonormal basis of the directions in the first
+        ``d - k`` rows, zero rows after; zero elsewhere.
+    """
+    n, d = points.shape
+    mask, frames = np.zeros(n, dtype=bool), np.zeros((n, d, d))
+    verts = np.unique(np.asarray(verts, dtype=np.int64))
+    if len(verts) == 0:
+        return mask, frames
+    bf = boundary_facets(cells)
+    fn = facet_normals(points, bf)
+    owner, normal = bf.ravel(), np.repeat(fn, d, axis=0)
+    keep = np.isin(owner, verts)
+    owner, normal = owner[keep], normal[keep]
+    order = np.argsort(owner, kind="stable")
+    owner, normal = owner[order], normal[order]
+    rows, start, count = np.unique(owner, return_index=True, return_counts=True)
+    for part in np.array_split(np.arange(len(rows)), -(-len(rows) // CHUNK)):
+        lo, hi = start[part[0]], start[part[-1]] + count[part[-1]]
+        rank, vt = _flat_faces(normal[lo:hi], start[part] - lo, count[part], d)
+        for j in np.unique(rank[rank < d]):
+            pick = np.flatnonzero(rank == j)
+            frames[rows[part[pick]], : d - j] = vt[pick, j:]
+            mask[rows[part[pick]]] = True
+    return mask, frames
+
+
+def _flat_faces(normal, start, count, d):
+    """Rank of the distinct flat-face normals per vertex (``d`` if not flat) and their SVD ``vt``.
+
+    ``normal[start[i] : start[i] + count[i]]`` are vertex i's facet normals.
+    """
+    K, s = int(count.max()), len(count)
+    N = np.zeros((s, K, d))  # each vertex's facet normals, zero-padded
+    N[np.repeat(np.arange(s), count), np.arange(len(normal)) - np.repeat(start, count)] = normal
+    dots = np.einsum("skd,sjd->skj", N, N)
+    first = (dots > 1 - FLAT_RTOL).argmax(axis=2)  # the first normal equal to each one
+    real = np.arange(K)[None, :] < count[:, None]
+    lead = real & (first == np.arange(K)[None, :])  # one normal per flat face
+    apart = np.where(lead[:, :, None] & lead[:, None, :] & ~np.eye(K, dtype=bool), dots, -1)
+    flat = apart.max(axis=(1, 2)) < SMOOTH_COS  # else the surface curves
+    flat &= (~real | lead[np.arange(s)[:, None], first]).all(axis=1)
+    _, sv, vt = np.linalg.svd(np.where(lead[:, :, None], N, 0.0))
+    return np.where(flat, (sv > 1e-6).sum(axis=1), d), vt
 
 
 def project(domain, x):
