@@ -118,6 +118,14 @@ CASES = [
         math.pi**2 / 2 * (1 - 0.5**4),
         "4-D",
     ),
+    Case(  # not in issue 4's table: a space-time slab with sharp 2-faces and edges
+        "box4-h0.25",
+        "4-D box [0,1]^4, h=0.25 (not in issue 4's table)",
+        lambda: ndmesh.Box(np.zeros(4), np.ones(4)),
+        0.25,
+        1.0,
+        "4-D",
+    ),
 ]
 QUICK = [
     Case(
