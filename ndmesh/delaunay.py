@@ -44,16 +44,25 @@ def _far_corners(points):
     return np.array(list(itertools.product(*[(ci - r, ci + r) for ci in c])))
 
 
-def _one_sided(normals, cells):
-    """``(m,)`` bool: the vertices' unit ``normals`` all lie within SAME_SIDE_COS of their mean."""
-    N = normals[cells]
+def _one_sided(points, cells, gradient):
+    """``(m,)`` bool: the surface normals at the cells' vertices all lie within
+    SAME_SIDE_COS of their mean (the cells lie on one smooth part of the surface).
+
+    Each normal is taken a tenth of the way from the vertex to the centroid:
+    at a vertex on a sharp edge the gradient picks either face, a little
+    inside it is that of the face the cell runs along.
+    """
+    X = points[cells]  # (m, k, d)
+    x = X + 0.1 * (X.mean(axis=1, keepdims=True) - X)
+    g = gradient(x.reshape(-1, X.shape[2])).reshape(X.shape)
+    N = g / np.maximum(np.sqrt((g**2).sum(axis=2, keepdims=True)), 1e-300)
     mean = N.sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
     return (np.einsum("cvd,cd->cv", N, mean) > SAME_SIDE_COS).all(axis=1)
 
 
 def inside_simplices(
-    points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None, normals=None
+    points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None, gradient=None
 ):
     """Delaunay cells of ``points`` that lie inside the domain.
 
@@ -75,11 +84,12 @@ def inside_simplices(
         drops the flat cells that co-planar boundary points make (a cylinder's
         side) and keeps well-shaped cells between boundary points, such as
         those under a sampled feature curve or at corners and edges.
-    normals : (n, d) float, optional
-        Unit surface normals at the boundary points: a flat all-boundary cell
-        is then dropped only if they agree (it lies on one smooth part of the
-        surface); one whose vertices sit on faces meeting at a sharp edge
-        fills the edge (without it, a 4-D box lost notches along its 2-faces).
+    gradient : callable, optional
+        The distance gradient ``(k, d) -> (k, d)``: a flat all-boundary cell is
+        then dropped only if the surface normals at its vertices agree (it
+        lies on one smooth part of the surface); one whose vertices sit on
+        faces meeting at a sharp edge fills the edge (without this, a 4-D box
+        lost notches along its 2-faces).
 
     Returns
     -------
@@ -99,8 +109,8 @@ def inside_simplices(
     if on_boundary is not None:
         doubt = np.flatnonzero(keep & on_boundary[t].all(axis=1) & (dc >= -flat_geps))
         flat = volume_length(points, t[doubt]) <= FLAT
-        if normals is not None:
-            flat &= _one_sided(normals, t[doubt])
+        if gradient is not None:
+            flat &= _one_sided(points, t[doubt], gradient)
         keep[doubt] = ~flat
     t = t[keep]
     v = signed_volumes(points, t)

@@ -395,12 +395,9 @@ def _finish(domain, p, t, nfix, geps, h0):
         t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if p.shape[1] == 2 else None
         if t is None:
             on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
-            normals = np.zeros_like(p)
-            g = domain.gradient(p[on])
-            normals[on] = g / np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
             t = delaunay.inside_simplices(
                 p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps,
-                normals=normals,
+                gradient=domain.gradient,
             )
         move[:] = False
         move[boundary_facets(t)] = True

@@ -584,3 +584,43 @@ def test_corner_sets_are_the_box_vertices_in_every_dimension():
         expect = np.array(list(itertools.product(*box.bbox.T)))
         np.testing.assert_array_equal(box.corners(), expect)
         assert np.abs(box(box.corners())).max() == 0
+
+
+def _slab_cylinder(d):
+    """A (d-1)-ball of radius 1/2 times [0, 1], made by CSG: its rims are creases."""
+    lower, upper = [-0.5] * (d - 1) + [-0.1], [0.5] * (d - 1) + [1.1]
+    round_ = Implicit(lambda p: np.sqrt((p[:, :-1] ** 2).sum(axis=1)) - 0.5, [lower, upper])
+    return round_ & Box([-2] * (d - 1) + [0], [2] * (d - 1) + [1])
+
+
+@pytest.mark.parametrize("d, h", [(3, 0.1), (4, 0.2)])
+def test_csg_crease_sampled_evenly_where_surfaces_cross(d, h):
+    from scipy.spatial import cKDTree
+
+    f = _slab_cylinder(d).feature_points(h)
+    r = np.sqrt((f[:, :-1] ** 2).sum(axis=1))
+    np.testing.assert_allclose(r, 0.5, atol=1e-9)  # on both surfaces: the two rims
+    for z in (0.0, 1.0):
+        rim = f[np.abs(f[:, -1] - z) < 1e-9]
+        nn = cKDTree(rim).query(rim, k=2)[0][:, 1]
+        assert 0.7 * h < nn.mean() < 1.3 * h  # spacing about h ...
+        assert nn.min() > 0.6 * nn.mean()  # ... and even (no near-duplicates)
+        if d == 3:  # a circle of circumference π
+            assert abs(len(rim) - np.pi / h) <= 0.15 * np.pi / h
+    assert np.isin(np.round(f[:, -1], 9), [0.0, 1.0]).all()
+
+
+def test_no_crease_where_surfaces_do_not_cross():
+    box, h = Box([0, 0, 0], [1, 1, 1]), 0.1
+    inner = box - Ball([0.5] * 3, 0.3)  # the ball is inside: its sphere never meets a face
+    np.testing.assert_array_equal(inner.feature_points(h), np.unique(box.feature_points(h), axis=0))
+    blend = _slab_cylinder(3).a.smooth_intersection(_slab_cylinder(3).b, 0.1)
+    assert len(blend.feature_points(h)) == 0  # blended: no crease
+    touch = Ball([0, 0], 1.0) & HalfSpace([0, 1], 1.0)  # tangent: no crossing
+    assert len(touch.feature_points(h)) == 0
+
+
+def test_crease_points_of_a_2d_cut_are_its_corners():
+    cut = Ball([0, 0], 1.0) & HalfSpace([0, 1], 0.5)
+    f = cut.feature_points(0.1)
+    np.testing.assert_allclose(f[np.argsort(f[:, 0])], [[-np.sqrt(0.75), 0.5], [np.sqrt(0.75), 0.5]], atol=1e-9)

@@ -32,6 +32,10 @@ def raw(domain, h, seed=0):
 
 BALL3, BALL4 = ndmesh.Ball([0, 0, 0], 1.0), ndmesh.Ball([0, 0, 0, 0], 1.0)
 CUBE, BOX4 = ndmesh.Box([0, 0, 0], [1, 1, 1]), ndmesh.Box([0, 0, 0, 0], [1, 1, 1, 1])
+# A cylinder by CSG (an infinite cylinder cut by a slab): its rims are sampled creases.
+CSG_CYLINDER = ndmesh.Implicit(
+    lambda p: np.sqrt((p[:, :2] ** 2).sum(axis=1)) - 0.5, [[-0.5, -0.5, -0.1], [0.5, 0.5, 1.1]]
+) & ndmesh.Box([-2, -2, 0], [2, 2, 1])
 CASES = {
     "ball3-h0.3-s0": (BALL3, 0.3, 0),
     "ball3-h0.25-s1": (BALL3, 0.25, 1),
@@ -42,6 +46,7 @@ CASES = {
     "ball4-h0.4-s0": (BALL4, 0.4, 0),
     "ball4-h0.45-s1": (BALL4, 0.45, 1),
     "box4-h0.3-s0": (BOX4, 0.3, 0),  # vertices on its 2-faces slide within them
+    "csg-cylinder-h0.15-s0": (CSG_CYLINDER, 0.15, 0),
 }
 
 
@@ -131,6 +136,8 @@ def test_volume_error_not_worse(case):
     domain, _, before, after = case
     if domain in (CUBE, BOX4):
         exact = 1.0
+    elif domain is CSG_CYLINDER:
+        exact = pi * 0.25
     elif domain in (BALL3, BALL4):
         exact = ball_volume(domain.dim)
     else:
@@ -339,3 +346,19 @@ def test_flat_frames_stay_in_every_face(domain, h):
         assert np.abs(U[:, on[v]]).max() < 1e-9  # the fixed coordinates stay fixed
     ball = raw(BALL3, 0.3)
     assert not flat_frames(ball.points, ball.cells, np.unique(ball.boundary_facets()))[0].any()
+
+
+def test_csg_crease_stays_sharp():
+    """The rims of a CSG cylinder are chains of mesh edges through the fixed crease points."""
+    _, h, before, after = _run("csg-cylinder-h0.15-s0")
+    k = after.info["n_fixed"]
+    rim = after.points[:k]
+    assert k > 2 * 0.8 * np.pi / h  # both rims sampled
+    np.testing.assert_allclose(np.sqrt((rim[:, :2] ** 2).sum(axis=1)), 0.5, atol=1e-9)
+    for z in (0.0, 1.0):
+        ring = np.flatnonzero(np.abs(rim[:, 2] - z) < 1e-9)
+        ring = ring[np.argsort(np.arctan2(rim[ring, 1], rim[ring, 0]))]
+        pairs = {tuple(sorted(e)) for e in zip(ring.tolist(), np.roll(ring, 1).tolist())}
+        assert pairs <= fixed_boundary_edges(after)
+    assert quality.min_max_dihedral(after)[0].min() >= 20.0  # issue 4's sharp-shape floor
+

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry, on_boundary
+from .creases import crease_points
 
 
 def _same_dim(a, b):
@@ -44,7 +45,17 @@ class _Binary(Geometry):
         return self._filter(np.vstack([self.a.corners(), self.b.corners()]))
 
     def feature_points(self, h):
-        return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)]))
+        """The operands' feature points on the boundary, and the crease where their surfaces cross."""
+        own = self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)]))
+        return np.vstack([own, self._crease(h, own)])
+
+    def _crease(self, h, own):
+        """Points along the crease where the two operand surfaces cross (see :mod:`.creases`)."""
+
+        def parts(x):
+            return (*self._parts(x), *self._grads(x))
+
+        return crease_points(self.bbox, parts, h, keep_away=own)
 
     def __repr__(self):
         return f"{type(self).__name__}({self.a!r}, {self.b!r})"
@@ -129,6 +140,8 @@ class _Smooth(_Binary):
 
     # corners() and feature_points() come from _Binary: operand features in
     # the blend band are off the blended boundary and are filtered out.
+    def _crease(self, h, own):
+        return np.zeros((0, self.dim))  # blended: no crease
 
 
 class SmoothUnion(_Smooth, Union):

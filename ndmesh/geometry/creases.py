@@ -1,0 +1,127 @@
+"""Sampling of the crease where the surfaces of two CSG operands cross.
+
+Where ``a & b``, ``a | b`` or ``a - b`` cut one surface with the other, the
+boundary has a sharp crease of dimension d - 2 that neither operand knows
+about: the rims of a cylinder made from an infinite cylinder and a slab, or
+in 4-D the 2-sphere rims of a space-time cylinder (a 3-D ball times an
+interval). :func:`crease_points` finds it by Newton projection of grid points
+onto both zero sets, thins the result to a spacing of about ``h`` and evens
+it out by repulsion within the crease, so that the mesh can keep it sharp
+with these points fixed.
+"""
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .features import _h_values
+
+CREASE_COS = np.cos(np.radians(20.0))  # surfaces meeting at less than 20° have no crease
+NEWTON_STEPS = 10
+THIN = 0.8  # greedy thinning radius, times h
+RELAX_STEPS = 30
+L0 = 1.2  # repulsion rest length, times h (as DistMesh's stretched bars)
+RELAX_STEP = 0.2
+
+
+def _grid(bbox, h):
+    """A Cartesian grid of spacing ``h`` over ``bbox``, ``(k, d)``."""
+    axes = [np.arange(lo, hi + h, h) for lo, hi in bbox.T]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, bbox.shape[1])
+
+
+def _onto(x, parts, tol):
+    """Newton-project ``x (k, d)`` onto ``{da = 0, db = 0}``; returns points and a converged mask."""
+    x = np.array(x, dtype=np.float64)
+    ok = np.ones(len(x), dtype=bool)
+    for _ in range(NEWTON_STEPS):
+        da, db, ga, gb = parts(x)
+        J = np.stack([ga, gb], axis=1)  # (k, 2, d)
+        G = np.einsum("kid,kjd->kij", J, J)
+        det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] ** 2
+        ok &= det > 1e-12
+        safe = np.where(ok, det, 1.0)
+        # (J J^T)^-1 r by Cramer's rule, then x -= J^T of it
+        u = (G[:, 1, 1] * da - G[:, 0, 1] * db) / safe
+        v = (G[:, 0, 0] * db - G[:, 0, 1] * da) / safe
+        x[ok] -= (u[:, None] * ga + v[:, None] * gb)[ok]
+    da, db, ga, gb = parts(x)
+    ok &= (np.abs(da) <= tol) & (np.abs(db) <= tol)
+    na, nb = np.linalg.norm(ga, axis=1), np.linalg.norm(gb, axis=1)
+    cos = np.abs((ga * gb).sum(axis=1)) / np.maximum(na * nb, 1e-300)
+    return x, ok & (cos < CREASE_COS)
+
+
+def _thinned(x, h):
+    """Greedy subset of ``x`` with no two points closer than ``THIN · h`` (in a fixed order)."""
+    order = np.lexsort(x.T[::-1])
+    x, h = x[order], h[order]
+    tree = cKDTree(x)
+    alive = np.ones(len(x), dtype=bool)
+    for i in range(len(x)):
+        if alive[i]:
+            near = tree.query_ball_point(x[i], THIN * h[i])
+            alive[near] = False
+            alive[i] = True
+    return x[alive]
+
+
+def _relaxed(x, parts, size, tol):
+    """Repulsion steps within the crease: neighbours closer than ``L0 · h`` push apart."""
+    for _ in range(RELAX_STEPS):
+        hx = size(x)
+        pairs = cKDTree(x).query_pairs(L0 * float(hx.max()), output_type="ndarray")
+        if len(pairs) == 0:
+            break
+        i, j = pairs.T
+        vec = x[i] - x[j]
+        L = np.sqrt((vec**2).sum(axis=1))
+        F = np.maximum(L0 * 0.5 * (hx[i] + hx[j]) - L, 0.0) / np.maximum(L, 1e-300)
+        force = np.zeros_like(x)
+        np.add.at(force, i, F[:, None] * vec)
+        np.add.at(force, j, -F[:, None] * vec)
+        _, _, ga, gb = parts(x)
+        q, _ = np.linalg.qr(np.stack([ga, gb], axis=2))  # (k, d, 2): the normal plane
+        force -= np.einsum("kdi,ki->kd", q, np.einsum("kdi,kd->ki", q, force))
+        new, ok = _onto(x + RELAX_STEP * force, parts, tol)
+        x = np.where(ok[:, None], new, x)
+    return x
+
+
+def crease_points(bbox, parts, h, keep_away=None):
+    """Points along the crease ``{da = 0, db = 0}`` at spacing about ``h``.
+
+    Parameters
+    ----------
+    bbox : (2, d) float
+        Box to search.
+    parts : callable
+        ``parts(x (k, d)) -> (da, db, ga, gb)``: the two operand distances
+        ``(k,)`` whose zero sets cross, and their gradients ``(k, d)``.
+    h : float or callable
+        Target spacing, or ``h(points) -> (k,)``.
+    keep_away : (m, d) float, optional
+        Points already fixed (corners, sampled edges): crease points closer
+        than ``THIN · h`` to them are dropped.
+
+    Returns
+    -------
+    (k, d) float
+        Empty if the surfaces do not cross (or only touch).
+    """
+    bbox = np.asarray(bbox, dtype=np.float64)
+    d = bbox.shape[1]
+    size = (lambda x: _h_values(h, x)) if callable(h) else (lambda x: np.full(len(x), float(h)))
+    h_ref = float(size(_grid(bbox, float(np.ptp(bbox, axis=0).max()) / 8)).min())
+    tol = 1e-10 * float(np.ptp(bbox, axis=0).max())
+    g = _grid(bbox, h_ref)
+    da, db, _, _ = parts(g)
+    near = (np.abs(da) < h_ref) & (np.abs(db) < h_ref)
+    x, ok = _onto(g[near], parts, tol)
+    x = x[ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)]
+    if len(x) == 0:
+        return np.zeros((0, d))
+    x = _relaxed(_thinned(x, size(x)), parts, size, tol)
+    if keep_away is not None and len(keep_away):
+        dist = cKDTree(keep_away).query(x)[0]
+        x = x[dist >= THIN * size(x)]
+    return x
