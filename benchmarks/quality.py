@@ -43,6 +43,13 @@ class Case:
     peer_shape: str = None  # validation.cases shape for the live peers
 
 
+def _spacetime_cylinder():
+    ball = ndmesh.Implicit(
+        lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
+    )
+    return ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
+
+
 def _smooth_csg():
     a, b = ndmesh.Ball([-0.4, 0, 0], 0.7), ndmesh.Ball([0.4, 0, 0], 0.7)
     return a.smooth_union(b, 0.2)
@@ -116,6 +123,14 @@ CASES = [
         lambda: ndmesh.Ball(np.zeros(4), 1.0) - ndmesh.Ball(np.zeros(4), 0.5),
         0.2,
         math.pi**2 / 2 * (1 - 0.5**4),
+        "4-D",
+    ),
+    Case(  # not in issue 4's table: a space-time domain whose rims are CSG creases
+        "spacetime4-h0.25",
+        "4-D space-time cylinder (unit 3-ball × [0,1], by CSG), h=0.25 (not in issue 4's table)",
+        _spacetime_cylinder,
+        0.25,
+        4 / 3 * math.pi,
         "4-D",
     ),
     Case(  # not in issue 4's table: a space-time slab with sharp 2-faces and edges
