@@ -148,7 +148,7 @@ def remove(
     before = float(lo.min()), float(hi.max())
     s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
-    boundary, slide = surface.classify(p, t, domain, n_fixed, size)
+    boundary, slide, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
     flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~slide & ~fixed))
     ctx = {
@@ -163,7 +163,7 @@ def remove(
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
-    t, s, stats["peeled"] = _peel(p, t, s, target, slide, domain, fixed)
+    t, s, stats["peeled"] = _peel(p, t, s, target, smooth, domain, fixed)
     for _ in range(RELAX_SWEEPS):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
@@ -176,7 +176,7 @@ def remove(
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat[0]
-    masks = (free, slide, boundary, fixed)
+    masks = (free, smooth, boundary, fixed)
     p, t, s = _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes)
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
@@ -204,10 +204,11 @@ def remove(
 def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
 
-    ``masks`` are the ``(n,)`` bool masks ``(free, slide, boundary, fixed)`` of
-    the points; ``flat`` is from :func:`.surface.flat_frames`.
+    ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, fixed)`` of
+    the points (``smooth``: boundary vertices in smooth spots, which peeling may
+    free); ``flat`` is from :func:`.surface.flat_frames`.
     """
-    free, slide, boundary, fixed = masks
+    free, smooth, boundary, fixed = masks
     best, stall = (-np.inf, -np.inf), 0
     for _ in range(max_passes):
         bad = s < target
@@ -221,7 +222,7 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
         stats["flips"] += n_flip
-        t, s, n_peel = _peel(p, t, s, target, slide, ctx["domain"], fixed)
+        t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], fixed)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         slack = -(float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]

@@ -45,8 +45,13 @@ def unit_gradient(domain, x):
     return g / np.where(norm > 0, norm, 1.0)[:, None]
 
 
-def classify(points, cells, domain, n_fixed, size):
+def classify(points, cells, domain, n_fixed, size, *, with_smooth=False):
     """Boundary mask and movable-boundary mask of the points, two ``(n,)`` bool.
+
+    With ``with_smooth`` a third mask follows: the boundary vertices (not
+    fixed) in smooth spots of the surface, whatever the facets around them
+    (a flat cell lying on the surface tilts its facets, and the vertices of
+    such a cell may still be peeled free of it).
 
     Parameters
     ----------
@@ -83,9 +88,9 @@ def classify(points, cells, domain, n_fixed, size):
     for k in range(bf.shape[1]):
         c = np.abs((fn * normal[bf[:, k]]).sum(axis=1))
         np.minimum.at(worst, bf[:, k], c)
+    smooth[:n_fixed] = False
     movable = smooth & (worst > FACET_COS)
-    movable[:n_fixed] = False
-    return boundary, movable
+    return (boundary, movable, smooth) if with_smooth else (boundary, movable)
 
 
 FLAT_RTOL = 1e-9  # facet normals closer than this (1 - cos) lie in the same flat face
