@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import delaunay, flips2d, lattice, odt, triangles
+from . import delaunay, finish, flips2d, lattice, odt, triangles
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
 from .geometry.base import Geometry
 from .mesh import Mesh
-from .simplices import boundary_facets, compacted, edges, regular_volume, signed_volumes
+from .simplices import edges, regular_volume, signed_volumes
 from .sizing import as_size_function
 
 log = logging.getLogger(__name__)
@@ -40,12 +40,6 @@ DPTOL = 1e-3
 DELTAT = {2: 0.3, 3: 0.1, 4: 0.1}
 GEPS = {2: 1e-3}  # "inside" tolerance, times h (0.1·h in n-D, 0.001·h in 2-D)
 GEPS_ND = 0.1
-# The final triangulation keeps every cell whose centroid is inside by more than
-# GEPS_FINAL·h: with the loop's 0.1·h, valid boundary cells would be dropped and
-# interior points exposed as boundary vertices. Cells with all vertices on the
-# boundary still need the loop's geps, which drops flat cells of co-planar
-# boundary points.
-GEPS_FINAL = 1e-3
 MAX_ITER = {2: 1000, 3: 300, 4: 300}
 # 2-D stops when the QUANTILE of the interior moves passes the DPTOL test:
 # the largest moves are a few points gliding along lattice defects, which
@@ -56,20 +50,6 @@ QUANTILE = 0.9
 # movement test: stopping on a plateau there leaves boundary triangles unsettled.
 WARMUP, CHECK, PLATEAU = 30, 10, 3
 GAIN = 1e-3  # the smallest mean-quality gain that counts as progress
-SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
-# 4-D: the loop's spring equilibria are disordered (interior cells q ~ 0.81;
-# the A4* lattice has 0.89 but the loop does not keep it). ODT rounds, each of
-# a few sweeps on a fixed triangulation and then the final triangulation, lift
-# the mean radius ratio on the unit ball at h=0.2 from 0.79 to 0.82 before
-# sliver removal, and make that stage faster. A sweep costs 1/7 of a round
-# (the Qhull call): 8 rounds of 2 sweeps gain 0.001-0.002 over 8 of 1.
-# 3-D: a new triangulation would cost a Qhull call (1 s on the ball at h=0.05),
-# so its 2 sweeps keep the loop's; they gain 0.001-0.003 in mean q after
-# sliver removal for ~0.4 s on that ball (4 sweeps left a smooth difference
-# of balls with 4 cells under the 30° aim, worst 21°).
-# dimension: (rounds, sweeps per round, triangulate again after each round)
-ODT_ROUNDS = {3: (1, 2, False), 4: (8, 2, True)}
-
 
 def l0mult(d):
     """Factor by which bars are stretched so nearly all of them push: 1 + 0.4/2^(d-1)."""
@@ -101,20 +81,6 @@ def _check_domain(domain):
         domain.bbox, axis=0
     )
     domain(probe)  # raises on NaN or a wrong shape
-
-
-def _project(domain, p, mask, steps=1):
-    """Step 7: Newton projection ``p -= d ∇d / |∇d|²`` of the rows in ``mask``."""
-    idx = np.flatnonzero(mask)
-    for _ in range(steps):
-        q = p[idx]
-        dq = domain.distance(q)
-        g = domain.gradient(q)
-        g2 = np.einsum("ij,ij->i", g, g)
-        ok = g2 > 1e-12  # guard a vanishing gradient (medial axis, flat regions)
-        q[ok] -= (dq[ok] / g2[ok])[:, None] * g[ok]
-        p[idx] = q
-    return p
 
 
 def generate(
@@ -211,7 +177,7 @@ def generate(
                 gap = triangles.gap_apexes(p, t)
                 gap[:nfix] = False
                 if gap.any():
-                    p = _project(domain, p, gap)
+                    p = finish.project(domain, p, gap)
                     pold[gap] = p[gap]
         timings["delaunay"] += time.perf_counter() - tic
 
@@ -241,7 +207,7 @@ def generate(
         dist = domain.distance(p)
         out = dist > 0
         if out.any():
-            p = _project(domain, p, out)
+            p = finish.project(domain, p, out)
         if not uniform:
             hp = size(p)
         timings["projection"] += time.perf_counter() - tic
@@ -284,7 +250,7 @@ def generate(
         log.warning(msg)
 
     tic = time.perf_counter()
-    points, cells, fixed = _finish(domain, p, t, nfix, geps, h0)
+    points, cells, fixed = finish.finished(domain, p, t, nfix, geps, h0)
     timings["finish"] = time.perf_counter() - tic
     info = dict(
         converged=converged,
@@ -303,17 +269,17 @@ def generate(
         on = triangles.boundary_vertices(len(points), cells)
         points, cells, info["angles"] = triangles.angle_polish(
             points, cells, ~(fixed | on), slide=on & ~fixed,
-            project=_onto(domain),
+            project=finish.onto(domain),
         )
         timings["angles"] = info["angles"]["seconds"] = time.perf_counter() - tic
     volume = None  # the volume error sliver removal must not exceed: the loop's
-    if slivers and d in ODT_ROUNDS:
+    if slivers and d in odt.ROUNDS:
         volume = float(signed_volumes(points, cells).sum())
         tic = time.perf_counter()
-        points, cells, fixed = _odt(domain, points, cells, fixed, size, geps, h0)
+        points, cells, fixed = odt.rounds(domain, points, cells, fixed, size, geps, h0)
         info["n_fixed"] = int(fixed.sum())
         timings["odt"] = time.perf_counter() - tic
-        rounds, sweeps, again = ODT_ROUNDS[d]
+        rounds, sweeps, again = odt.ROUNDS[d]
         info["odt"] = {
             "rounds": rounds, "sweeps": rounds * sweeps, "retriangulated": again,
             "omega": odt.OMEGA, "seconds": timings["odt"],
@@ -338,84 +304,3 @@ def _mean_quality(p, t):
     e = p[t[:, 1:]] - p[t[:, :1]]  # edges from vertex 0 only: a cheap length scale
     lrms = np.sqrt((e**2).sum(axis=2).mean(axis=1))
     return float(np.mean(v / (regular_volume(d) * lrms**d)))
-
-
-def _onto(domain):
-    """``project(x (s, d)) -> (s, d)``: every point onto the boundary (Newton, as in :func:`_finish`)."""
-    return lambda x: _project(domain, x, np.ones(len(x), dtype=bool), steps=6)
-
-
-def _odt(domain, p, t, fixed, size, geps, h0):
-    """ODT smoothing (:mod:`.odt`): ``ODT_ROUNDS[d]`` rounds of sweeps.
-
-    Within a round the triangulation stays fixed; after it the points are
-    triangulated again (:func:`_finish`) or, without that, a sweep never
-    inverts a cell (:func:`.odt.without_inversions`). Interior vertices move,
-    boundary vertices on smooth parts of the surface slide along it, fixed
-    and sharp-feature vertices stay; the fixed points remain the first ones.
-    The sliding changes the volume error a little; sliver removal, told the
-    volume from before, wins it back first.
-    """
-    from .slivers import surface
-
-    project = _onto(domain)
-    rounds, sweeps, again = ODT_ROUNDS[p.shape[1]]
-    for _ in range(rounds):
-        nfix = int(fixed.sum())
-        boundary, sliding = surface.classify(p, t, domain, nfix, size)
-        flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~sliding & ~fixed))
-        for _ in range(sweeps):
-            new = odt.sweep(
-                p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed,
-                project=project, flat=flat,
-            )
-            p = new if again else odt.without_inversions(p, new, t)
-        if again:
-            p, t, fixed = _finish(domain, p, t, nfix, geps, h0)
-    return p, t, fixed
-
-
-def _finish(domain, p, t, nfix, geps, h0):
-    """Final triangulation, exact boundary projection, orientation, compaction.
-
-    Points within SNAP·h of the boundary and the boundary vertices of the
-    loop's last triangulation ``t`` are projected first, so the final Delaunay
-    sees them where they will stay (in 2-D by repairing ``t``, as in the loop;
-    Qhull if that fails); if projecting the final boundary vertices still
-    inverts a cell or puts its centroid outside the domain, the points are
-    retriangulated once more.
-    """
-    move = np.zeros(len(p), dtype=bool)
-    move[boundary_facets(t)] = True
-    move |= domain.distance(p) > -SNAP * h0
-    for _ in range(3):
-        move[:nfix] = False  # fixed points stay exactly where they are
-        p = _project(domain, p, move, steps=6)
-        # 2-D: flips of the loop's triangulation (None if they cannot repair it).
-        t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if p.shape[1] == 2 else None
-        if t is None:
-            on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
-            t = delaunay.inside_simplices(
-                p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps,
-                gradient=domain.gradient,
-            )
-        move[:] = False
-        move[boundary_facets(t)] = True
-        move[:nfix] = False
-        if np.abs(domain.distance(p[move])).max(initial=0) <= 1e-12 * h0:
-            break
-        p = _project(domain, p, move, steps=6)
-        v = signed_volumes(p, t)
-        # A cell whose last free vertex went onto a concave part of the surface
-        # can end up outside the domain (in 4-D, 12 cells on a ball minus ball).
-        out = domain.distance(p[t].mean(axis=1)) >= 0
-        if (v > 0).all() and not out.any():
-            break
-        log.debug(
-            "final projection inverted %d cells and moved %d outside; retriangulating",
-            int((v <= 0).sum()), int(out.sum()),
-        )
-    fixed = np.arange(len(p)) < nfix
-    used = np.zeros(len(p), dtype=bool)
-    used[t.ravel()] = True
-    return (*compacted(p, t), fixed[used])

@@ -1,4 +1,4 @@
-"""Optimal Delaunay triangulation (ODT) smoothing: one sweep of vertex moves.
+"""Optimal Delaunay triangulation (ODT) smoothing: sweeps of vertex moves.
 
 Chen and Xu's ODT update moves a vertex to the volume-weighted mean of the
 circumcentres of its cells, ``x* = Σ|τ| c_τ / Σ|τ|``, the minimiser over
@@ -7,14 +7,28 @@ retriangulation after each sweep (the caller's) the iteration lifts the mean
 cell quality. Interior vertices relax toward ``x*``; boundary vertices on a
 smooth part of the surface move by the tangential part of the same update
 and are projected back; fixed and sharp-feature vertices stay.
+:func:`rounds` is what ``generate`` runs after the loop: rounds of sweeps,
+each round ending with the final triangulation again (4-D) or not (3-D).
 """
 
 import numpy as np
 
-from . import linalg
+from . import finish, linalg
 from .simplices import signed_volumes
 
 OMEGA = 0.7  # relaxation: the fraction of the way to x* taken in one sweep
+# 4-D: the loop's spring equilibria are disordered (interior cells q ~ 0.81;
+# the A4* lattice has 0.89 but the loop does not keep it). ODT rounds, each of
+# a few sweeps on a fixed triangulation and then the final triangulation, lift
+# the mean radius ratio on the unit ball at h=0.2 from 0.79 to 0.82 before
+# sliver removal, and make that stage faster. A sweep costs 1/7 of a round
+# (the Qhull call): 8 rounds of 2 sweeps gain 0.001-0.002 over 8 of 1.
+# 3-D: a new triangulation would cost a Qhull call (1 s on the ball at h=0.05),
+# so its 2 sweeps keep the loop's; they gain 0.001-0.003 in mean q after
+# sliver removal for ~0.4 s on that ball (4 sweeps left a smooth difference
+# of balls with 4 cells under the 30° aim, worst 21°).
+# dimension: (rounds, sweeps per round, triangulate again after each round)
+ROUNDS = {3: (1, 2, False), 4: (8, 2, True)}
 
 
 def circumcentres(points, cells):
@@ -107,3 +121,33 @@ def without_inversions(old, new, cells):
         if len(back) == 0:  # the inverted cells were inverted at ``old`` too
             return p
         p[back] = old[back]
+
+
+def rounds(domain, p, t, fixed, size, geps, h0):
+    """ODT smoothing after the loop: ``ROUNDS[d]`` rounds of :func:`sweep`.
+
+    Within a round the triangulation stays fixed; after it the points are
+    triangulated again (:func:`ndmesh.finish.finished`) or, without that, a
+    sweep never inverts a cell (:func:`without_inversions`). Interior vertices move,
+    boundary vertices on smooth parts of the surface slide along it, fixed
+    and sharp-feature vertices stay; the fixed points remain the first ones.
+    The sliding changes the volume error a little; sliver removal, told the
+    volume from before, wins it back first.
+    """
+    from .slivers import surface
+
+    project = finish.onto(domain)
+    count, sweeps, again = ROUNDS[p.shape[1]]
+    for _ in range(count):
+        nfix = int(fixed.sum())
+        boundary, sliding = surface.classify(p, t, domain, nfix, size)
+        flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~sliding & ~fixed))
+        for _ in range(sweeps):
+            new = sweep(
+                p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed,
+                project=project, flat=flat,
+            )
+            p = new if again else without_inversions(p, new, t)
+        if again:
+            p, t, fixed = finish.finished(domain, p, t, nfix, geps, h0)
+    return p, t, fixed

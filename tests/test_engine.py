@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import ndmesh
-from ndmesh import engine
+from ndmesh import finish
 from ndmesh.engine import GEPS, GEPS_ND, l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
 from ndmesh.simplices import boundary_facets
@@ -214,7 +214,7 @@ def test_final_projection_never_leaves_a_cell_outside():
     p = np.vstack([cap, [0, 0, 0.56]])
     assert shell(p.mean(axis=0, keepdims=True))[0] < 0  # inside before projection
     h = 0.1
-    points, cells, _ = engine._finish(shell, p, np.zeros((0, 4), int), 0, 1e-3 * h, h)
+    points, cells, _ = finish.finished(shell, p, np.zeros((0, 4), int), 0, 1e-3 * h, h)
     assert len(cells) == 0 or (shell(points[cells].mean(axis=1)) < 0).all()
 
 

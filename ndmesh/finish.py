@@ -1,0 +1,89 @@
+"""The end of the DistMesh loop: exact boundary projection and the final triangulation.
+
+:func:`project` is the loop's step 7 (Newton projection onto the boundary);
+:func:`finished` projects the boundary vertices exactly, triangulates the
+points once more and keeps the cells that belong to the domain, oriented and
+compacted. The ODT rounds (:func:`ndmesh.odt.rounds`) end each round with it.
+"""
+
+import logging
+
+import numpy as np
+
+from . import delaunay, flips2d
+from .simplices import boundary_facets, compacted, signed_volumes
+
+log = logging.getLogger(__name__)
+
+# The final triangulation keeps every cell whose centroid is inside by more than
+# GEPS_FINAL·h: with the loop's 0.1·h, valid boundary cells would be dropped and
+# interior points exposed as boundary vertices. Cells with all vertices on the
+# boundary still need the loop's geps, which drops flat cells of co-planar
+# boundary points.
+GEPS_FINAL = 1e-3
+SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
+
+
+def project(domain, p, mask, steps=1):
+    """Step 7: Newton projection ``p -= d ∇d / |∇d|²`` of the rows in ``mask``."""
+    idx = np.flatnonzero(mask)
+    for _ in range(steps):
+        q = p[idx]
+        dq = domain.distance(q)
+        g = domain.gradient(q)
+        g2 = np.einsum("ij,ij->i", g, g)
+        ok = g2 > 1e-12  # guard a vanishing gradient (medial axis, flat regions)
+        q[ok] -= (dq[ok] / g2[ok])[:, None] * g[ok]
+        p[idx] = q
+    return p
+
+
+def onto(domain):
+    """``project(x (s, d)) -> (s, d)``: every point onto the boundary (Newton, as in :func:`finished`)."""
+    return lambda x: project(domain, x, np.ones(len(x), dtype=bool), steps=6)
+
+
+def finished(domain, p, t, nfix, geps, h0):
+    """Final triangulation, exact boundary projection, orientation, compaction.
+
+    Points within SNAP·h of the boundary and the boundary vertices of the
+    loop's last triangulation ``t`` are projected first, so the final Delaunay
+    sees them where they will stay (in 2-D by repairing ``t``, as in the loop;
+    Qhull if that fails); if projecting the final boundary vertices still
+    inverts a cell or puts its centroid outside the domain, the points are
+    retriangulated once more.
+    """
+    move = np.zeros(len(p), dtype=bool)
+    move[boundary_facets(t)] = True
+    move |= domain.distance(p) > -SNAP * h0
+    for _ in range(3):
+        move[:nfix] = False  # fixed points stay exactly where they are
+        p = project(domain, p, move, steps=6)
+        # 2-D: flips of the loop's triangulation (None if they cannot repair it).
+        t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if p.shape[1] == 2 else None
+        if t is None:
+            on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
+            t = delaunay.inside_simplices(
+                p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps,
+                gradient=domain.gradient,
+            )
+        move[:] = False
+        move[boundary_facets(t)] = True
+        move[:nfix] = False
+        if np.abs(domain.distance(p[move])).max(initial=0) <= 1e-12 * h0:
+            break
+        p = project(domain, p, move, steps=6)
+        v = signed_volumes(p, t)
+        # A cell whose last free vertex went onto a concave part of the surface
+        # can end up outside the domain (in 4-D, 12 cells on a ball minus ball).
+        out = domain.distance(p[t].mean(axis=1)) >= 0
+        if (v > 0).all() and not out.any():
+            break
+        log.debug(
+            "final projection inverted %d cells and moved %d outside; retriangulating",
+            int((v <= 0).sum()), int(out.sum()),
+        )
+    fixed = np.arange(len(p)) < nfix
+    used = np.zeros(len(p), dtype=bool)
+    used[t.ravel()] = True
+    return (*compacted(p, t), fixed[used])
