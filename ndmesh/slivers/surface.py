@@ -204,11 +204,13 @@ def _boundary_face_keys(cells, nbr, size):
 def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     """Remove flat cells that lie on the surface, keeping the boundary a manifold.
 
-    A cell is peeled when it is ``bad``, all its vertices are boundary vertices
-    in smooth spots (``smooth``, as from :func:`classify`: never fixed or
-    feature vertices) whose surface normals agree, at most one of them is
-    ``pinned`` (so no edge between two fixed points, e.g. a segment of a sharp
-    feature curve, ever leaves the boundary), at least two of its facets
+    A cell is peeled when it is ``bad``, all its vertices but at most one
+    ``pinned`` vertex are boundary vertices in smooth spots (``smooth``, as
+    from :func:`classify`: never fixed or feature vertices) whose surface
+    normals agree (the pinned one may sit on a sharp feature: a flat cell on a
+    cylinder's side that touches the rim; with two, an edge between fixed
+    points, e.g. a segment of a feature curve, could leave the boundary), at
+    least two of its facets
     are boundary facets, and the face spanned by the vertices opposite those
     facets is not on the boundary yet (otherwise the boundary would pinch).
 
@@ -231,18 +233,20 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     nbr = cell_neighbors(cells)
     open_ = nbr < 0
     k = open_.sum(axis=1)
-    ok = bad & (k >= 2) & smooth[cells].all(axis=1)
-    if pinned is not None:
-        ok &= pinned[cells].sum(axis=1) < 2
+    pinned = np.zeros(len(points), dtype=bool) if pinned is None else pinned
+    ok = bad & (k >= 2) & (smooth | pinned)[cells].all(axis=1)
+    ok &= pinned[cells].sum(axis=1) < 2
     cand = np.flatnonzero(ok)
     out = np.ones(len(cells), dtype=bool)
     if len(cand) == 0:
         return out
     normals = unit_gradient(domain, points[cells[cand]].reshape(-1, d))
     normals = normals.reshape(len(cand), -1, d)
-    mean = normals.sum(axis=1)
+    use = ~pinned[cells[cand]]  # a pinned vertex may sit on a feature: its normal is moot
+    mean = (normals * use[..., None]).sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
-    cand = cand[(np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS).all(axis=1)]
+    agree = np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS
+    cand = cand[(agree | ~use).all(axis=1)]
     keep = np.ones(len(cand), dtype=bool)
     n = int(cells.max()) + 1
     for size in range(2, d):  # the opposite face must not be on the boundary yet
