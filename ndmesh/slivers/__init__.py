@@ -182,6 +182,7 @@ def remove(
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
         p, t, s = _polish(p, t, s, target, free, boundary, flat, ctx, stats)
     clock["polish"] = time.perf_counter() - lap
+    p, s = _repaid(p, t, s, target, slide, volume0, ctx, stats)
 
     stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
     p, t = compacted(p, t)
@@ -253,6 +254,28 @@ def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
     return p, t, s
+
+
+def _repaid(p, t, s, target, slide, volume0, ctx, stats, sweeps=3):
+    """Win back volume error that the stage (or the ODT sweeps before it) added, if any.
+
+    Peeling and the 4-D ODT sliding can leave the volume error above the
+    reference's; surface evening in debt-repaying mode then moves sliding
+    vertices in error-shrinking steps; the worst score does not drop.
+    """
+    for _ in range(sweeps):
+        debt = (float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
+        if debt <= 0:
+            break
+        floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target
+        p, moved, _ = relaxation.uniformized(
+            p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
+        )
+        s = rescored(p, t, s, moved, RATIO)
+        stats["moves"] += len(moved)
+        if len(moved) == 0:
+            break
+    return p, s
 
 
 def _peel(p, t, s, target, smooth, domain, pinned, rounds=200):
