@@ -29,6 +29,22 @@ def _grid(bbox, h):
     return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, bbox.shape[1])
 
 
+def _near_both(bbox, h, parts):
+    """Grid points of spacing ``h`` within ``h`` of both zero sets, one slab at a time.
+
+    The whole grid has about as many points as the starting lattice; the
+    slabs (one first-axis value each) keep the memory at one slab's worth.
+    """
+    first = np.arange(bbox[0, 0], bbox[1, 0] + h, h)
+    rest = _grid(bbox[:, 1:], h)
+    out = []
+    for x0 in first:
+        g = np.hstack([np.full((len(rest), 1), x0), rest])
+        da, db, _, _ = parts(g)
+        out.append(g[(np.abs(da) < h) & (np.abs(db) < h)])
+    return np.vstack(out)
+
+
 def _onto(x, parts, tol):
     """Newton-project ``x (k, d)`` onto ``{da = 0, db = 0}``; returns points and a converged mask."""
     x = np.array(x, dtype=np.float64)
@@ -113,10 +129,7 @@ def crease_points(bbox, parts, h, keep_away=None):
     size = (lambda x: _h_values(h, x)) if callable(h) else (lambda x: np.full(len(x), float(h)))
     h_ref = float(size(_grid(bbox, float(np.ptp(bbox, axis=0).max()) / 8)).min())
     tol = 1e-10 * float(np.ptp(bbox, axis=0).max())
-    g = _grid(bbox, h_ref)
-    da, db, _, _ = parts(g)
-    near = (np.abs(da) < h_ref) & (np.abs(db) < h_ref)
-    x, ok = _onto(g[near], parts, tol)
+    x, ok = _onto(_near_both(bbox, h_ref, parts), parts, tol)
     x = x[ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)]
     if len(x) == 0:
         return np.zeros((0, d))
