@@ -362,3 +362,25 @@ def test_csg_crease_stays_sharp():
         assert pairs <= fixed_boundary_edges(after)
     assert quality.min_max_dihedral(after)[0].min() >= 20.0  # issue 4's sharp-shape floor
 
+
+
+def test_crease_frames_point_along_the_rim():
+    """A vertex on a CSG crease may move only along it, and Newton puts it back on it."""
+    from ndmesh.geometry.creases import onto
+    from ndmesh.slivers.surface import crease_frames
+
+    a = np.linspace(0, 2 * np.pi, 7)[:-1]
+    rim = np.c_[0.5 * np.cos(a), 0.5 * np.sin(a), np.zeros(6)]
+    side = rim + [0, 0, 0.5]
+    p = np.vstack([rim, side])
+    mask, frames = crease_frames(p, np.arange(12), CSG_CYLINDER, lambda x: np.full(len(x), 0.1))
+    assert mask[:6].all() and not mask[6:].any()
+    tangent = np.c_[-np.sin(a), np.cos(a), np.zeros(6)]
+    np.testing.assert_allclose(np.abs((frames[:6, 0] * tangent).sum(axis=1)), 1.0, atol=1e-9)
+    assert np.abs(frames[:6, 1:]).max() == 0
+    moved, ok = onto(rim + 0.02 * frames[:6, 0] + [0.01, 0, 0.005], CSG_CYLINDER.crease_parts, 1e-12)
+    assert ok.all()
+    np.testing.assert_allclose(np.sqrt((moved[:, :2] ** 2).sum(axis=1)), 0.5, atol=1e-12)
+    np.testing.assert_allclose(moved[:, 2], 0.0, atol=1e-12)
+    blend = CSG_CYLINDER.a.smooth_intersection(CSG_CYLINDER.b, 0.1)
+    assert not crease_frames(p, np.arange(12), blend, lambda x: np.full(len(x), 0.1))[0].any()

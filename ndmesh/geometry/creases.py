@@ -45,7 +45,7 @@ def _near_both(bbox, h, parts):
     return np.vstack(out)
 
 
-def _onto(x, parts, tol):
+def onto(x, parts, tol):
     """Newton-project ``x (k, d)`` onto ``{da = 0, db = 0}``; returns points and a converged mask."""
     x = np.array(x, dtype=np.float64)
     ok = np.ones(len(x), dtype=bool)
@@ -98,7 +98,7 @@ def _relaxed(x, parts, size, tol):
         _, _, ga, gb = parts(x)
         q, _ = np.linalg.qr(np.stack([ga, gb], axis=2))  # (k, d, 2): the normal plane
         force -= np.einsum("kdi,ki->kd", q, np.einsum("kdi,kd->ki", q, force))
-        new, ok = _onto(x + RELAX_STEP * force, parts, tol)
+        new, ok = onto(x + RELAX_STEP * force, parts, tol)
         x = np.where(ok[:, None], new, x)
     return x
 
@@ -129,7 +129,7 @@ def crease_points(bbox, parts, h, keep_away=None):
     size = (lambda x: _h_values(h, x)) if callable(h) else (lambda x: np.full(len(x), float(h)))
     h_ref = float(size(_grid(bbox, float(np.ptp(bbox, axis=0).max()) / 8)).min())
     tol = 1e-10 * float(np.ptp(bbox, axis=0).max())
-    x, ok = _onto(_near_both(bbox, h_ref, parts), parts, tol)
+    x, ok = onto(_near_both(bbox, h_ref, parts), parts, tol)
     x = x[ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)]
     if len(x) == 0:
         return np.zeros((0, d))

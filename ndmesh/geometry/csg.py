@@ -49,13 +49,17 @@ class _Binary(Geometry):
         own = self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)]))
         return np.vstack([own, self._crease(h, own)])
 
+    def crease_parts(self, x):
+        """The two operand distances whose zero sets cross at the crease, and their gradients.
+
+        Returns ``(da, db, ga, gb)``: ``(k,)``, ``(k,)``, ``(k, d)``, ``(k, d)``
+        at ``x (k, d)`` (for ``a - b`` the second is ``-b``'s).
+        """
+        return (*self._parts(x), *self._grads(x))
+
     def _crease(self, h, own):
         """Points along the crease where the two operand surfaces cross (see :mod:`.creases`)."""
-
-        def parts(x):
-            return (*self._parts(x), *self._grads(x))
-
-        return crease_points(self.bbox, parts, h, keep_away=own)
+        return crease_points(self.bbox, self.crease_parts, h, keep_away=own)
 
     def __repr__(self):
         return f"{type(self).__name__}({self.a!r}, {self.b!r})"
@@ -140,8 +144,10 @@ class _Smooth(_Binary):
 
     # corners() and feature_points() come from _Binary: operand features in
     # the blend band are off the blended boundary and are filtered out.
+    crease_parts = None  # blended: no crease
+
     def _crease(self, h, own):
-        return np.zeros((0, self.dim))  # blended: no crease
+        return np.zeros((0, self.dim))
 
 
 class SmoothUnion(_Smooth, Union):

@@ -150,7 +150,7 @@ def remove(
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
     boundary, slide, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
-    flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~slide & ~fixed))
+    flat = _constrained(p, t, boundary & ~slide & ~fixed, domain, size)
     ctx = {
         "domain": domain,
         "size": size,
@@ -254,6 +254,18 @@ def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
     return p, t, s
+
+
+def _constrained(p, t, stuck, domain, size):
+    """Boundary vertices that move within flat faces or along a CSG crease.
+
+    Returns ``(mask, frames, crease mask, crease_parts)`` for the smoothing
+    (:func:`.surface.flat_frames`, :func:`.surface.crease_frames`).
+    """
+    mask, frames = surface.flat_frames(p, t, np.flatnonzero(stuck))
+    on, along = surface.crease_frames(p, np.flatnonzero(stuck & ~mask), domain, size)
+    frames[on] = along[on]
+    return mask | on, frames, on, getattr(domain, "crease_parts", None)
 
 
 def _repaid(p, t, s, target, slide, volume0, ctx, stats, sweeps=3):

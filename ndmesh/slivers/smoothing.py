@@ -21,6 +21,7 @@ from math import factorial
 import numpy as np
 
 from .. import linalg, quality
+from ..geometry import creases
 from . import surface
 from .stars import Stars, independent, simplex_scores
 
@@ -137,6 +138,7 @@ def _search(
     sides = [x[:, None], x[:, None] + step * U]
     probes = np.concatenate(sides, axis=1)
     probes = on_surface(domain, probes, bnd_proj, normal)
+    cr = _on_crease(probes, x, verts, flat, h)
     hard, soft, vol, qm = star_values(
         points, cells, stars, verts, probes, ratio, mean_q=mean_q, volume=bnd
     )
@@ -149,6 +151,7 @@ def _search(
         np.asarray(MEAN_ALPHAS if mean_q else ALPHAS)[None, :, None] * h[:, None, None]
     )
     line = on_surface(domain, x[:, None] + alphas * g[:, None], bnd_proj, normal)
+    _on_crease(line, x, verts, flat, h)
     if line_q and not mean_q:  # the current position joins the line: its mean is needed
         line = np.concatenate([x[:, None], line], axis=1)
     lhard, _, lvol, lqm = star_values(
@@ -167,6 +170,25 @@ def _search(
     value = qmean if mean_q else worst
     cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign
     return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0), qmean
+
+
+def _on_crease(trials, x, verts, flat, h):
+    """Put the trials ``(s, K, d)`` of crease vertices back on the crease, in place.
+
+    ``flat`` may carry ``(crease mask (n,), crease_parts)`` after its mask and
+    frames (see :func:`.surface.crease_frames`); a trial the Newton projection
+    cannot bring back stays at the current position. Returns the ``(s,)``
+    mask of crease rows.
+    """
+    if flat is None or len(flat) < 4:
+        return np.zeros(len(verts), dtype=bool)
+    cr = flat[2][verts]
+    if cr.any():
+        t = trials[cr]
+        y, ok = creases.onto(t.reshape(-1, t.shape[-1]), flat[3], 1e-9 * float(h[cr].min()))
+        ok = ok.reshape(t.shape[:2])
+        trials[cr] = np.where(ok[..., None], y.reshape(t.shape), x[cr][:, None])
+    return cr
 
 
 def _choose(score, cost, budget, tol):

@@ -146,6 +146,35 @@ def flat_frames(points, cells, verts):
     return mask, frames
 
 
+def crease_frames(points, verts, domain, size):
+    """Directions along the CSG crease through each of ``verts``, as :func:`flat_frames`.
+
+    Only for a domain with ``crease_parts`` (``a & b``, ``a | b``, ``a - b``):
+    vertices on the crease where the two operand surfaces cross get the
+    ``d - 2`` directions orthogonal to both normals; such a vertex moves
+    along the crease and is put back on it by Newton projection onto both
+    surfaces (:func:`ndmesh.geometry.creases.onto`).
+
+    Returns ``(mask (n,), frames (n, d, d))``.
+    """
+    n, d = points.shape
+    mask, frames = np.zeros(n, dtype=bool), np.zeros((n, d, d))
+    parts = getattr(domain, "crease_parts", None)
+    verts = np.asarray(verts, dtype=np.int64)
+    if parts is None or len(verts) == 0:
+        return mask, frames
+    x = points[verts]
+    da, db, ga, gb = parts(x)
+    tol = 1e-9 * size(x)
+    na, nb = np.linalg.norm(ga, axis=1), np.linalg.norm(gb, axis=1)
+    cos = np.abs((ga * gb).sum(axis=1)) / np.maximum(na * nb, 1e-300)
+    on = (np.abs(da) <= tol) & (np.abs(db) <= tol) & (cos < SMOOTH_COS)
+    _, _, vt = np.linalg.svd(np.stack([ga[on], gb[on]], axis=1))
+    frames[verts[on], : d - 2] = vt[:, 2:]
+    mask[verts[on]] = True
+    return mask, frames
+
+
 def _flat_faces(normal, start, count, d):
     """Rank of the distinct flat-face normals per vertex (``d`` if not flat) and their SVD ``vt``.
 
