@@ -19,7 +19,9 @@ from ..simplices import boundary_facets, cell_neighbors
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
 FACET_COS = np.cos(np.radians(60.0))  # and no facet around the vertex is tilted more
-PROBE = 0.1  # times h
+# times h; 0.1 kept vertices on a smooth face within 0.1·h of a CSG crease from
+# moving (a nut minus a ball: min dihedral 6.8°; with 0.03, 17.3°)
+PROBE = 0.03
 FLAT_COS = np.cos(np.radians(40.0))  # a peeled cell's vertex normals lie within 40°
 KEEP_NORMAL_COS = np.cos(np.radians(15.0))  # a slide may turn the normal by at most 15°
 PROJECTION_STEPS = 4
