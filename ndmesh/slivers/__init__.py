@@ -168,14 +168,14 @@ def remove(
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
-    debt = max(0.0, (float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"])
+    debt = max(0.0, _growth(p, t, volume0, ctx["sign"]))
     p, moved, _ = relaxation.uniformized(
         p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
-    free = slide | interior | flat[0]
+    free = slide | interior | flat.mask
     masks = (free, smooth, boundary, fixed)
     p, t, s = _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes)
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
@@ -207,7 +207,7 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
 
     ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, fixed)`` of
     the points (``smooth``: boundary vertices in smooth spots, which peeling may
-    free); ``flat`` is from :func:`.surface.flat_frames`.
+    free); ``flat`` is the :class:`.surface.Frames` of constrained vertices.
     """
     free, smooth, boundary, fixed = masks
     best, stall = (-np.inf, -np.inf), 0
@@ -226,7 +226,7 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
         t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], fixed)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
-        slack = -(float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
+        slack = -_growth(p, t, volume0, ctx["sign"])
         p, moved, _ = smoothing.improve(
             p, t, verts[free[verts]], boundary=boundary, budget=slack, target=target,
             flat=flat, **ctx,
@@ -259,13 +259,18 @@ def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
 def _constrained(p, t, stuck, domain, size):
     """Boundary vertices that move within flat faces or along a CSG crease.
 
-    Returns ``(mask, frames, crease mask, crease_parts)`` for the smoothing
+    Returns a :class:`.surface.Frames` for the smoothing
     (:func:`.surface.flat_frames`, :func:`.surface.crease_frames`).
     """
     mask, frames = surface.flat_frames(p, t, np.flatnonzero(stuck))
     on, along = surface.crease_frames(p, np.flatnonzero(stuck & ~mask), domain, size)
     frames[on] = along[on]
-    return mask | on, frames, on, getattr(domain, "crease_parts", None)
+    return surface.Frames(mask | on, frames, on, getattr(domain, "crease_parts", None))
+
+
+def _growth(p, t, volume0, sign):
+    """How much the mesh's volume error exceeds the reference's (``volume0``; < 0: less)."""
+    return (float(signed_volumes(p, t).sum()) - volume0) * sign
 
 
 def _repaid(p, t, s, target, slide, volume0, ctx, stats, sweeps=3):
@@ -276,7 +281,7 @@ def _repaid(p, t, s, target, slide, volume0, ctx, stats, sweeps=3):
     vertices in error-shrinking steps; the worst score does not drop.
     """
     for _ in range(sweeps):
-        debt = (float(signed_volumes(p, t).sum()) - volume0) * ctx["sign"]
+        debt = _growth(p, t, volume0, ctx["sign"])
         if debt <= 0:
             break
         floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target

@@ -117,13 +117,13 @@ def _search(
     times ``sign``; ``qmean`` is the star's mean radius ratio (with ``mean_q``
     or ``line_q``; ``line_q`` computes it for the current position and the
     line-search trials only, ``-inf`` at the probes), else ``None``. ``flat``
-    is ``(mask, frames)`` from :func:`.surface.flat_frames`: those boundary
-    vertices search within their flat faces and are not projected.
+    (a :class:`.surface.Frames`): those boundary vertices search within their
+    frames, and only crease vertices are projected (back onto the crease).
     """
     x = points[verts]
     s, d = x.shape
     bnd = boundary[verts]
-    fl = np.zeros(s, dtype=bool) if flat is None else flat[0][verts]
+    fl = np.zeros(s, dtype=bool) if flat is None else flat.mask[verts]
     normal = np.zeros_like(x)
     U = np.broadcast_to(np.eye(d), (s, d, d)).copy()
     if bnd.any():
@@ -131,14 +131,14 @@ def _search(
         U[bnd, : d - 1] = surface.tangent_frames(normal[bnd])
         U[bnd, d - 1] = 0.0
     if fl.any():
-        U[fl] = flat[1][verts[fl]]
+        U[fl] = flat.frames[verts[fl]]
     bnd_proj = bnd & ~fl
     step = (PROBE * h)[:, None, None]
     # Forward differences: central ones cost d more trials for no gain (measured).
     sides = [x[:, None], x[:, None] + step * U]
     probes = np.concatenate(sides, axis=1)
     probes = on_surface(domain, probes, bnd_proj, normal)
-    cr = _on_crease(probes, x, verts, flat, h)
+    _on_crease(probes, x, verts, flat, h)
     hard, soft, vol, qm = star_values(
         points, cells, stars, verts, probes, ratio, mean_q=mean_q, volume=bnd
     )
@@ -175,20 +175,17 @@ def _search(
 def _on_crease(trials, x, verts, flat, h):
     """Put the trials ``(s, K, d)`` of crease vertices back on the crease, in place.
 
-    ``flat`` may carry ``(crease mask (n,), crease_parts)`` after its mask and
-    frames (see :func:`.surface.crease_frames`); a trial the Newton projection
-    cannot bring back stays at the current position. Returns the ``(s,)``
-    mask of crease rows.
+    A trial the Newton projection onto both operand surfaces cannot bring
+    back stays at the current position ``x (s, d)``.
     """
-    if flat is None or len(flat) < 4:
-        return np.zeros(len(verts), dtype=bool)
-    cr = flat[2][verts]
+    if flat is None or flat.crease is None:
+        return
+    cr = flat.crease[verts]
     if cr.any():
         t = trials[cr]
-        y, ok = creases.onto(t.reshape(-1, t.shape[-1]), flat[3], 1e-9 * float(h[cr].min()))
+        y, ok = creases.onto(t.reshape(-1, t.shape[-1]), flat.parts, 1e-9 * float(h[cr].min()))
         ok = ok.reshape(t.shape[:2])
         trials[cr] = np.where(ok[..., None], y.reshape(t.shape), x[cr][:, None])
-    return cr
 
 
 def _choose(score, cost, budget, tol):
@@ -272,9 +269,9 @@ def improve(
     target : float, optional
         Score that is enough: of the trials reaching ``min(best, target)``
         the one with the best mean radius ratio of the star is taken.
-    flat : tuple, optional
-        ``(mask (n,), frames (n, d, d))`` from :func:`.surface.flat_frames`:
-        boundary vertices that move within flat faces (and may be in ``verts``).
+    flat : Frames, optional
+        Boundary vertices that move only within given directions, flat faces
+        or a CSG crease (:class:`.surface.Frames`; they may be in ``verts``).
 
     Returns
     -------

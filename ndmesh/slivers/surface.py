@@ -10,7 +10,9 @@ box) may still slide within every flat face through them (:func:`flat_frames`):
 that keeps them exactly on the surface with no projection.
 """
 
+from collections.abc import Callable
 from itertools import combinations
+from typing import NamedTuple
 
 import numpy as np
 
@@ -93,6 +95,21 @@ def classify(points, cells, domain, n_fixed, size, *, with_smooth=False):
     smooth[:n_fixed] = False
     movable = smooth & (worst > FACET_COS)
     return (boundary, movable, smooth) if with_smooth else (boundary, movable)
+
+
+class Frames(NamedTuple):
+    """Boundary vertices that move only within given directions, for the smoothing.
+
+    ``mask (n,)`` marks them, ``frames (n, d, d)`` holds their directions
+    (:func:`flat_frames`); those also in ``crease (n,)`` are put back on a CSG
+    crease with ``parts`` (the domain's ``crease_parts``, :func:`crease_frames`),
+    the others need no projection.
+    """
+
+    mask: np.ndarray
+    frames: np.ndarray
+    crease: np.ndarray | None = None
+    parts: Callable | None = None
 
 
 FLAT_RTOL = 1e-9  # facet normals closer than this (1 - cos) lie in the same flat face
