@@ -14,11 +14,11 @@ from scipy.spatial import Delaunay, QhullError
 from .errors import GeometryError
 from .simplices import regular_volume, signed_volumes
 
-
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
 # ... and it lies on one smooth part of the surface if its vertices' normals are
 # all within this angle of their mean (a cell spanning a sharp edge fills it).
 SAME_SIDE_COS = np.cos(np.radians(40.0))
+JOGGLED = "Qbb Qc Q12 QJ"  # the fallback of delaunay_cells (with Qz the point at infinity leaks)
 
 
 def volume_length(points, cells):
@@ -42,6 +42,33 @@ def _far_corners(points):
     lo, hi = points.min(axis=0), points.max(axis=0)
     c, r = (lo + hi) / 2, 3 * float((hi - lo).max())
     return np.array(list(itertools.product(*[(ci - r, ci + r) for ci in c])))
+
+
+def delaunay_cells(points):
+    """Delaunay simplices ``(m, d + 1)`` of ``points (n, d)`` (Qhull), robust to degenerate input.
+
+    Qhull merges the facets of co-spherical point sets (on the paraboloid
+    they are co-planar). Some 4-D inputs with many such points (CSG rims:
+    2-spheres in parallel hyperplanes, all on one 3-sphere) make that merge
+    fail with a topology error ("wide merge"); Qhull's joggle option ``QJ``
+    then triangulates the input perturbed by about 1e-11 of its extent,
+    without merging, and deterministically. A degenerate group of points has
+    several Delaunay triangulations; the joggle picks one of them.
+    """
+    try:
+        return Delaunay(points).simplices
+    except QhullError as first:
+        try:
+            t = Delaunay(points, qhull_options=JOGGLED).simplices
+        except QhullError:
+            t = None
+        if t is None:
+            raise GeometryError(
+                f"Delaunay triangulation failed on {len(points)} points: the domain may be "
+                f"too small for h (fewer than d + 1 points inside); Qhull: "
+                f"{str(first).splitlines()[0]}"
+            ) from first
+        return t
 
 
 def _one_sided(points, cells, gradient):
@@ -96,13 +123,7 @@ def inside_simplices(
     (m, d + 1) int64
     """
     d = points.shape[1]
-    try:
-        t = Delaunay(np.vstack([points, _far_corners(points)])).simplices
-    except QhullError as exc:
-        raise GeometryError(
-            f"Delaunay triangulation failed on {len(points)} points: the domain may be "
-            "too small for h (fewer than d + 1 points inside)"
-        ) from exc
+    t = delaunay_cells(np.vstack([points, _far_corners(points)]))
     t = t[(t < len(points)).all(axis=1)]
     dc = distance(points[t].mean(axis=1))
     keep = dc < -geps

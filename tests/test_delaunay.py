@@ -1,9 +1,18 @@
 """Delaunay restricted to the domain: which cells are kept."""
 
+from pathlib import Path
+
 import numpy as np
+import pytest
+from scipy.spatial import ConvexHull, QhullError
 
 import ndmesh
-from ndmesh.delaunay import FLAT, inside_simplices, volume_length
+from ndmesh import delaunay
+from ndmesh.delaunay import FLAT, delaunay_cells, inside_simplices, volume_length
+from ndmesh.errors import GeometryError
+from ndmesh.simplices import signed_volumes
+
+DATA = Path(__file__).parent / "data"
 
 
 def _one_cell(points, domain, h):
@@ -34,3 +43,38 @@ def test_regular_simplex_has_volume_length_one():
     tet = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1.0]])
     for p in (tri, tet):
         assert np.isclose(volume_length(p, np.arange(len(p))[None]), 1.0)
+
+
+def test_degenerate_4d_points_are_triangulated():
+    # Points of a 4-D space-time cylinder's loop (with far corners) on which
+    # Qhull's default Delaunay failed with a wide-merge topology error: its
+    # rims are 2-spheres in parallel hyperplanes, all on one 3-sphere.
+    p = np.load(DATA / "qhull_wide_merge_4d.npz")["points"]
+    t = delaunay_cells(p)
+    assert t.min() >= 0 and t.max() < len(p)
+    v = np.abs(signed_volumes(p, t))
+    assert np.isclose(v.sum(), ConvexHull(p).volume, rtol=1e-9)  # the cells tile the hull
+
+
+def test_qhull_failure_falls_back_to_joggle_then_says_what_to_fix(monkeypatch):
+    real = delaunay.Delaunay
+    calls = []
+
+    def failing_default(points, qhull_options=None):
+        calls.append(qhull_options)
+        if qhull_options is None:
+            raise QhullError("QH6271 qhull topology error (simulated)")
+        return real(points, qhull_options=qhull_options)
+
+    monkeypatch.setattr(delaunay, "Delaunay", failing_default)
+    p = np.random.default_rng(0).random((60, 3))
+    t = delaunay_cells(p)
+    assert calls == [None, delaunay.JOGGLED]
+    assert np.isclose(np.abs(signed_volumes(p, t)).sum(), ConvexHull(p).volume)
+
+    def always_failing(points, qhull_options=None):
+        raise QhullError("QH6214 qhull input error: not enough points (simulated)")
+
+    monkeypatch.setattr(delaunay, "Delaunay", always_failing)
+    with pytest.raises(GeometryError, match="too small for h.*QH6214"):
+        delaunay_cells(p)
