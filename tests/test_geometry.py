@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 import ndmesh
 from ndmesh import (
@@ -624,3 +625,58 @@ def test_crease_points_of_a_2d_cut_are_its_corners():
     cut = Ball([0, 0], 1.0) & HalfSpace([0, 1], 0.5)
     f = cut.feature_points(0.1)
     np.testing.assert_allclose(f[np.argsort(f[:, 0])], [[-np.sqrt(0.75), 0.5], [np.sqrt(0.75), 0.5]], atol=1e-9)
+
+
+def _near(points, x, tol=1e-12):
+    return int((np.abs(points - x).max(axis=1) <= tol).sum())
+
+
+def test_csg_cuts_sharp_edges_where_they_cross_the_other_surface():
+    # Six edges of the unit cube leave the ball of radius 1.2 at the height
+    # sqrt(1.44 - 1): there the shape has corners, which become feature points.
+    box, ball, h = Box([0, 0, 0], [1, 1, 1]), Ball([0, 0, 0], 1.2), 0.1
+    cap = box & ball
+    f = cap.feature_points(h)
+    s = np.sqrt(0.44)
+    cuts = [np.roll([1.0, 0.0, s], k) for k in range(3)] + [np.roll([0.0, 1.0, s], k) for k in range(3)]
+    for x in cuts:
+        assert _near(f, x) == 1
+    np.testing.assert_allclose(np.abs(ball.distance(np.array(cuts))), 0, atol=1e-12)
+    assert (ball.distance(f) <= 1e-9).all() and (np.abs(cap.distance(f)) <= 1e-9).all()
+    nn = cKDTree(f).query(f, k=2)[0][:, 1]
+    assert nn.min() >= 0.5 * h  # the cut edges are sampled again from the corner
+
+
+def test_csg_cuts_in_a_union_and_on_a_closed_rim():
+    union = Box([0, 0, 0], [1, 1, 1]) | Ball([1, 1, 1], 0.5)  # the corner (1, 1, 1) is swallowed
+    f = union.feature_points(0.1)
+    assert _near(f, [1.0, 1.0, 1.0]) == 0
+    for x in ([0.5, 1, 1], [1, 0.5, 1], [1, 1, 0.5]):
+        assert _near(f, np.array(x, dtype=float)) == 1
+    cyl = Cylinder([0, 0, 0], [0, 0, 1], 0.5, 1.0)  # rims at z = +-0.5
+    bite = cyl - Ball([0.5, 0, 0.5], 0.2)  # centred on the top rim: it cuts the circle twice
+    f = bite.feature_points(0.05)
+    top = f[np.abs(f[:, 2] - 0.5) < 1e-12]
+    r = np.sqrt((top[:, :2] ** 2).sum(axis=1))
+    on_rim = top[np.abs(r - 0.5) < 1e-12]
+    d = np.sqrt(((on_rim - [0.5, 0, 0.5]) ** 2).sum(axis=1))
+    assert (d >= 0.2 - 1e-12).all() and np.isclose(d, 0.2, atol=1e-12).sum() == 2
+
+
+@pytest.mark.parametrize("name", ["box", "cylinder", "rotated box", "cut box", "nested", "blend"])
+def test_feature_points_are_point_features_and_curve_samples(name):
+    from ndmesh.geometry.features import samples
+
+    box, ball = Box([0, 0, 0], [1, 1, 1]), Ball([0, 0, 0], 1.2)
+    geom = {
+        "box": box,
+        "cylinder": Cylinder([0, 0, 0], [0, 0, 1], 0.5, 1.0),
+        "rotated box": box.rotated(np.linalg.qr(np.arange(9.0).reshape(3, 3) ** 2 + np.eye(3))[0]),
+        "cut box": box & ball,
+        "nested": (box & ball) - Ball([1, 0, 0], 0.3),
+        "blend": box.smooth_union(ball, 0.1),
+    }[name]
+    h = 0.15
+    parts = np.vstack([geom.point_features(h), samples(geom.sharp_curves(h), h, 3)])
+    whole = geom.feature_points(h)
+    np.testing.assert_allclose(np.unique(parts.round(12), axis=0), np.unique(whole.round(12), axis=0))

@@ -364,6 +364,19 @@ def test_csg_crease_stays_sharp():
 
 
 
+def test_csg_corner_where_an_edge_leaves_a_sphere():
+    """The cube cut by a ball of radius 1.2: its edges end on the sphere at CSG corners.
+
+    Without those corners (seed 1) a flat cell sat between a free vertex on the
+    sphere and the last edge point before the missing corner: 6.6°.
+    """
+    domain, h = ndmesh.Box([0, 0, 0], [1, 1, 1]) & ndmesh.Ball([0, 0, 0], 1.2), 0.1
+    mesh = ndmesh.generate(domain, h, seed=1)
+    corner = np.array([1.0, 0.0, np.sqrt(0.44)])
+    assert (np.abs(mesh.points[: mesh.info["n_fixed"]] - corner).max(axis=1) < 1e-12).any()
+    assert quality.min_max_dihedral(mesh)[0].min() >= 20.0  # issue 4's sharp-shape floor
+
+
 def test_crease_frames_point_along_the_rim():
     """A vertex on a CSG crease may move only along it, and Newton puts it back on it."""
     from ndmesh.geometry.creases import onto

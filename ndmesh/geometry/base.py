@@ -81,6 +81,19 @@ class Geometry:
         """
         return self.corners()
 
+    def sharp_curves(self, h):
+        """The sharp 1-D features as parametric curves (``features.Curve``), none by default.
+
+        Where a geometry lists them, its :meth:`feature_points` are its
+        :meth:`point_features` and samples of these curves; CSG cuts the
+        curves where they cross the other operand's surface (new corners).
+        """
+        return []
+
+    def point_features(self, h):
+        """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
+        return self.feature_points(h)
+
     # -- checked public evaluation -----------------------------------------
     def __call__(self, p):
         """Signed distance, negative inside.

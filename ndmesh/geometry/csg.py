@@ -6,10 +6,14 @@ engine's Newton projection ``p -= d ∇d/|∇d|²`` copes with that.
 """
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import GeometryError
 from .base import Geometry, on_boundary
 from .creases import crease_points
+from .features import _h_values, clipped, samples
+
+MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 
 
 def _same_dim(a, b):
@@ -44,10 +48,44 @@ class _Binary(Geometry):
     def corners(self):
         return self._filter(np.vstack([self.a.corners(), self.b.corners()]))
 
+    # An operand's sharp curve stays where side · (the other's value) <= 0:
+    # inside the other for a maximum (a & b, a - b), outside for a minimum (a | b).
+    side = 1.0
+
     def feature_points(self, h):
-        """The operands' feature points on the boundary, and the crease where their surfaces cross."""
-        own = self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)]))
+        """The operands' feature points on the boundary, their sharp curves cut where they
+        leave it (the cut points are new corners), and the crease where the surfaces cross."""
+        points, curves = self._own(h)
+        own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
         return np.vstack([own, self._crease(h, own)])
+
+    def point_features(self, h):
+        points, curves = self._own(h)
+        own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
+        return np.vstack([self._filter(points), self._crease(h, own)])
+
+    def sharp_curves(self, h):
+        """The operands' sharp curves, cut to the pieces on this boundary."""
+        return self._own(h)[1]
+
+    def _own(self, h):
+        """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces."""
+        if self.crease_parts is None:  # a blend: operand features near it are off the boundary
+            return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), []
+        points = self._filter(np.vstack([self.a.point_features(h), self.b.point_features(h)]))
+        tol = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
+        curves, cuts = [], [np.empty((0, self.dim))]
+        for k, op in enumerate((self.a, self.b)):
+            for c in op.sharp_curves(h):
+                other = lambda x, k=k: self._parts(x)[1 - k]
+                kept, ends = clipped(c, other, lambda v: self.side * v <= tol, h)
+                curves += kept
+                cuts.append(ends)
+        cuts = np.vstack(cuts)
+        if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
+            near = cKDTree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
+            cuts = cuts[~near]
+        return np.vstack([points, cuts]), curves
 
     def crease_parts(self, x):
         """The two operand distances whose zero sets cross at the crease, and their gradients.
@@ -67,6 +105,8 @@ class _Binary(Geometry):
 
 class Union(_Binary):
     """``a | b``: points inside either operand."""
+
+    side = -1.0
 
     def _bbox(self, A, B):
         return np.array([np.minimum(A[0], B[0]), np.maximum(A[1], B[1])])

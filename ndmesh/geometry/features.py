@@ -3,8 +3,12 @@
 A feature curve is a map ``t ∈ [0, 1] -> (d,)``; it is sampled so that
 consecutive points are about ``h`` apart, where ``h`` is a number or a size
 function ``h(points) -> (n,)`` (absolute edge lengths). With a size function
-the points follow the arc length weighted by ``1/h``.
+the points follow the arc length weighted by ``1/h``. :class:`Curve` holds
+such a map; CSG cuts curves where they cross another surface (:func:`clipped`).
 """
+
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -66,3 +70,98 @@ def sample_segment(a, b, h):
     return sample_curve(
         lambda t: a + t[:, None] * (b - a), float(np.linalg.norm(b - a)), h
     )
+
+
+class Curve(NamedTuple):
+    """A sharp 1-D feature: ``at(t (k,)) -> (k, d)`` for ``t`` in ``[0, 1]``, constant speed."""
+
+    at: Callable
+    length: float
+    closed: bool = False
+
+
+def samples(curves, h, dim):
+    """Points along ``curves`` at spacing about ``h``, ``(k, dim)``, without open curves' end points.
+
+    The end points are corners, which the geometry lists among its point features.
+    """
+    out = [np.empty((0, dim))]
+    for c in curves:
+        x = sample_curve(c.at, c.length, h, closed=c.closed)
+        out.append(x if c.closed else x[1:-1])
+    return np.vstack(out)
+
+
+CLIP_SAMPLES = 8  # per h: the resolution at which a curve's crossings are looked for
+BISECTIONS = 60
+
+
+def clipped(curve, value, keep, h):
+    """The pieces of ``curve`` where ``keep(value(x))`` holds, and the new end points.
+
+    Parameters
+    ----------
+    curve : Curve
+    value : callable
+        ``value(x (k, d)) -> (k,)``, e.g. the other operand's signed distance;
+        a piece ends where it changes sign (found by bisection).
+    keep : callable
+        ``keep(v (k,)) -> (k,) bool`` on those values (with a tolerance, so
+        that a curve lying in the other surface is kept).
+    h : float or callable
+
+    Returns
+    -------
+    pieces : list of Curve
+        ``[curve]`` itself if it is kept whole, ``[]`` if nowhere.
+    ends : (e, d) float
+        The points where a piece ends inside the curve (the crossings).
+    """
+    dim = curve.at(np.zeros(1)).shape[1]
+    probe = curve.at(np.linspace(0.0, 1.0, 65))
+    n = max(64, int(np.ceil(CLIP_SAMPLES * curve.length / _h_values(h, probe).min())))
+    t = np.linspace(0.0, 1.0, n + 1)
+    inside = keep(value(curve.at(t)))
+    if curve.closed:
+        t, inside = t[:-1], inside[:-1]
+    if inside.all():
+        return [curve], np.empty((0, dim))
+    if not inside.any():
+        return [], np.empty((0, dim))
+    if curve.closed:  # start the scan outside, so that no piece wraps around
+        shift = int(np.flatnonzero(~inside)[0])
+        t, inside = np.roll(t, -shift), np.roll(inside, -shift)
+        t = np.where(np.arange(len(t)) < len(t) - shift, t, t + 1.0)
+        t = np.append(t, t[0] + 1.0)
+        inside = np.append(inside, inside[0])
+    at = (lambda s: curve.at(np.mod(s, 1.0))) if curve.closed else curve.at
+    edges = np.flatnonzero(np.diff(inside.astype(np.int8)))
+    starts = list(edges[inside[edges + 1]] + 1)
+    stops = list(edges[inside[edges]])
+    if inside[0]:
+        starts.insert(0, 0)
+    if inside[-1]:
+        stops.append(len(t) - 1)
+    pieces, ends = [], []
+    for i, j in zip(starts, stops):
+        a = t[0] if i == 0 else _crossing(at, value, t[i], t[i - 1])
+        b = t[-1] if j == len(t) - 1 else _crossing(at, value, t[j], t[j + 1])
+        if b <= a:
+            continue
+        pieces.append(Curve(lambda s, a=a, b=b: at(a + s * (b - a)), curve.length * (b - a)))
+        ends += [at(np.array([x])) for x, new in ((a, i > 0), (b, j < len(t) - 1)) if new]
+    return pieces, np.vstack(ends) if ends else np.empty((0, dim))
+
+
+def _crossing(at, value, t_in, t_out):
+    """The parameter between ``t_in`` and ``t_out`` where ``value`` changes sign (bisection)."""
+    v_in = value(at(np.array([t_in])))[0]
+    if v_in == 0 or np.sign(value(at(np.array([t_out])))[0]) == np.sign(v_in):
+        return t_in  # no sign change (a tolerance band): the last kept sample
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (t_in + t_out)
+        if np.sign(value(at(np.array([mid])))[0]) == np.sign(v_in):
+            t_in = mid
+        else:
+            t_out = mid
+    return t_in

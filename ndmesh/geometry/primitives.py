@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
-from .features import sample_curve, sample_segment
+from .features import Curve, sample_segment, samples
 
 #: Half-width of the bounding box given to unbounded shapes (HalfSpace).
 UNBOUNDED = 1e6
@@ -159,6 +159,18 @@ class Box(Geometry):
             return self.corners()
         pts = [self.corners()] + [sample_segment(a, b, h)[1:-1] for a, b in self.edges()]
         return np.vstack(pts)
+
+    def sharp_curves(self, h):
+        """The 1-D edges (d ≥ 3) as :class:`~ndmesh.geometry.features.Curve`, as sampled above."""
+        if self.dim < 3:
+            return []
+        return [
+            Curve(lambda t, a=a, b=b: a + t[:, None] * (b - a), float(np.linalg.norm(b - a)))
+            for a, b in self.edges()
+        ]
+
+    def point_features(self, h):
+        return self.corners()
 
 
 class HalfSpace(Geometry):
@@ -321,6 +333,10 @@ class Cylinder(Geometry):
 
     def feature_points(self, h):
         """Points on the two rim circles at spacing ≈ ``h``, ``(k, 3)``."""
+        return samples(self.sharp_curves(h), h, 3)
+
+    def sharp_curves(self, h):
+        """The two rim circles, closed :class:`~ndmesh.geometry.features.Curve`."""
         u, v = self._frame
         rims = []
         for side in (-0.5, 0.5):
@@ -330,8 +346,11 @@ class Cylinder(Geometry):
                 a = 2 * np.pi * t[:, None]
                 return c + self.radius * (np.cos(a) * u + np.sin(a) * v)
 
-            rims.append(sample_curve(circle, 2 * np.pi * self.radius, h, closed=True))
-        return np.vstack(rims)
+            rims.append(Curve(circle, 2 * np.pi * self.radius, closed=True))
+        return rims
+
+    def point_features(self, h):
+        return np.empty((0, 3))
 
 
 class Torus(Geometry):

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
+from .features import Curve
 
 
 class Transformed(Geometry):
@@ -49,9 +50,20 @@ class Transformed(Geometry):
     def corners(self):
         return self._forward(self.base.corners())
 
-    def feature_points(self, h):
+    def _h_base(self, h):
+        """``h`` as the base geometry sees it (lengths shrink by the scale)."""
         if callable(h):
-            hb = lambda y: h(self._forward(y)) / self.s  # noqa: E731
-        else:
-            hb = h / self.s
-        return self._forward(self.base.feature_points(hb))
+            return lambda y: h(self._forward(y)) / self.s
+        return h / self.s
+
+    def feature_points(self, h):
+        return self._forward(self.base.feature_points(self._h_base(h)))
+
+    def point_features(self, h):
+        return self._forward(self.base.point_features(self._h_base(h)))
+
+    def sharp_curves(self, h):
+        return [
+            Curve(lambda t, c=c: self._forward(c.at(t)), self.s * c.length, c.closed)
+            for c in self.base.sharp_curves(self._h_base(h))
+        ]
