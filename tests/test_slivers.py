@@ -377,6 +377,24 @@ def test_csg_corner_where_an_edge_leaves_a_sphere():
     assert quality.min_max_dihedral(mesh)[0].min() >= 20.0  # issue 4's sharp-shape floor
 
 
+def test_vertices_hugging_a_crease_may_slide():
+    """Boundary vertices a hair off a CSG crease are freed; on it or far from it they are not."""
+    from ndmesh.slivers import _hugging
+
+    h = 0.2
+    cut = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
+    r = np.sqrt(1 - np.array([0.3, 0.29, 0.25, 0.0]) ** 2)
+    on_sphere = np.c_[r, np.zeros((4, 2)), [0.3, 0.29, 0.25, 0.0]]  # on the crease, 0.05 h, 0.25 h, far
+    on_plane = np.array([[0.5, 0, 0, 0.3], [0.95, 0, 0, 0.3]])  # inside the crease circle: 0.43 h and a hair
+    p = np.vstack([on_sphere, on_plane])
+    assert np.abs(cut.distance(p)).max() < 1e-12
+    size = lambda x: np.full(len(x), h)  # noqa: E731
+    hug = _hugging(p, np.ones(len(p), dtype=bool), cut, size)
+    np.testing.assert_array_equal(hug, [False, True, False, False, False, True])
+    assert not _hugging(p, np.zeros(len(p), dtype=bool), cut, size).any()
+    assert not _hugging(p, np.ones(len(p), dtype=bool), BALL4, size).any()  # no crease
+
+
 def test_crease_frames_point_along_the_rim():
     """A vertex on a CSG crease may move only along it, and Newton puts it back on it."""
     from ndmesh.geometry.creases import onto

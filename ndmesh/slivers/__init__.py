@@ -150,6 +150,7 @@ def remove(
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
     boundary, slide, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
+    slide = slide | _hugging(p, boundary & ~slide & ~fixed, domain, size)
     flat = _constrained(p, t, boundary & ~slide & ~fixed, domain, size)
     ctx = {
         "domain": domain,
@@ -266,6 +267,29 @@ def _constrained(p, t, stuck, domain, size):
     on, along = surface.crease_frames(p, np.flatnonzero(stuck & ~mask), domain, size)
     frames[on] = along[on]
     return surface.Frames(mask | on, frames, on, getattr(domain, "crease_parts", None))
+
+
+HUG = 0.1  # times h: a smooth-spot vertex this close to a CSG crease may slide
+
+
+def _hugging(p, cand, domain, size):
+    """``(n,)`` bool: the ``cand`` vertices within ``HUG · h`` of a CSG crease (off it).
+
+    A loop point a hair off the crease (on one operand's smooth surface) has
+    sliver facets reaching over to the crease points, tilted far from its
+    normal, so the facet test of :func:`.surface.classify` keeps it in place;
+    sliding along its own surface (each trial keeps its normal) frees it.
+    """
+    out = np.zeros(len(p), dtype=bool)
+    parts = getattr(domain, "crease_parts", None)
+    verts = np.flatnonzero(cand)
+    if parts is None or len(verts) == 0:
+        return out
+    da, db, _, _ = parts(p[verts])
+    h = size(p[verts])
+    lo, hi = np.minimum(np.abs(da), np.abs(db)), np.maximum(np.abs(da), np.abs(db))
+    out[verts] = (lo <= 1e-9 * h) & (hi > 1e-9 * h) & (hi < HUG * h)  # on one surface, off the crease
+    return out
 
 
 def _growth(p, t, volume0, sign):
