@@ -141,6 +141,22 @@ CASES = [
         1.0,
         "4-D",
     ),
+    Case(  # not in issue 4's table: the cube's edges end on the sphere at CSG corners
+        "cube-and-ball-h0.1",
+        "cube [0,1]^3 ∩ ball r=1.2 at the origin, h=0.1 (not in issue 4's table)",
+        lambda: ndmesh.Box([0, 0, 0], [1, 1, 1]) & ndmesh.Ball([0, 0, 0], 1.2),
+        0.1,
+        0.7979645340118305,  # scipy.integrate.dblquad of min(1, sqrt(1.44 - x² - y²)), error 1e-13
+        "sharp",
+    ),
+    Case(  # not in issue 4's table: flat 2-faces and a spherical hole
+        "box4-minus-ball-h0.25",
+        "4-D box [-1,1]^4 minus ball r=0.5, h=0.25 (not in issue 4's table)",
+        lambda: ndmesh.Box(-np.ones(4), np.ones(4)) - ndmesh.Ball(np.zeros(4), 0.5),
+        0.25,
+        16 - math.pi**2 / 2 * 0.5**4,
+        "4-D",
+    ),
 ]
 QUICK = [
     Case(

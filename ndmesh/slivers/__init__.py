@@ -150,7 +150,12 @@ def remove(
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
     boundary, slide, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
-    slide = slide | _hugging(p, boundary & ~slide & ~fixed, domain, size)
+    # classify's facet test keeps still the smooth-spot vertices whose boundary
+    # facets tilt far from their normal; here every trial must stay on the
+    # surface with its normal and within the volume budget, and the tilted
+    # facet is often the sliver itself, so they slide (4-D box minus ball,
+    # h=0.25: 2.3° -> 15.0°), as do vertices a hair off a CSG crease.
+    slide = slide | (smooth & ~fixed) | _hugging(p, boundary & ~slide & ~fixed, domain, size)
     flat = _constrained(p, t, boundary & ~slide & ~fixed, domain, size)
     ctx = {
         "domain": domain,

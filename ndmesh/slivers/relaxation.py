@@ -13,7 +13,7 @@ import numpy as np
 from .. import linalg
 from ..simplices import boundary_facets
 from . import surface
-from .smoothing import VOLUME_TOL, admissible, on_surface, star_values
+from .smoothing import VOLUME_TOL, admissible, on_surface, star_values, volume_cost
 from .stars import Stars, independent, scores
 
 
@@ -71,7 +71,7 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign, 
             normal,
         )
         hard, _, vol, qm = star_values(p, cells, stars, sel, trial, ratio, mean_q=True)
-        cost = (vol - vol[:, :1]) * sign
+        cost = volume_cost(vol - vol[:, :1], sign)
         tol = VOLUME_TOL * h[:, None] ** d
         ok = admissible(domain, trial, everywhere, normal, h) & (cost <= tol)
         ok &= hard >= np.minimum(hard[:, :1], floor)

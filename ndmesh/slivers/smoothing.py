@@ -78,6 +78,15 @@ def star_values(
     return hard, soft, vol, qmean
 
 
+def volume_cost(change, sign):
+    """How much a volume ``change`` grows the mesh's volume error of sign ``sign``.
+
+    ``sign == 0`` means the volume is exact (a box's flat faces): then every
+    change counts.
+    """
+    return change * sign if sign else np.abs(change)
+
+
 def on_surface(domain, x, boundary, normal):
     """Trials ``x (s, K, d)`` with the rows of boundary vertices projected onto the surface."""
     out = x.copy()
@@ -168,7 +177,7 @@ def _search(
     )
     qmean = np.concatenate([qm, lqm], axis=1) if (mean_q or line_q) else None
     value = qmean if mean_q else worst
-    cost = (np.concatenate([vol, lvol], axis=1) - vol[:, :1]) * sign
+    cost = volume_cost(np.concatenate([vol, lvol], axis=1) - vol[:, :1], sign)
     return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0), qmean
 
 
@@ -263,7 +272,7 @@ def improve(
     rng : numpy.random.Generator
     sign : float
         Sign of the mesh volume error (``+1``: the mesh holds too much volume,
-        ``-1``: too little, ``0``: ignore the volume).
+        ``-1``: too little, ``0``: exact, so that every change counts).
     budget : float
         How much the volume error may grow; moves that shrink it are free.
     target : float, optional
