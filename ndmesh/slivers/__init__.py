@@ -274,7 +274,7 @@ def _constrained(p, t, stuck, domain, size):
     return surface.Frames(mask | on, frames, on, getattr(domain, "crease_parts", None))
 
 
-HUG = 0.1  # times h: a smooth-spot vertex this close to a CSG crease may slide
+HUG = 0.1  # times h: a boundary vertex on one operand surface this close to a CSG crease slides
 
 
 def _hugging(p, cand, domain, size):
