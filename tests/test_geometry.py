@@ -631,10 +631,14 @@ def _near(points, x, tol=1e-12):
     return int((np.abs(points - x).max(axis=1) <= tol).sum())
 
 
-def test_csg_cuts_sharp_edges_where_they_cross_the_other_surface():
+@pytest.mark.parametrize("kind", ["box", "surface"])
+def test_csg_cuts_sharp_edges_where_they_cross_the_other_surface(kind):
     # Six edges of the unit cube leave the ball of radius 1.2 at the height
     # sqrt(1.44 - 1): there the shape has corners, which become feature points.
-    box, ball, h = Box([0, 0, 0], [1, 1, 1]), Ball([0, 0, 0], 1.2), 0.1
+    from surface_shapes import cube
+
+    box = Box([0, 0, 0], [1, 1, 1]) if kind == "box" else ndmesh.Surface(*cube())
+    ball, h = Ball([0, 0, 0], 1.2), 0.1
     cap = box & ball
     f = cap.feature_points(h)
     s = np.sqrt(0.44)
@@ -663,12 +667,19 @@ def test_csg_cuts_in_a_union_and_on_a_closed_rim():
     assert (d >= 0.2 - 1e-12).all() and np.isclose(d, 0.2, atol=1e-12).sum() == 2
 
 
-@pytest.mark.parametrize("name", ["box", "cylinder", "rotated box", "cut box", "nested", "blend"])
+@pytest.mark.parametrize(
+    "name", ["box", "cylinder", "rotated box", "cut box", "nested", "blend", "surface", "surface cut"]
+)
 def test_feature_points_are_point_features_and_curve_samples(name):
+    from surface_shapes import cube
+
     from ndmesh.geometry.features import samples
 
     box, ball = Box([0, 0, 0], [1, 1, 1]), Ball([0, 0, 0], 1.2)
+    surf = ndmesh.Surface(*cube())
     geom = {
+        "surface": surf,
+        "surface cut": surf & ball,
         "box": box,
         "cylinder": Cylinder([0, 0, 0], [0, 0, 1], 0.5, 1.0),
         "rotated box": box.rotated(np.linalg.qr(np.arange(9.0).reshape(3, 3) ** 2 + np.eye(3))[0]),

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import GeometryError
 from .base import Geometry
 from .surface_distance import ClosestPoints, triangle_samples
-from .surface_features import feature_curves, patches, resampled, sharp_edges
+from .surface_features import feature_curves, patches, polylines, resampled, sharp_edges
 from .surface_grid import SurfaceGrid
 from .surface_read import read_triangles
 from .surface_topology import checked, face_areas, signed_volume
@@ -219,6 +219,19 @@ class Surface(Geometry):
         (k, 3) float
         """
         pts = np.vstack([self.corners(), resampled(self.vertices, self.feature_curves, h)])
+        return self._distinct(pts)
+
+    def sharp_curves(self, h):
+        """The feature curves as polylines (:func:`.surface_features.polylines`)."""
+        return polylines(self.vertices, self.feature_curves)
+
+    def point_features(self, h):
+        """The corners and the end points of the open feature curves."""
+        ends = [c.at(np.array([0.0, 1.0])) for c in self.sharp_curves(h) if not c.closed]
+        return self._distinct(np.vstack([self.corners(), *ends]))
+
+    def _distinct(self, pts):
+        """``pts (k, 3)`` without repeats (to 1e-9 of the extent), in first-seen order."""
         if len(pts) == 0:
             return pts
         scale = 1e-9 * float(np.ptp(self.bbox, axis=0).max())

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .features import sample_curve
+from .features import Curve, sample_curve
 from .surface_topology import edge_table, face_adjacency
 
 
@@ -127,6 +127,31 @@ def feature_curves(vertices, edges, *, angle):
     return curves, np.flatnonzero(corner)
 
 
+def polylines(vertices, curves):
+    """The feature curves as :class:`~ndmesh.geometry.features.Curve` (arc-length maps).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    curves : list of (k,) int
+        From :func:`feature_curves`; curves of zero length are left out.
+    """
+    out = []
+    for c in curves:
+        pts = vertices[c]
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        length = float(s[-1])
+        if length == 0:
+            continue
+
+        def curve(t, pts=pts, s=s, length=length):
+            u = np.asarray(t) * length
+            return np.column_stack([np.interp(u, s, pts[:, k]) for k in range(3)])
+
+        out.append(Curve(curve, length, closed=bool(c[0] == c[-1])))
+    return out
+
+
 def resampled(vertices, curves, h):
     """Points along each curve at spacing about ``h``, corners included.
 
@@ -143,17 +168,6 @@ def resampled(vertices, curves, h):
     (p, 3) float
     """
     out = [np.empty((0, 3))]
-    for c in curves:
-        pts = vertices[c]
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        length = float(s[-1])
-        if length == 0:
-            continue
-
-        def curve(t, pts=pts, s=s, length=length):
-            u = np.asarray(t) * length
-            return np.column_stack([np.interp(u, s, pts[:, k]) for k in range(3)])
-
-        closed = c[0] == c[-1]
-        out.append(sample_curve(curve, length, h, closed=bool(closed)))
+    for c in polylines(vertices, curves):
+        out.append(sample_curve(c.at, c.length, h, closed=c.closed))
     return np.vstack(out)
