@@ -235,6 +235,30 @@ def test_peel_keeps_edges_between_fixed_points():
     assert peeled(x, cells, np.array([True]), pinned=two, **kw).all()
 
 
+@pytest.mark.parametrize("behind, peel", [(1, True), (2, False)])
+def test_peel_with_pinned_vertices_keeps_the_faces_between_them(behind, peel):
+    """Two pinned vertices: peel only if the facet opposite a free vertex gets exposed.
+
+    That facet holds the edge between the pinned vertices, which so stays on
+    the boundary; exposing only the facet opposite a pinned vertex would not.
+    """
+    a = np.radians(8.0)
+    u = np.array([0.0, 1.6, 3.2, 4.8])
+    x = np.c_[np.sin(a) * np.cos(u), np.sin(a) * np.sin(u), np.full(4, np.cos(a))]
+    x = np.vstack([x, [0.0, 0.0, 0.5]])  # an inner point behind the flat cap cell
+    flat = [0, 1, 2, 3]
+    inner = [v for v in flat if v != behind] + [4]  # shares the facet opposite `behind`
+    cells = np.array([flat, inner])
+    neg = signed_volumes(x, cells) < 0
+    cells[neg, :2] = cells[neg, 1::-1]
+    pinned = np.array([True, False, True, False, False])  # 0 and 2; 1 is free, 2 pinned
+    smooth = np.array([False, True, False, True, False])
+    keep = peeled(x, cells, np.array([True, False]), smooth=smooth, domain=BALL3, pinned=pinned)
+    assert keep[1] and keep[0] != peel
+    if peel:  # the edge 0-2 is an edge of the exposed facet, so still on the boundary
+        assert any({0, 2} <= set(f) for f in boundary_facets(cells[keep]).tolist())
+
+
 def test_never_worse_even_when_target_unreachable():
     before = raw(BALL3, 0.3, seed=3)
     s0 = scores(before.points, before.cells, RATIO).min()

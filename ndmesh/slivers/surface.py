@@ -252,12 +252,13 @@ def _boundary_face_keys(cells, nbr, size):
 def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     """Remove flat cells that lie on the surface, keeping the boundary a manifold.
 
-    A cell is peeled when it is ``bad``, all its vertices but at most one
-    ``pinned`` vertex are boundary vertices in smooth spots (``smooth``, as
-    from :func:`classify`: never fixed or feature vertices) whose surface
-    normals agree (the pinned one may sit on a sharp feature: a flat cell on a
-    cylinder's side that touches the rim; with two, an edge between fixed
-    points, e.g. a segment of a feature curve, could leave the boundary), at
+    A cell is peeled when it is ``bad``, its vertices are ``pinned`` or
+    boundary vertices in smooth spots (``smooth``, as from :func:`classify`:
+    never fixed or feature vertices) whose surface normals agree (one pinned
+    vertex may sit on a sharp feature: a flat cell on a cylinder's side that
+    touches the rim; with several, their normals are taken a little inside
+    the cell and must agree too, and the facet opposite a free vertex must be
+    exposed, or an edge between fixed points could leave the boundary), at
     least two of its facets
     are boundary facets, and the face spanned by the vertices opposite those
     facets is not on the boundary yet (otherwise the boundary would pinch).
@@ -283,14 +284,23 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     k = open_.sum(axis=1)
     pinned = np.zeros(len(points), dtype=bool) if pinned is None else pinned
     ok = bad & (k >= 2) & (smooth | pinned)[cells].all(axis=1)
-    ok &= pinned[cells].sum(axis=1) < 2
+    # With two or more pinned vertices, the facet opposite a free vertex must
+    # be exposed: it holds every face among the pinned ones (a feature edge, a
+    # rim triangle), which so stays on the boundary.
+    many = pinned[cells].sum(axis=1) >= 2
+    ok &= ~many | (~open_ & ~pinned[cells]).any(axis=1)
     cand = np.flatnonzero(ok)
     out = np.ones(len(cells), dtype=bool)
     if len(cand) == 0:
         return out
-    normals = unit_gradient(domain, points[cells[cand]].reshape(-1, d))
-    normals = normals.reshape(len(cand), -1, d)
-    use = ~pinned[cells[cand]]  # a pinned vertex may sit on a feature: its normal is moot
+    X = points[cells[cand]]
+    # A pinned vertex may sit on a feature, where the gradient picks either
+    # face: alone its normal is moot; with others it is taken a tenth of the
+    # way toward the centroid, on the face the cell runs along.
+    use = ~pinned[cells[cand]] | many[cand][:, None]
+    inward = pinned[cells[cand]] & many[cand][:, None]
+    X = np.where(inward[..., None], X + 0.1 * (X.mean(axis=1, keepdims=True) - X), X)
+    normals = unit_gradient(domain, X.reshape(-1, d)).reshape(len(cand), -1, d)
     mean = (normals * use[..., None]).sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
     agree = np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS
