@@ -366,8 +366,10 @@ def test_chunks_give_the_same_result(monkeypatch):
     mesh = lattice_mesh(3, n=5)
     whole = quality.metrics(mesh)
     angles = quality.dihedral_angles(mesh)
-    monkeypatch.setattr(quality, "_CHUNK_FLOATS", 16)
-    monkeypatch.setattr(quality, "_MIN_CHUNK", 100)  # 100-cell chunks
+    from ndmesh import cellmath
+
+    monkeypatch.setattr(cellmath, "_CHUNK_FLOATS", 16)
+    monkeypatch.setattr(cellmath, "_MIN_CHUNK", 100)  # 100-cell chunks
     assert len(mesh.cells) > 300
     chunked = quality.metrics(mesh)
     for key in whole:
