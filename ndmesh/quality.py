@@ -166,18 +166,27 @@ METRICS = (
 )
 
 
-def _all_metrics(chunk):
-    lo_hi = chunk.dihedral_cos()
-    return {
-        "zero_volume": ~chunk.nonzero,
-        "radius_ratio": chunk.radius_ratio(),
-        "mean_ratio": chunk.mean_ratio(),
-        "min_dihedral_deg": np.degrees(np.arccos(lo_hi.max(axis=0))),
-        "max_dihedral_deg": np.degrees(np.arccos(lo_hi.min(axis=0))),
-        "edge_ratio": chunk.edge_ratio(),
-        "radius_edge_ratio": chunk.radius_edge_ratio(),
-        "volume": chunk.volume,
-    }
+def _all_metrics(chunk, keys=None):
+    """The metrics of one chunk (those in ``keys`` only, if given)."""
+    want = set(METRICS) | {"zero_volume"} if keys is None else set(keys)
+    out = {}
+    if "zero_volume" in want:
+        out["zero_volume"] = ~chunk.nonzero
+    if "radius_ratio" in want:
+        out["radius_ratio"] = chunk.radius_ratio()
+    if "mean_ratio" in want:
+        out["mean_ratio"] = chunk.mean_ratio()
+    if {"min_dihedral_deg", "max_dihedral_deg"} & want:
+        lo_hi = chunk.dihedral_cos()
+        out["min_dihedral_deg"] = np.degrees(np.arccos(lo_hi.max(axis=0)))
+        out["max_dihedral_deg"] = np.degrees(np.arccos(lo_hi.min(axis=0)))
+    if "edge_ratio" in want:
+        out["edge_ratio"] = chunk.edge_ratio()
+    if "radius_edge_ratio" in want:
+        out["radius_edge_ratio"] = chunk.radius_edge_ratio()
+    if "volume" in want:
+        out["volume"] = chunk.volume
+    return out
 
 
 def metrics(points, cells=None):
@@ -189,12 +198,15 @@ def metrics(points, cells=None):
     return {k: v for k, v in _metric_arrays(points, cells).items() if k in METRICS}
 
 
-def simplex_metrics(coords):
-    """:func:`metrics` of simplices given as coordinates ``(m, d + 1, d)``."""
-    parts = [_all_metrics(chunk) for chunk in _simplex_chunks(coords)]
+def simplex_metrics(coords, keys=METRICS):
+    """:func:`metrics` of simplices given as coordinates ``(m, d + 1, d)``.
+
+    ``keys`` (a subset of :data:`METRICS`) limits the work to those metrics.
+    """
+    parts = [_all_metrics(chunk, keys) for chunk in _simplex_chunks(coords)]
     if not parts:
-        return {k: np.zeros(0) for k in METRICS}
-    return {k: np.concatenate([p[k] for p in parts]) for k in METRICS}
+        return {k: np.zeros(0) for k in keys}
+    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
 
 
 def _metric_arrays(points, cells):

@@ -540,6 +540,10 @@ def test_simplex_coordinates_give_the_same_bits_as_points_and_cells(d):
     assert set(got) == set(ref)
     for key in ref:
         np.testing.assert_array_equal(got[key], ref[key])
+    some = quality.simplex_metrics(X, ("volume", "max_dihedral_deg"))  # a subset: only those
+    assert set(some) == {"volume", "max_dihedral_deg"}
+    for key in some:
+        np.testing.assert_array_equal(some[key], ref[key])
     even = 2 * (len(X) // 2)
     lo, hi = quality.simplex_min_max_dihedral(X[:even].reshape(2, -1, d + 1, d))
     ref_lo, ref_hi = quality.min_max_dihedral(p, t[:even])

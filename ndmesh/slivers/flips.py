@@ -110,7 +110,9 @@ def mean_judge(score, q, ratio, floor):
     def judge(points, cells, star, new):
         new, valid = _options(points, cells, star, new)
         d = points.shape[1]
-        m = quality.simplex_metrics(points[new].reshape(-1, d + 1, d))
+        m = quality.simplex_metrics(
+            points[new].reshape(-1, d + 1, d), ("radius_ratio", "min_dihedral_deg", "max_dihedral_deg")
+        )
         each = np.minimum(m["min_dihedral_deg"], ratio * (180 - m["max_dihedral_deg"]))
         each, qn = (
             each.reshape(new.shape[:-1]),

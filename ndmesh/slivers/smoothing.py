@@ -33,6 +33,7 @@ GAIN = 1e-3  # degrees: the smallest gain of the worst score that counts
 Q_GAIN = 1e-4  # the smallest gain of the star's mean radius ratio that counts
 VOLUME_TOL = 1e-12  # times h^d: volume changes below this do not count
 CHUNK = 400_000  # star-cell evaluations per batch (bounds the memory)
+STAR_METRICS = ("radius_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume")
 
 
 def star_values(
@@ -59,7 +60,7 @@ def star_values(
         starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
         d = X.shape[-1]
         if mean_q:
-            m = quality.simplex_metrics(X.reshape(-1, d + 1, d))
+            m = quality.simplex_metrics(X.reshape(-1, d + 1, d), STAR_METRICS)
             S = np.minimum(m["min_dihedral_deg"], ratio * (180 - m["max_dihedral_deg"]))
             S = S.reshape(len(c), K)
             count = np.diff(np.r_[starts, len(owner)])[:, None]
