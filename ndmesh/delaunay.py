@@ -12,6 +12,7 @@ import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
 from .errors import GeometryError
+from .geometry.base import normals_inside
 from .simplices import regular_volume, signed_volumes
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
@@ -75,14 +76,10 @@ def _one_sided(points, cells, gradient):
     """``(m,)`` bool: the surface normals at the cells' vertices all lie within
     SAME_SIDE_COS of their mean (the cells lie on one smooth part of the surface).
 
-    Each normal is taken a tenth of the way from the vertex to the centroid:
-    at a vertex on a sharp edge the gradient picks either face, a little
-    inside it is that of the face the cell runs along.
+    Each normal is taken a tenth of the way from the vertex to the centroid
+    (:func:`~ndmesh.geometry.base.normals_inside`).
     """
-    X = points[cells]  # (m, k, d)
-    x = X + 0.1 * (X.mean(axis=1, keepdims=True) - X)
-    g = gradient(x.reshape(-1, X.shape[2])).reshape(X.shape)
-    N = g / np.maximum(np.sqrt((g**2).sum(axis=2, keepdims=True)), 1e-300)
+    N = normals_inside(gradient, points[cells])  # (m, k, d)
     mean = N.sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
     return (np.einsum("cvd,cd->cv", N, mean) > SAME_SIDE_COS).all(axis=1)

@@ -211,3 +211,20 @@ def on_boundary(geom, pts, tol=1e-9):
         return pts
     scale = float(np.ptp(geom.bbox, axis=0).max())
     return pts[np.abs(geom.distance(pts)) <= tol * scale]
+
+
+def normals_inside(gradient, X, which=None, step=0.1):
+    """Unit surface normals ``(c, k, d)`` at the vertices ``X (c, k, d)`` of cells.
+
+    The vertices in ``which (c, k)`` (all if ``None``) are first moved
+    ``step`` of the way toward their cell's centroid: at a vertex on a sharp
+    edge the gradient picks either face, a little inside the cell it is that
+    of the face the cell runs along. Zero gradients give zero normals.
+    """
+    inside = X + step * (X.mean(axis=1, keepdims=True) - X)
+    if which is not None:
+        inside = np.where(which[..., None], inside, X)
+    g = gradient(inside.reshape(-1, X.shape[2])).reshape(X.shape)
+    norm = np.sqrt((g**2).sum(axis=2, keepdims=True))
+    return g / np.where(norm > 0, norm, 1.0)
+

@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import linalg
+from ..geometry.base import normals_inside
 from ..simplices import boundary_facets, cell_neighbors
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
@@ -293,14 +294,12 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     out = np.ones(len(cells), dtype=bool)
     if len(cand) == 0:
         return out
-    X = points[cells[cand]]
     # A pinned vertex may sit on a feature, where the gradient picks either
     # face: alone its normal is moot; with others it is taken a tenth of the
     # way toward the centroid, on the face the cell runs along.
     use = ~pinned[cells[cand]] | many[cand][:, None]
     inward = pinned[cells[cand]] & many[cand][:, None]
-    X = np.where(inward[..., None], X + 0.1 * (X.mean(axis=1, keepdims=True) - X), X)
-    normals = unit_gradient(domain, X.reshape(-1, d)).reshape(len(cand), -1, d)
+    normals = normals_inside(domain.gradient, points[cells[cand]], inward)
     mean = (normals * use[..., None]).sum(axis=1)
     mean /= np.maximum(np.sqrt((mean**2).sum(axis=1)), 1e-300)[:, None]
     agree = np.einsum("cvd,cd->cv", normals, mean) > FLAT_COS
