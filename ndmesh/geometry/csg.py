@@ -55,14 +55,18 @@ class _Binary(Geometry):
     def feature_points(self, h):
         """The operands' feature points on the boundary, their sharp curves cut where they
         leave it (the cut points are new corners), and the crease where the surfaces cross."""
-        points, curves = self._own(h)
-        own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
-        return np.vstack([own, self._crease(h, own)])
+        _, own, crease = self._features(h)
+        return np.vstack([own, crease])
 
     def point_features(self, h):
+        points, _, crease = self._features(h)
+        return np.vstack([points, crease])
+
+    def _features(self, h):
+        """``(point features, all own features, crease points)``, each ``(k, d)``."""
         points, curves = self._own(h)
         own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
-        return np.vstack([self._filter(points), self._crease(h, own)])
+        return self._filter(points), own, self._crease(h, own)
 
     def sharp_curves(self, h):
         """The operands' sharp curves, cut to the pieces on this boundary."""

@@ -64,14 +64,6 @@ def sample_curve(curve, length, h, *, closed=False):
     return curve(t[:-1] if closed else t)
 
 
-def sample_segment(a, b, h):
-    """Points on the segment from ``a (d,)`` to ``b (d,)``, end points included."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return sample_curve(
-        lambda t: a + t[:, None] * (b - a), float(np.linalg.norm(b - a)), h
-    )
-
-
 class Curve(NamedTuple):
     """A sharp 1-D feature: ``at(t (k,)) -> (k, d)`` for ``t`` in ``[0, 1]``, constant speed."""
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
-from .features import Curve, sample_segment, samples
+from .features import Curve, samples
 
 #: Half-width of the bounding box given to unbounded shapes (HalfSpace).
 UNBOUNDED = 1e6
@@ -155,14 +155,11 @@ class Box(Geometry):
         -------
         (k, d) float
         """
-        if self.dim < 3:  # the 1-D edges of a rectangle are its faces, not features
-            return self.corners()
-        pts = [self.corners()] + [sample_segment(a, b, h)[1:-1] for a, b in self.edges()]
-        return np.vstack(pts)
+        return np.vstack([self.corners(), samples(self.sharp_curves(h), h, self.dim)])
 
     def sharp_curves(self, h):
-        """The 1-D edges (d ≥ 3) as :class:`~ndmesh.geometry.features.Curve`, as sampled above."""
-        if self.dim < 3:
+        """The 1-D edges as :class:`~ndmesh.geometry.features.Curve` (none in 2-D)."""
+        if self.dim < 3:  # the 1-D edges of a rectangle are its faces, not features
             return []
         return [
             Curve(lambda t, a=a, b=b: a + t[:, None] * (b - a), float(np.linalg.norm(b - a)))
