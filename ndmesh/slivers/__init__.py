@@ -148,14 +148,14 @@ def remove(
     before = float(lo.min()), float(hi.max())
     s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
-    boundary, slide, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
+    # Every smooth-spot vertex slides, also where classify's facet test would
+    # keep it still (a boundary facet tilted far from its normal): here every
+    # trial must stay on the surface with its normal and within the volume
+    # budget, and the tilted facet is often the sliver itself (4-D box minus
+    # ball, h=0.25: 2.3° -> 15.0°). So do vertices a hair off a CSG crease.
+    boundary, _, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
-    # classify's facet test keeps still the smooth-spot vertices whose boundary
-    # facets tilt far from their normal; here every trial must stay on the
-    # surface with its normal and within the volume budget, and the tilted
-    # facet is often the sliver itself, so they slide (4-D box minus ball,
-    # h=0.25: 2.3° -> 15.0°), as do vertices a hair off a CSG crease.
-    slide = slide | (smooth & ~fixed) | _hugging(p, boundary & ~slide & ~fixed, domain, size)
+    slide = smooth | _hugging(p, boundary & ~smooth & ~fixed, domain, size)
     flat = _constrained(p, t, boundary & ~slide & ~fixed, domain, size)
     ctx = {
         "domain": domain,
@@ -280,10 +280,10 @@ HUG = 0.1  # times h: a boundary vertex on one operand surface this close to a C
 def _hugging(p, cand, domain, size):
     """``(n,)`` bool: the ``cand`` vertices within ``HUG · h`` of a CSG crease (off it).
 
-    A loop point a hair off the crease (on one operand's smooth surface) has
-    sliver facets reaching over to the crease points, tilted far from its
-    normal, so the facet test of :func:`.surface.classify` keeps it in place;
-    sliding along its own surface (each trial keeps its normal) frees it.
+    For a loop point a hair off the crease (on one operand's smooth surface)
+    the probe of :func:`.surface.classify` reaches over the crease, so it does
+    not count as in a smooth spot; sliding along its own surface (each trial
+    keeps its normal) frees it.
     """
     out = np.zeros(len(p), dtype=bool)
     parts = getattr(domain, "crease_parts", None)
