@@ -104,8 +104,8 @@ def test_every_cell_valid(case):
     assert used.all()
 
 
-def test_conforming_closed_boundary(case):
-    after = case[3]
+def assert_conforming_closed(after):
+    """No facet in three cells, a closed boundary, and no overlaps or holes."""
     nbr = cell_neighbors(after.cells)
     f = np.sort(facets(after.cells), axis=1)
     _, counts = np.unique(f, axis=0, return_counts=True)
@@ -123,6 +123,10 @@ def test_conforming_closed_boundary(case):
     cones = np.hstack([np.full((len(bf), 1), len(after.points)), bf])
     enclosed = signed_volumes(np.vstack([after.points, np.zeros(d)]), cones).sum()
     assert enclosed == pytest.approx(after.volumes().sum(), rel=1e-9)
+
+
+def test_conforming_closed_boundary(case):
+    assert_conforming_closed(case[3])
 
 
 def test_boundary_on_surface(case):
@@ -280,6 +284,27 @@ def test_callable_size():
     after = remove(before, BALL3, h=size)
     assert after.info["slivers"]["below_target"] == 0
     assert (after.volumes() > 0).all()
+
+
+def test_edge_collapse_frees_a_stuck_space_time_rim_cell():
+    """The 4-D space-time cylinder at h=0.35, seed 1, stalls on a cell at its rim:
+    one edge collapse, and the mesh stays valid, closed and on the surface."""
+    ball = ndmesh.Implicit(
+        lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
+    )
+    cylinder = ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
+    before, after = raw(cylinder, 0.35, seed=1), ndmesh.generate(cylinder, 0.35, seed=1)
+    report = after.info["slivers"]
+    assert report["collapses"] >= 1
+    assert report["min_dihedral_after"] >= FLOOR[4][0]
+    assert (after.volumes() > 0).all()
+    assert_conforming_closed(after)
+    bv = np.unique(after.boundary_facets())
+    assert np.abs(cylinder(after.points[bv])).max() <= 1e-3 * 0.35
+    k = before.info["n_fixed"]
+    assert np.array_equal(after.points[:k], before.points[:k])
+    exact = ball_volume(3)
+    assert abs(after.volumes().sum() - exact) <= abs(before.volumes().sum() - exact)
 
 
 def test_generate_runs_the_stage_by_default():

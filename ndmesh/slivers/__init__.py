@@ -10,7 +10,8 @@ neighbourhood of the bad cells:
 3. *fix*, until every cell reaches the target or nothing improves: flip
    (bistellar flips and face removal, :mod:`.flips`), peel, and smooth the
    vertices of bad cells (:mod:`.smoothing`), boundary vertices sliding on
-   the surface;
+   the surface; when that stalls, *collapse* edges of the worst cells
+   (:mod:`.collapse`) and fix a few passes more;
 4. *polish* the mean: flips and smoothing around poor cells that raise the
    mean radius ratio and never push a cell below the target.
 
@@ -32,7 +33,7 @@ from ..geometry.base import Geometry
 from ..mesh import Mesh
 from ..simplices import compacted, signed_volumes
 from ..sizing import as_size_function
-from . import flips, relaxation, smoothing, surface
+from . import collapse, flips, relaxation, smoothing, surface
 from .stars import rescored
 
 log = logging.getLogger(__name__)
@@ -42,6 +43,11 @@ RATIO = 25.0 / 30.0  # a dihedral angle θ > 90° scores RATIO·(180° − θ): 
 RELAX_SWEEPS = 3
 MAX_PASSES = 12
 STALL = 2  # stop fixing after this many passes without progress
+# Then (or when the passes run out) collapse edges of cells below this fraction
+# of the target, and fix for COLLAPSE_PASSES more passes; at most COLLAPSE_ROUNDS times.
+COLLAPSE_BELOW = 2.0 / 3.0
+COLLAPSE_PASSES = 3
+COLLAPSE_ROUNDS = 2
 # Mean-quality sweeps after the worst cells are fixed. In 4-D a second sweep
 # adds 0.0002-0.001 to the mean q for 2 s on the 4-D ball at h=0.2 (measured).
 POLISH_SWEEPS = {3: 2, 4: 1}
@@ -106,7 +112,8 @@ def remove(
         every cell's smallest dihedral angle, and ``RATIO`` times ``180° −``
         its largest, reach it, or when no operation helps any more.
     max_passes : int
-        Budget of fix passes (flip, peel, smooth).
+        Budget of fix passes (flip, peel, smooth); each round of edge
+        collapses (at most ``COLLAPSE_ROUNDS``) allows ``COLLAPSE_PASSES`` more.
     polish : int, optional
         Mean-quality sweeps afterwards, default ``POLISH_SWEEPS[dim]``: flips
         and smoothing around cells with radius ratio below ``POLISH_Q[dim]``;
@@ -125,7 +132,8 @@ def remove(
         dropped (the fixed points stay first, in order); ``info`` is the
         input's plus ``info["slivers"]``: the target, the worst angles before
         and after, the cells still below the target, the counts of passes,
-        flips, peeled cells and vertex moves, the volume change and the time.
+        flips, peeled cells, edge collapses and vertex moves, the volume
+        change and the time.
 
     Examples
     --------
@@ -164,7 +172,7 @@ def remove(
         "rng": np.random.default_rng(seed),
         "sign": relaxation.volume_error_sign(p, t, domain),
     }
-    stats = {"passes": 0, "flips": 0, "peeled": 0, "moves": 0}
+    stats = {"passes": 0, "flips": 0, "peeled": 0, "collapses": 0, "moves": 0}
 
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
@@ -182,8 +190,9 @@ def remove(
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat.mask
-    masks = (free, smooth, boundary, fixed)
+    masks = (free, smooth, boundary, fixed, slide)
     p, t, s = _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes)
+    slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
         p, t, s = _polish(p, t, s, target, free, boundary, flat, ctx, stats)
@@ -215,17 +224,28 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
     the points (``smooth``: boundary vertices in smooth spots, which peeling may
     free); ``flat`` is the :class:`.surface.Frames` of constrained vertices.
     """
-    free, smooth, boundary, fixed = masks
-    best, stall = (-np.inf, -np.inf), 0
-    for _ in range(max_passes):
+    free, smooth, boundary, fixed, _ = masks
+    best, stall, passes, rounds = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS
+    while True:
         bad = s < target
         if not bad.any():
             break
         progress = (float(s.min()), -int(bad.sum()))
         stall = 0 if progress > best else stall + 1
         best = max(best, progress)
-        if stall >= STALL:
-            break
+        if stall >= STALL or passes >= max_passes:
+            # Stuck: merge a free vertex of a very bad cell into a neighbour, then go on.
+            n_col = 0
+            if rounds:
+                rounds -= 1
+                p, t, s, n_col = _collapse(p, t, s, target, masks, flat, volume0, ctx, stats)
+            if n_col == 0:
+                break
+            stats["collapses"] += n_col
+            bad = s < target
+            stall, best = 0, (float(s.min()), -int(bad.sum()))
+            max_passes = max(max_passes, passes + COLLAPSE_PASSES)
+        passes += 1
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
         stats["flips"] += n_flip
@@ -240,6 +260,32 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)
     return p, t, s
+
+
+def _collapse(p, t, s, target, masks, flat, volume0, ctx, stats):
+    """Edge collapses around cells below ``COLLAPSE_BELOW · target``, their volume repaid.
+
+    Boundary collapses shrink the surface's chordal approximation where it is
+    curved; surface evening in debt-repaying mode then wins the volume back.
+    If it cannot, the volume error would grow: the round is undone.
+    Returns ``(p, t, s, count)``.
+    """
+    free, _, boundary, _, slide = masks
+    before = _growth(p, t, volume0, ctx["sign"])
+    t2, s2, n = collapse.collapsed(
+        p, t, s, s < COLLAPSE_BELOW * target, movable=free & ~flat.crease,
+        boundary=boundary, domain=ctx["domain"], size=ctx["size"], ratio=RATIO,
+        sign=ctx["sign"], budget=np.inf,
+    )
+    if n == 0:
+        return p, t, s, 0
+    used = np.bincount(t2.ravel(), minlength=len(p)) > 0
+    evened = {"moves": 0}
+    p2, s2 = _repaid(p, t2, s2, target, slide & used, volume0, ctx, evened)
+    if _growth(p2, t2, volume0, ctx["sign"]) > max(before, 0.0):
+        return p, t, s, 0
+    stats["moves"] += evened["moves"]
+    return p2, t2, s2, n
 
 
 def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
