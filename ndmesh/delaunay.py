@@ -45,7 +45,7 @@ def _far_corners(points):
     return np.array(list(itertools.product(*[(ci - r, ci + r) for ci in c])))
 
 
-def delaunay_cells(points):
+def delaunay_cells(points, *, joggle=False):
     """Delaunay simplices ``(m, d + 1)`` of ``points (n, d)`` (Qhull), robust to degenerate input.
 
     Qhull merges the facets of co-spherical point sets (on the paraboloid
@@ -55,9 +55,10 @@ def delaunay_cells(points):
     then triangulates the input perturbed by about 1e-11 of its extent,
     without merging, and deterministically. A degenerate group of points has
     several Delaunay triangulations; the joggle picks one of them.
+    ``joggle=True`` asks for that at once.
     """
     try:
-        return Delaunay(points).simplices
+        return Delaunay(points, qhull_options=JOGGLED if joggle else None).simplices
     except QhullError as first:
         try:
             t = Delaunay(points, qhull_options=JOGGLED).simplices
@@ -119,8 +120,21 @@ def inside_simplices(
     -------
     (m, d + 1) int64
     """
+    t, cracked = _inside(points, False, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient)
+    if cracked:
+        # Qhull's triangulated output fills a degenerate group (four rim points
+        # of a 4-D crease in one plane) with zero-volume cells; dropping one
+        # that has a vertex inside the domain leaves a crack whose facets
+        # pass for boundary (their interior vertex would then be projected
+        # onto the surface). The joggled triangulation has no such filler.
+        t, _ = _inside(points, True, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient)
+    return t
+
+
+def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient):
+    """:func:`inside_simplices` for one Qhull call; returns ``(cells, cracked)``."""
     d = points.shape[1]
-    t = delaunay_cells(np.vstack([points, _far_corners(points)]))
+    t = delaunay_cells(np.vstack([points, _far_corners(points)]), joggle=joggle)
     t = t[(t < len(points)).all(axis=1)]
     dc = distance(points[t].mean(axis=1))
     keep = dc < -geps
@@ -133,6 +147,7 @@ def inside_simplices(
     t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)
+    cracked = on_boundary is not None and bool((~keep & ~on_boundary[t].all(axis=1)).any())
     t, neg = t[keep].astype(np.int64), v[keep] < 0
     t[neg, :2] = t[neg, 1::-1]
-    return t
+    return t, cracked

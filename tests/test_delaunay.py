@@ -56,6 +56,31 @@ def test_degenerate_4d_points_are_triangulated():
     assert np.isclose(v.sum(), ConvexHull(p).volume, rtol=1e-9)  # the cells tile the hull
 
 
+def test_zero_volume_filler_cells_leave_no_crack():
+    # Final-triangulation input of a 4-D space-time cylinder (h=0.4, seed 1):
+    # four rim points lie in one plane, and Qhull fills them with zero-volume
+    # cells, one of which has a vertex 0.8 h inside. Dropping it would leave
+    # a crack whose facets pass for boundary.
+    data = np.load(DATA / "qhull_rim_crack_4d.npz")
+    p, on, h = data["points"], data["on_boundary"], float(data["h"])
+    ball = ndmesh.Implicit(
+        lambda x: np.sqrt((x[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
+    )
+    cylinder = ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
+    args = (cylinder.distance, float(data["geps"]), h, 1e-8, on, float(data["flat_geps"]))
+    assert delaunay._inside(p, False, *args, cylinder.gradient)[1]  # the default Qhull call cracks
+    t = inside_simplices(
+        p, cylinder.distance, float(data["geps"]), h=h, on_boundary=on,
+        flat_geps=float(data["flat_geps"]), gradient=cylinder.gradient,
+    )
+    mesh = ndmesh.Mesh(p, t)
+    assert (mesh.volumes() > 0).all()
+    bf = mesh.boundary_facets()
+    assert on[bf].all()  # every boundary facet is made of boundary points
+    ridges = np.sort(np.concatenate([np.delete(bf, i, axis=1) for i in range(4)]), axis=1)
+    assert (np.unique(ridges, axis=0, return_counts=True)[1] == 2).all()  # and closed
+
+
 def test_qhull_failure_falls_back_to_joggle_then_says_what_to_fix(monkeypatch):
     real = delaunay.Delaunay
     calls = []

@@ -287,20 +287,20 @@ def test_callable_size():
 
 
 def test_edge_collapse_frees_a_stuck_space_time_rim_cell():
-    """The 4-D space-time cylinder at h=0.35, seed 1, stalls on a cell at its rim:
+    """The 4-D space-time cylinder at h=0.3, seed 1, stalls on a cell at its rim:
     one edge collapse, and the mesh stays valid, closed and on the surface."""
     ball = ndmesh.Implicit(
         lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
     )
     cylinder = ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
-    before, after = raw(cylinder, 0.35, seed=1), ndmesh.generate(cylinder, 0.35, seed=1)
+    before, after = raw(cylinder, 0.3, seed=1), ndmesh.generate(cylinder, 0.3, seed=1)
     report = after.info["slivers"]
     assert report["collapses"] >= 1
     assert report["min_dihedral_after"] >= FLOOR[4][0]
     assert (after.volumes() > 0).all()
     assert_conforming_closed(after)
     bv = np.unique(after.boundary_facets())
-    assert np.abs(cylinder(after.points[bv])).max() <= 1e-3 * 0.35
+    assert np.abs(cylinder(after.points[bv])).max() <= 1e-3 * 0.3
     k = before.info["n_fixed"]
     assert np.array_equal(after.points[:k], before.points[:k])
     exact = ball_volume(3)
