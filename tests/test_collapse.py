@@ -104,3 +104,21 @@ def test_boundary_collapses_on_a_sphere_spend_only_the_volume_budget(budget):
         assert lost <= 1e-12
     else:
         assert count >= 1 and lost > 0  # the budget is what held them back
+
+
+def test_new_boundary_facets_follow_the_surface_or_cut_no_deeper():
+    from ndmesh.slivers.collapse import _on_surface
+
+    cube = ndmesh.Box([0, 0, 0], [1, 1, 1])
+    # Triangles near the edge x = y = 1 (z along it): one in the face x = 1, and
+    # three cutting the edge with a vertex 0.02, 0.05 and 0.1 in from it on y = 1.
+    p = np.array([
+        [1, 0.8, 0.2], [1, 0.8, 0.6], [1, 1, 0.4],
+        [0.98, 1, 0.4], [0.95, 1, 0.4], [0.9, 1, 0.4], [1, 0.9, 0.2], [1, 0.9, 0.6],
+    ])
+    face, cut2, cut5, cut10 = [0, 1, 2], [6, 7, 3], [6, 7, 4], [6, 7, 5]
+    ok = lambda new, old: _on_surface(p, np.array([new]), np.array(old, dtype=int).reshape(-1, 3), cube)
+    assert ok(face, [])  # lies in a face: its normal is the surface's
+    assert not ok(cut5, [])  # cuts the edge where the old facets did not
+    assert ok(cut5, [cut10]) and ok(cut2, [cut5])  # no deeper than an old cut
+    assert not ok(cut10, [cut5])

@@ -270,10 +270,10 @@ def _collapse(p, t, s, target, masks, flat, volume0, ctx, stats):
     If it cannot, the volume error would grow: the round is undone.
     Returns ``(p, t, s, count)``.
     """
-    free, _, boundary, _, slide = masks
+    _, _, boundary, fixed, slide = masks
     before = _growth(p, t, volume0, ctx["sign"])
     t2, s2, n = collapse.collapsed(
-        p, t, s, s < COLLAPSE_BELOW * target, movable=free & ~flat.crease,
+        p, t, s, s < COLLAPSE_BELOW * target, movable=~fixed & ~flat.crease,
         boundary=boundary, domain=ctx["domain"], size=ctx["size"], ratio=RATIO,
         sign=ctx["sign"], budget=np.inf,
     )

@@ -61,22 +61,40 @@ def _candidate(points, cells, score, stars, nbr, v, w, boundary, domain, ratio):
     near = nbr[star].ravel()
     claim = np.unique(np.concatenate([star, around, near[near >= 0]]))
     rest = np.setdiff1d(claim, star, assume_unique=True)
-    f = np.sort(facets(np.concatenate([cells[rest], new])), axis=1)
-    keys, inverse, count = np.unique(f, axis=0, return_inverse=True, return_counts=True)
-    mine = inverse.ravel()[len(rest) * new.shape[1]:]
-    if (count[mine] > 2).any():
+    exposed, ok = _exposed(np.concatenate([cells[rest], new]), len(rest))
+    if not ok:
         return None
-    exposed = keys[np.unique(mine[count[mine] == 1])]
     exposed = exposed[(exposed == w).any(axis=1)]
     if len(exposed):
         if not boundary[v] or not boundary[exposed].all():
             return None
-        normal = surface.facet_normals(points, exposed)
-        centre = points[exposed].mean(axis=1)
-        cos = np.abs((normal * surface.unit_gradient(domain, centre)).sum(axis=1))
-        if (cos < surface.KEEP_NORMAL_COS).any():
+        was = _exposed(cells[claim], 0)[0]
+        if not _on_surface(points, exposed, was[(was == v).any(axis=1)], domain):
             return None
     return gain, star, new, each, change, claim
+
+
+def _exposed(cells, start):
+    """Facets ``(b, d)`` of ``cells[start:]`` in no other of ``cells``, and whether
+    no facet of those is in three cells."""
+    f = np.sort(facets(cells), axis=1)
+    keys, inverse, count = np.unique(f, axis=0, return_inverse=True, return_counts=True)
+    mine = inverse.ravel()[start * cells.shape[1]:]
+    return keys[np.unique(mine[count[mine] == 1])], bool((count[mine] <= 2).all())
+
+
+def _on_surface(points, exposed, was, domain):
+    """Whether the new boundary facets ``exposed`` follow the surface.
+
+    Each must keep the surface normal at its centre within ``KEEP_NORMAL_COS``
+    or, where the old facets ``was`` already cut across a sharp feature,
+    have its centre no deeper inside than the deepest of them.
+    """
+    centre = points[exposed].mean(axis=1)
+    normal = surface.facet_normals(points, exposed)
+    cos = np.abs((normal * surface.unit_gradient(domain, centre)).sum(axis=1))
+    deepest = np.abs(domain.distance(points[was].mean(axis=1))).max(initial=0.0)
+    return bool(((cos >= surface.KEEP_NORMAL_COS) | (np.abs(domain.distance(centre)) <= deepest)).all())
 
 
 def collapsed(points, cells, score, bad, *, movable, boundary, domain, size, ratio, sign,
