@@ -691,3 +691,31 @@ def test_feature_points_are_point_features_and_curve_samples(name):
     parts = np.vstack([geom.point_features(h), samples(geom.sharp_curves(h), h, 3)])
     whole = geom.feature_points(h)
     np.testing.assert_allclose(np.unique(parts.round(12), axis=0), np.unique(whole.round(12), axis=0))
+
+
+def test_4d_csg_samples_the_curves_where_box_2_faces_cross_a_sphere():
+    from ndmesh.geometry.features import face_curves, samples
+
+    box, ball, h = Box([0, 0, 0, 0], [1, 1, 1, 1]), Ball([0, 0, 0, 0], 1.2), 0.1
+    faces = box.sharp_faces()
+    assert len(faces) == 24 and Box([0, 0, 0], [1, 1, 1]).sharp_faces() == []
+    # The 2-face x3 = 1, x4 = 0 meets the sphere in a quarter circle of radius sqrt(0.44).
+    origin, span = np.array([0, 0, 1.0, 0]), np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+    (arc,) = face_curves(origin, span, ball.distance, ball.gradient, h)
+    assert not arc.closed and arc.length == pytest.approx(np.sqrt(0.44) * np.pi / 2, rel=1e-3)
+    x = arc.at(np.linspace(0, 1, 50))
+    np.testing.assert_allclose(ball.distance(x), 0, atol=1e-12)
+    np.testing.assert_allclose(x[:, 2:], [[1.0, 0.0]] * 50)  # in the face
+    # A sphere inside a face's plane region gives one closed curve.
+    (ring,) = face_curves(np.array([-1.0, -1, 0, 0]), 2 * span, Ball([0, 0, 0, 0], 0.5).distance,
+                          Ball([0, 0, 0, 0], 0.5).gradient, h)
+    assert ring.closed and ring.length == pytest.approx(np.pi, rel=1e-3)
+    # The intersection fixes points along every such arc: which faces at
+    # (x_k, x_l) = (1, 0) cross the sphere (u² + v² = 0.44), at spacing about h.
+    cap = box & ball
+    f = cap.feature_points(h)
+    assert (np.abs(cap.distance(f)) <= 1e-9).all()
+    on_arcs = f[(np.sum(f == 1.0, axis=1) == 1) & (np.sum(f == 0.0, axis=1) == 1)]
+    assert len(on_arcs) == 12 * (round(np.sqrt(0.44) * np.pi / 2 / h) - 1)  # ends are corners
+    parts = np.vstack([cap.point_features(h), samples(cap.sharp_curves(h), h, 4)])
+    np.testing.assert_allclose(np.unique(parts.round(12), axis=0), np.unique(f.round(12), axis=0))

@@ -307,6 +307,20 @@ def test_edge_collapse_frees_a_stuck_space_time_rim_cell():
     assert abs(after.volumes().sum() - exact) <= abs(before.volumes().sum() - exact)
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_4d_box_cut_by_a_ball_is_free_of_slivers(seed):
+    """The arcs where the box's 2-faces cross the sphere are fixed features;
+    without them cells spanning those arcs stayed at 2-3°."""
+    cap = BOX4 & ndmesh.Ball([0, 0, 0, 0], 1.2)
+    mesh = ndmesh.generate(cap, 0.25, seed=seed)
+    assert quality.min_max_dihedral(mesh)[0].min() >= FLOOR[4][0]
+    assert (mesh.volumes() > 0).all()
+    assert_conforming_closed(mesh)
+    fixed = mesh.points[: mesh.info["n_fixed"]]
+    on_arcs = ((fixed == 1.0).sum(axis=1) == 1) & ((fixed == 0.0).sum(axis=1) == 1)
+    assert on_arcs.sum() >= 12  # each of the 12 arcs keeps a fixed point
+
+
 def test_generate_runs_the_stage_by_default():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)

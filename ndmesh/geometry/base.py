@@ -90,6 +90,15 @@ class Geometry:
         """
         return []
 
+    def sharp_faces(self):
+        """The sharp flat 2-D features of a shape in 4-D and up, none by default.
+
+        A list of ``(origin (d,), span (2, d))`` parallelograms ``origin + u
+        span[0] + v span[1]``, ``u, v`` in ``[0, 1]`` (a 4-D box's 2-faces).
+        CSG samples the curves where another operand's surface crosses them.
+        """
+        return []
+
     def point_features(self, h):
         """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
         return self.feature_points(h)

@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 from ..errors import GeometryError
 from .base import Geometry, on_boundary
 from .creases import crease_points
-from .features import _h_values, clipped, samples
+from .features import _h_values, clipped, face_curves, samples
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 
@@ -80,11 +80,14 @@ class _Binary(Geometry):
         tol = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
         curves, cuts = [], [np.empty((0, self.dim))]
         for k, op in enumerate((self.a, self.b)):
+            other = lambda x, k=k: self._parts(x)[1 - k]
+            grad = lambda x, k=k: self._grads(x)[1 - k]
             for c in op.sharp_curves(h):
-                other = lambda x, k=k: self._parts(x)[1 - k]
                 kept, ends = clipped(c, other, lambda v: self.side * v <= tol, h)
                 curves += kept
                 cuts.append(ends)
+            for origin, span in op.sharp_faces():  # 4-D: where a 2-face crosses the other
+                curves += face_curves(origin, span, other, grad, h)
         cuts = np.vstack(cuts)
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
             near = cKDTree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)

@@ -157,3 +157,118 @@ def _crossing(at, value, t_in, t_out):
         else:
             t_out = mid
     return t_in
+
+
+def polyline(points, closed=False):
+    """A :class:`Curve` through ``points (k, d)`` by arc length (``None`` if of zero length)."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    length = float(s[-1])
+    if length == 0:
+        return None
+
+    def at(t):
+        u = np.asarray(t) * length
+        return np.column_stack([np.interp(u, s, points[:, k]) for k in range(points.shape[1])])
+
+    return Curve(at, length, closed)
+
+
+FACE_SAMPLES = 4  # per h: the grid on which a 2-face's crossing curves are traced
+NEWTON_STEPS = 8
+
+
+def face_curves(origin, span, value, gradient, h):
+    """The curves where ``value`` changes sign on a flat 2-face (marching squares).
+
+    Parameters
+    ----------
+    origin : (d,) float
+    span : (2, d) float
+        The face is ``origin + u span[0] + v span[1]`` for ``u, v`` in ``[0, 1]``.
+    value, gradient : callable
+        ``(k, d) -> (k,)`` and ``(k, d) -> (k, d)``: e.g. another surface's
+        signed distance, whose zero set crosses the face.
+    h : float or callable
+
+    Returns
+    -------
+    list of Curve
+        Each point of a curve is put on the zero set by Newton steps within the
+        face. A face lying in the zero set has none.
+    """
+    sides = np.linalg.norm(span, axis=1)
+    probe = origin + np.array([[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]]) @ span
+    n = np.maximum(2, np.ceil(FACE_SAMPLES * sides / _h_values(h, probe).min())).astype(int)
+    u, v = np.meshgrid(np.linspace(0, 1, n[0] + 1), np.linspace(0, 1, n[1] + 1), indexing="ij")
+    uv = np.column_stack([u.ravel(), v.ravel()])
+    f = value(origin + uv @ span).reshape(u.shape)
+    if (np.abs(f) <= 1e-9 * sides.max()).mean() > 0.5:
+        return []
+    chains = _level_chains(f > 0)
+
+    def onto(x):  # Newton steps in (u, v): the linearised value vanishes, x stays in the face
+        for _ in range(NEWTON_STEPS):
+            g = gradient(x) @ span.T  # (k, 2): the value's derivatives along u and v
+            g2 = np.maximum((g**2).sum(axis=1), 1e-300)
+            x = x - (value(x) / g2)[:, None] * (g @ span)
+        return x
+
+    out = []
+    for nodes, closed in chains:
+        a, b = _edge_ends(nodes, n)
+        fa, fb = f.ravel()[a], f.ravel()[b]
+        w = (fa / np.where(fa != fb, fa - fb, 1.0))[:, None]
+        x = onto(origin + ((1 - w) * uv[a] + w * uv[b]) @ span)
+        c = polyline(np.vstack([x, x[:1]]) if closed else x, closed)
+        if c is not None:
+            out.append(Curve(lambda t, c=c: onto(c.at(t)), c.length, closed))
+    return out
+
+
+def _edge_ends(edges, n):
+    """Grid vertex indices ``(a, b)`` of marching-squares edge ids on an ``(n + 1)`` grid."""
+    edges = np.asarray(edges)
+    H = n[0] * (n[1] + 1)
+    u = edges < H
+    i = np.where(u, edges // (n[1] + 1), (edges - H) // n[1])
+    j = np.where(u, edges % (n[1] + 1), (edges - H) % n[1])
+    a = i * (n[1] + 1) + j
+    return a, np.where(u, a + n[1] + 1, a + 1)
+
+
+def _level_chains(positive):
+    """Chains of grid edges where ``positive (n0 + 1, n1 + 1)`` flips: ``[(edge ids, closed)]``.
+
+    Edge ids as :func:`_edge_ends`; a cell with four crossings (a saddle)
+    joins them in two fixed pairs.
+    """
+    n0, n1 = positive.shape[0] - 1, positive.shape[1] - 1
+    H = n0 * (n1 + 1)
+    hor = positive[1:, :] != positive[:-1, :]  # (n0, n1 + 1)
+    ver = positive[:, 1:] != positive[:, :-1]  # (n0 + 1, n1)
+    links = {}
+    for i, j in zip(*np.nonzero(hor[:, :-1] | hor[:, 1:] | ver[:-1, :] | ver[1:, :])):
+        sides = [
+            (i * (n1 + 1) + j, hor[i, j]), (H + i * n1 + j, ver[i, j]),
+            (i * (n1 + 1) + j + 1, hor[i, j + 1]), (H + (i + 1) * n1 + j, ver[i + 1, j]),
+        ]
+        cut = [e for e, c in sides if c]
+        for a, b in zip(cut[::2], cut[1::2]):  # bottom-left, top-right for a saddle
+            links.setdefault(a, []).append(b)
+            links.setdefault(b, []).append(a)
+    chains, seen = [], set()
+    for start in sorted(links, key=lambda e: (len(links[e]) != 1, e)):  # open chains first
+        if start in seen:
+            continue
+        chain, prev, cur = [start], None, start
+        seen.add(start)
+        while True:
+            nxt = [e for e in links[cur] if e != prev and e not in seen]
+            if not nxt:
+                break
+            prev, cur = cur, nxt[0]
+            chain.append(cur)
+            seen.add(cur)
+        closed = len(links[start]) == 2 and start in links[cur] and len(chain) > 2
+        chains.append((np.array(chain), closed))
+    return chains

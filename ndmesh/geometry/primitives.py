@@ -166,6 +166,22 @@ class Box(Geometry):
             for a, b in self.edges()
         ]
 
+    def sharp_faces(self):
+        """The 2-faces in 4-D and up (where two of its (d-1)-faces meet)."""
+        if self.dim < 4:
+            return []
+        lo, hi = self.bbox
+        out = []
+        for i, j in itertools.combinations(range(self.dim), 2):
+            others = [k for k in range(self.dim) if k not in (i, j)]
+            span = np.zeros((2, self.dim))
+            span[0, i], span[1, j] = hi[i] - lo[i], hi[j] - lo[j]
+            for fixed in itertools.product(*[(lo[k], hi[k]) for k in others]):
+                origin = lo.copy()
+                origin[others] = fixed
+                out.append((origin, span))
+        return out
+
     def point_features(self, h):
         return self.corners()
 

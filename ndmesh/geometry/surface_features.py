@@ -11,7 +11,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .features import Curve, sample_curve
+from .features import polyline, sample_curve
 from .surface_topology import edge_table, face_adjacency
 
 
@@ -136,20 +136,8 @@ def polylines(vertices, curves):
     curves : list of (k,) int
         From :func:`feature_curves`; curves of zero length are left out.
     """
-    out = []
-    for c in curves:
-        pts = vertices[c]
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        length = float(s[-1])
-        if length == 0:
-            continue
-
-        def curve(t, pts=pts, s=s, length=length):
-            u = np.asarray(t) * length
-            return np.column_stack([np.interp(u, s, pts[:, k]) for k in range(3)])
-
-        out.append(Curve(curve, length, closed=bool(c[0] == c[-1])))
-    return out
+    out = [polyline(vertices[c], closed=bool(c[0] == c[-1])) for c in curves]
+    return [c for c in out if c is not None]
 
 
 def resampled(vertices, curves, h):

@@ -67,3 +67,6 @@ class Transformed(Geometry):
             Curve(lambda t, c=c: self._forward(c.at(t)), self.s * c.length, c.closed)
             for c in self.base.sharp_curves(self._h_base(h))
         ]
+
+    def sharp_faces(self):
+        return [(self._forward(o[None])[0], self.s * v @ self.Q.T) for o, v in self.base.sharp_faces()]
