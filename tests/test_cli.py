@@ -155,6 +155,17 @@ def test_generate_3d_shapes(tmp_path, capsys):
         assert 0.75 * volume < mesh.volumes().sum() < 1.05 * volume
 
 
+def test_generate_reports_the_sliver_stage(tmp_path, capsys):
+    path = tmp_path / "ball.npz"
+    rc, out, err = run(capsys, "generate", "ball", "--h", 0.3, "-o", path)
+    assert rc == 0, err
+    report = nio.read(path).info["slivers"]
+    line = next(x for x in out.splitlines() if x.startswith("slivers:"))
+    assert f"-> {report['min_dihedral_after']:.1f}°" in line and f"{report['flips']} flips" in line
+    rc, out, _ = run(capsys, "generate", "ball", "--h", 0.3, "--no-slivers", "-o", path)
+    assert rc == 0 and "slivers:" not in out
+
+
 # -- info ---------------------------------------------------------------------
 
 

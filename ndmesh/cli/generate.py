@@ -301,6 +301,14 @@ def run(args):
         f"{elapsed:.2f} s, converged: {verdict}, iterations: {mesh.info.get('iterations', '?')} "
         f"-> {output}"
     )
+    sl = mesh.info.get("slivers")
+    if sl:
+        print(
+            f"slivers: min dihedral {sl['min_dihedral_before']:.1f}° -> "
+            f"{sl['min_dihedral_after']:.1f}° (aim {sl['target']:g}°, {sl['below_target']} cells "
+            f"below) in {sl['passes']} passes: {sl['flips']} flips, {sl['collapses']} collapses, "
+            f"{sl['peeled']} peeled, {sl['moves']} vertex moves, {sl['seconds']:.2f} s"
+        )
     line = quality_line(mesh)
     if line:
         print(f"quality: {line}")
