@@ -37,11 +37,11 @@ def _crowded(d, seed):
     return x, t[signed_volumes(x, t) > 1e-9], len(x) - 1  # flat cells in the box's faces go
 
 
-def _mesh_args(points, domain, h, sign, budget):
+def _mesh_args(points, domain, h, error, budget):
     boundary = np.abs(domain.distance(points)) <= 1e-9 * h
     return {
         "boundary": boundary, "domain": domain, "size": lambda y: np.full(len(y), h),
-        "ratio": RATIO, "sign": sign, "budget": budget,
+        "ratio": RATIO, "error": error, "budget": budget,
     }
 
 
@@ -94,7 +94,7 @@ def test_boundary_collapses_on_a_sphere_spend_only_the_volume_budget(budget):
     mesh = _raw(ball, 0.25)
     p, t = mesh.points, mesh.cells
     s = scores(p, t, RATIO)
-    args = _mesh_args(p, ball, 0.25, -1.0, budget)  # a ball's mesh holds too little volume
+    args = _mesh_args(p, ball, 0.25, -np.inf, budget)  # a ball's mesh holds too little volume
     new, _, count = collapsed(p, t, s, s < 20, movable=np.ones(len(p), bool), **args)
     assert (signed_volumes(p, new) > 0).all() and _conforming(new)
     lost = signed_volumes(p, t).sum() - signed_volumes(p, new).sum()

@@ -36,6 +36,7 @@ CUBE, BOX4 = ndmesh.Box([0, 0, 0], [1, 1, 1]), ndmesh.Box([0, 0, 0, 0], [1, 1, 1
 CSG_CYLINDER = ndmesh.Implicit(
     lambda p: np.sqrt((p[:, :2] ** 2).sum(axis=1)) - 0.5, [[-0.5, -0.5, -0.1], [0.5, 0.5, 1.1]]
 ) & ndmesh.Box([-2, -2, 0], [2, 2, 1])
+BOX4_HOLE = ndmesh.Box([-1] * 4, [1] * 4) - ndmesh.Ball([0, 0, 0, 0], 0.3)
 CASES = {
     "ball3-h0.3-s0": (BALL3, 0.3, 0),
     "ball3-h0.25-s1": (BALL3, 0.25, 1),
@@ -47,6 +48,9 @@ CASES = {
     "ball4-h0.45-s1": (BALL4, 0.45, 1),
     "box4-h0.3-s0": (BOX4, 0.3, 0),  # vertices on its 2-faces slide within them
     "csg-cylinder-h0.15-s0": (CSG_CYLINDER, 0.15, 0),
+    # Its small hole is the only curved part: shrinking the error (+2.9e-2)
+    # for free once overshot it to -0.24 before moves were charged past zero.
+    "box4-minus-ball-h0.5-s0": (BOX4_HOLE, 0.5, 0),
 }
 
 
@@ -144,6 +148,8 @@ def test_volume_error_not_worse(case):
         exact = pi * 0.25
     elif domain in (BALL3, BALL4):
         exact = ball_volume(domain.dim)
+    elif domain is BOX4_HOLE:
+        exact = 16 - ball_volume(4, 0.3)
     else:
         exact = ball_volume(3) - ball_volume(3, 0.5)
     err0 = abs(before.volumes().sum() - exact)
@@ -478,3 +484,20 @@ def test_crease_frames_point_along_the_rim():
     np.testing.assert_allclose(moved[:, 2], 0.0, atol=1e-12)
     blend = CSG_CYLINDER.a.smooth_intersection(CSG_CYLINDER.b, 0.1)
     assert not crease_frames(p, np.arange(12), blend, lambda x: np.full(len(x), 0.1))[0].any()
+
+
+def test_volume_cost_is_the_growth_of_the_error_magnitude():
+    from ndmesh.slivers.relaxation import volume_error
+    from ndmesh.slivers.smoothing import spent_error, volume_cost
+
+    rng = np.random.default_rng(0)
+    error, change = rng.normal(size=200), rng.normal(size=200)
+    cost = np.array([volume_cost(c, e) for c, e in zip(change, error)])
+    np.testing.assert_allclose(cost, np.abs(error + change) - np.abs(error), atol=1e-15)
+    np.testing.assert_array_equal(volume_cost(change, 0.0), np.abs(change))  # exact volume
+    np.testing.assert_array_equal(volume_cost(change, -np.inf), -change)  # only the sign known
+    assert spent_error(-0.5, -0.2) == -0.3 and spent_error(0.5, -0.7) == 0.0
+    # The estimate behind it: a ball's chordal mesh misses volume, about what it misses.
+    mesh = raw(BALL3, 0.3)
+    missing = mesh.volumes().sum() - ball_volume(3)
+    assert volume_error(mesh.points, mesh.cells, BALL3) == pytest.approx(missing, rel=0.1)

@@ -24,6 +24,7 @@ cell is its smallest dihedral angle, large angles counting as
 
 import logging
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -170,8 +171,11 @@ def remove(
         "size": size,
         "ratio": RATIO,
         "rng": np.random.default_rng(seed),
-        "sign": relaxation.volume_error_sign(p, t, domain),
+        "error": relaxation.volume_error(p, t, domain),  # made current before each use
     }
+    vol = Volume(
+        volume0, float(np.sign(ctx["error"])), ctx["error"], float(signed_volumes(p, t).sum())
+    )
     stats = {"passes": 0, "flips": 0, "peeled": 0, "collapses": 0, "moves": 0}
 
     clock = {"setup": time.perf_counter() - tic}
@@ -182,7 +186,8 @@ def remove(
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
-    debt = max(0.0, _growth(p, t, volume0, ctx["sign"]))
+    debt = max(0.0, _growth(p, t, vol))
+    ctx["error"] = _error(p, t, vol)
     p, moved, _ = relaxation.uniformized(
         p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
     )
@@ -191,13 +196,14 @@ def remove(
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat.mask
     masks = (free, smooth, boundary, fixed, slide)
-    p, t, s = _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes)
+    p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes)
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
+        ctx["error"] = _error(p, t, vol)
         p, t, s = _polish(p, t, s, target, free, boundary, flat, ctx, stats)
     clock["polish"] = time.perf_counter() - lap
-    p, s = _repaid(p, t, s, target, slide, volume0, ctx, stats)
+    p, s = _repaid(p, t, s, target, slide, vol, ctx, stats)
 
     stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
     p, t = compacted(p, t)
@@ -217,7 +223,7 @@ def remove(
     return Mesh(p, t, {**mesh.info, "slivers": report})
 
 
-def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
+def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
 
     ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, fixed)`` of
@@ -238,7 +244,7 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
             n_col = 0
             if rounds:
                 rounds -= 1
-                p, t, s, n_col = _collapse(p, t, s, target, masks, flat, volume0, ctx, stats)
+                p, t, s, n_col = _collapse(p, t, s, target, masks, flat, vol, ctx, stats)
             if n_col == 0:
                 break
             stats["collapses"] += n_col
@@ -252,7 +258,8 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
         t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], fixed)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
-        slack = -_growth(p, t, volume0, ctx["sign"])
+        slack = -_growth(p, t, vol)
+        ctx["error"] = _error(p, t, vol)
         p, moved, _ = smoothing.improve(
             p, t, verts[free[verts]], boundary=boundary, budget=slack, target=target,
             flat=flat, **ctx,
@@ -262,7 +269,7 @@ def _fix(p, t, s, target, masks, flat, volume0, ctx, stats, max_passes):
     return p, t, s
 
 
-def _collapse(p, t, s, target, masks, flat, volume0, ctx, stats):
+def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
     """Edge collapses around cells below ``COLLAPSE_BELOW · target``, their volume repaid.
 
     Boundary collapses shrink the surface's chordal approximation where it is
@@ -271,18 +278,18 @@ def _collapse(p, t, s, target, masks, flat, volume0, ctx, stats):
     Returns ``(p, t, s, count)``.
     """
     _, _, boundary, fixed, slide = masks
-    before = _growth(p, t, volume0, ctx["sign"])
+    before = _growth(p, t, vol)
     t2, s2, n = collapse.collapsed(
         p, t, s, s < COLLAPSE_BELOW * target, movable=~fixed & ~flat.crease,
         boundary=boundary, domain=ctx["domain"], size=ctx["size"], ratio=RATIO,
-        sign=ctx["sign"], budget=np.inf,
+        error=_error(p, t, vol), budget=np.inf,
     )
     if n == 0:
         return p, t, s, 0
     used = np.bincount(t2.ravel(), minlength=len(p)) > 0
     evened = {"moves": 0}
-    p2, s2 = _repaid(p, t2, s2, target, slide & used, volume0, ctx, evened)
-    if _growth(p2, t2, volume0, ctx["sign"]) > max(before, 0.0):
+    p2, s2 = _repaid(p, t2, s2, target, slide & used, vol, ctx, evened)
+    if _growth(p2, t2, vol) > max(before, 0.0):
         return p, t, s, 0
     stats["moves"] += evened["moves"]
     return p2, t2, s2, n
@@ -343,12 +350,31 @@ def _hugging(p, cand, domain, size):
     return out
 
 
-def _growth(p, t, volume0, sign):
-    """How much the mesh's volume error exceeds the reference's (``volume0``; < 0: less)."""
-    return (float(signed_volumes(p, t).sum()) - volume0) * sign
+class Volume(NamedTuple):
+    """The stage's volume bookkeeping.
+
+    ``reference``: the volume whose error must not be exceeded; ``sign``: the
+    sign of the input's estimated error; ``error``: that estimate,
+    ``V - V_exact`` (:func:`.relaxation.volume_error`), at volume ``start``.
+    """
+
+    reference: float
+    sign: float
+    error: float
+    start: float
 
 
-def _repaid(p, t, s, target, slide, volume0, ctx, stats, sweeps=3):
+def _growth(p, t, vol):
+    """How much the mesh's volume error exceeds the reference's (< 0: less)."""
+    return (float(signed_volumes(p, t).sum()) - vol.reference) * vol.sign
+
+
+def _error(p, t, vol):
+    """The estimated volume error ``V - V_exact`` now."""
+    return vol.error + float(signed_volumes(p, t).sum()) - vol.start
+
+
+def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3):
     """Win back volume error that the stage (or the ODT sweeps before it) added, if any.
 
     Peeling and the 4-D ODT sliding can leave the volume error above the
@@ -356,7 +382,8 @@ def _repaid(p, t, s, target, slide, volume0, ctx, stats, sweeps=3):
     vertices in error-shrinking steps; the worst score does not drop.
     """
     for _ in range(sweeps):
-        debt = _growth(p, t, volume0, ctx["sign"])
+        debt = _growth(p, t, vol)
+        ctx["error"] = _error(p, t, vol)
         if debt <= 0:
             break
         floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target

@@ -97,7 +97,7 @@ def _on_surface(points, exposed, was, domain):
     return bool(((cos >= surface.KEEP_NORMAL_COS) | (np.abs(domain.distance(centre)) <= deepest)).all())
 
 
-def collapsed(points, cells, score, bad, *, movable, boundary, domain, size, ratio, sign,
+def collapsed(points, cells, score, bad, *, movable, boundary, domain, size, ratio, error,
               budget):
     """One round of edge collapses that raise the worst score around ``bad`` cells.
 
@@ -116,8 +116,8 @@ def collapsed(points, cells, score, bad, *, movable, boundary, domain, size, rat
     size : callable
         ``size(x (s, d)) -> (s,)`` local edge length.
     ratio : float
-    sign : float
-        Sign of the mesh volume error (0: exact, every change counts).
+    error : float
+        Estimated volume error of the mesh (see :func:`.smoothing.volume_cost`).
     budget : float
         How much boundary collapses may grow the volume error in all.
 
@@ -140,7 +140,7 @@ def collapsed(points, cells, score, bad, *, movable, boundary, domain, size, rat
     for (v, w), free in zip(pairs, tol):
         c = _candidate(points, cells, score, stars, nbr, v, w, boundary, domain, ratio)
         if c is not None:
-            found.append((c, volume_cost(c[4], sign) if boundary[v] else 0.0, free))
+            found.append((c, volume_cost(c[4], error) if boundary[v] else 0.0, free))
     found.sort(key=lambda item: -item[0][0])
     taken = np.zeros(len(cells), dtype=bool)
     drop, added, added_score, spent = [], [], [], 0.0

@@ -5,20 +5,29 @@
 * :func:`uniformized` slides boundary vertices toward the mean of their
   boundary neighbours where that does not grow the volume error, which evens
   out the surface triangles (and, on a convex surface, recovers volume).
-* :func:`volume_error_sign` tells which way the mesh volume is off.
+* :func:`volume_error` estimates how far, and which way, the mesh volume is off.
 """
+
+from math import factorial
 
 import numpy as np
 
 from .. import linalg
 from ..simplices import boundary_facets
 from . import surface
-from .smoothing import VOLUME_TOL, admissible, on_surface, star_values, volume_cost
+from .smoothing import (
+    VOLUME_TOL,
+    admissible,
+    on_surface,
+    spent_error,
+    star_values,
+    volume_cost,
+)
 from .stars import Stars, independent, scores
 
 
-def volume_error_sign(points, cells, domain):
-    """``+1`` if the mesh holds more volume than the domain, ``-1`` if less (estimated).
+def volume_error(points, cells, domain):
+    """Estimated volume error ``V_mesh - V_exact`` (``> 0``: the mesh holds too much).
 
     A boundary facet ``F`` misses ``∫_F d ≈ (k+1)/(k+2)·|F|·d(centroid)`` of
     volume (``k = d - 1``; exact for a quadratic surface through its vertices).
@@ -26,15 +35,16 @@ def volume_error_sign(points, cells, domain):
     bf = boundary_facets(cells)
     X = points[bf]
     E = X[:, 1:] - X[:, :1]
-    area = np.sqrt(np.abs(linalg.det(np.einsum("fik,fjk->fij", E, E))))
-    return float(np.sign((area * domain.distance(X.mean(axis=1))).sum()))
+    k = E.shape[1]
+    area = np.sqrt(np.abs(linalg.det(np.einsum("fik,fjk->fij", E, E)))) / factorial(k)
+    return float((area * domain.distance(X.mean(axis=1))).sum() * (k + 1) / (k + 2))
 
 
-def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign, debt=0.0):
+def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, error, debt=0.0):
     """Slide boundary vertices toward the mean of their boundary neighbours.
 
     Each vertex takes the longest of the steps 1, 1/2, 1/4 toward that mean
-    (projected onto the surface) that does not grow the volume error (``sign``
+    (projected onto the surface) that does not grow the volume error (``error``
     as in :func:`.smoothing.improve`), keeps the cells around it at or above
     ``min(their worst score, floor)`` and does not lower their mean radius
     ratio (evening out the surface for its own sake costs 0.001-0.005 of
@@ -71,7 +81,7 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, sign, 
             normal,
         )
         hard, _, vol, qm = star_values(p, cells, stars, sel, trial, ratio, mean_q=True)
-        cost = volume_cost(vol - vol[:, :1], sign)
+        cost = volume_cost(vol - vol[:, :1], spent_error(error, spent))
         tol = VOLUME_TOL * h[:, None] ** d
         ok = admissible(domain, trial, everywhere, normal, h) & (cost <= tol)
         ok &= hard >= np.minimum(hard[:, :1], floor)

@@ -79,13 +79,24 @@ def star_values(
     return hard, soft, vol, qmean
 
 
-def volume_cost(change, sign):
-    """How much a volume ``change`` grows the mesh's volume error of sign ``sign``.
+def volume_cost(change, error):
+    """How much a volume ``change`` grows the magnitude of the mesh's volume error.
 
-    ``sign == 0`` means the volume is exact (a box's flat faces): then every
-    change counts.
+    ``error`` is the estimated error ``V_mesh - V_exact``: ``0`` means the
+    volume is exact (a box's flat faces), so every change counts; ``±inf``
+    that only its sign is known. A change that shrinks the error is negative
+    cost until it would overshoot zero; past that it counts again
+    (``|error + change| - |error|``).
     """
-    return change * sign if sign else np.abs(change)
+    if not error:
+        return np.abs(change)
+    grow = change * np.sign(error)
+    return np.where(grow >= -abs(error), grow, -grow - 2 * abs(error))
+
+
+def spent_error(error, spent):
+    """The volume error after moves that cost ``spent`` (``0`` if they would cross zero)."""
+    return float(np.sign(error)) * max(abs(error) + spent, 0.0)
 
 
 def on_surface(domain, x, boundary, normal):
@@ -115,7 +126,7 @@ def admissible(domain, trial, boundary, normal, h, flat=None):
 
 
 def _search(
-    points, cells, stars, verts, boundary, domain, h, ratio, sign, *, mean_q, line_q=False,
+    points, cells, stars, verts, boundary, domain, h, ratio, error, *, mean_q, line_q=False,
     flat=None,
 ):
     """Probe and line-search trials of each vertex.
@@ -124,7 +135,7 @@ def _search(
     ``(s, K)`` but the first; column 0 is the current position. The objective
     is the worst score (or the mean radius ratio with ``mean_q``), ``-inf``
     where the trial is inadmissible; ``cost`` is the change of mesh volume
-    times ``sign``; ``qmean`` is the star's mean radius ratio (with ``mean_q``
+    by :func:`volume_cost` with ``error``; ``qmean`` is the star's mean radius ratio (with ``mean_q``
     or ``line_q``; ``line_q`` computes it for the current position and the
     line-search trials only, ``-inf`` at the probes), else ``None``. ``flat``
     (a :class:`.surface.Frames`): those boundary vertices search within their
@@ -178,7 +189,7 @@ def _search(
     )
     qmean = np.concatenate([qm, lqm], axis=1) if (mean_q or line_q) else None
     value = qmean if mean_q else worst
-    cost = volume_cost(np.concatenate([vol, lvol], axis=1) - vol[:, :1], sign)
+    cost = volume_cost(np.concatenate([vol, lvol], axis=1) - vol[:, :1], error)
     return pos, np.where(ok, value, -np.inf), worst, np.where(bnd[:, None], cost, 0.0), qmean
 
 
@@ -252,7 +263,7 @@ def _kindest(score, cost, qm, col, target):
 
 
 def improve(
-    points, cells, verts, *, boundary, domain, size, ratio, rng, sign=0.0, budget=0.0,
+    points, cells, verts, *, boundary, domain, size, ratio, rng, error=0.0, budget=0.0,
     target=None, flat=None,
 ):
     """Move ``verts`` so that the worst score around each one rises.
@@ -271,11 +282,12 @@ def improve(
     ratio : float
         Score weight of large angles (see :func:`.stars.scores`).
     rng : numpy.random.Generator
-    sign : float
-        Sign of the mesh volume error (``+1``: the mesh holds too much volume,
-        ``-1``: too little, ``0``: exact, so that every change counts).
+    error : float
+        Estimated volume error of the mesh, ``V_mesh - V_exact`` (``0``:
+        exact, so that every change counts; ``±inf``: only its sign known).
     budget : float
-        How much the volume error may grow; moves that shrink it are free.
+        How much the volume error may grow; moves that shrink it are free
+        (until they would overshoot, see :func:`volume_cost`).
     target : float, optional
         Score that is enough: of the trials reaching ``min(best, target)``
         the one with the best mean radius ratio of the star is taken.
@@ -297,7 +309,7 @@ def improve(
     def step(p, stars, sel, spent):
         h = size(p[sel])
         pos, score, _, cost, qm = _search(
-            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=False,
+            p, cells, stars, sel, boundary, domain, h, ratio, spent_error(error, spent), mean_q=False,
             line_q=target is not None, flat=flat,
         )
         col, ok = _choose(score, cost, budget - spent, VOLUME_TOL * h**d)
@@ -310,7 +322,7 @@ def improve(
 
 
 def polished(
-    points, cells, verts, *, boundary, domain, size, ratio, floor, rng, sign=0.0, flat=None
+    points, cells, verts, *, boundary, domain, size, ratio, floor, rng, error=0.0, flat=None
 ):
     """Move ``verts`` to raise the mean radius ratio of their stars.
 
@@ -323,7 +335,8 @@ def polished(
     def step(p, stars, sel, spent):
         h = size(p[sel])
         pos, qm, worst, cost, _ = _search(
-            p, cells, stars, sel, boundary, domain, h, ratio, sign, mean_q=True, flat=flat
+            p, cells, stars, sel, boundary, domain, h, ratio, spent_error(error, spent), mean_q=True,
+            flat=flat,
         )
         ok = (worst >= np.minimum(worst[:, :1], floor)) & (
             cost <= VOLUME_TOL * h[:, None] ** d
