@@ -54,7 +54,7 @@ CASES = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _run(key):
     domain, h, seed = CASES[key]
     before = raw(domain, h, seed)
@@ -419,7 +419,7 @@ def test_flat_frames_stay_in_every_face(domain, h):
 
 def test_csg_crease_stays_sharp():
     """The rims of a CSG cylinder are chains of mesh edges through the fixed crease points."""
-    _, h, before, after = _run("csg-cylinder-h0.15-s0")
+    _, h, _, after = _run("csg-cylinder-h0.15-s0")
     k = after.info["n_fixed"]
     rim = after.points[:k]
     assert k > 2 * 0.8 * np.pi / h  # both rims sampled
@@ -457,7 +457,7 @@ def test_vertices_hugging_a_crease_may_slide():
     on_plane = np.array([[0.5, 0, 0, 0.3], [0.95, 0, 0, 0.3]])  # inside the crease circle: 0.43 h and a hair
     p = np.vstack([on_sphere, on_plane])
     assert np.abs(cut.distance(p)).max() < 1e-12
-    size = lambda x: np.full(len(x), h)  # noqa: E731
+    size = lambda x: np.full(len(x), h)
     hug = _hugging(p, np.ones(len(p), dtype=bool), cut, size)
     np.testing.assert_array_equal(hug, [False, True, False, False, False, True])
     assert not _hugging(p, np.zeros(len(p), dtype=bool), cut, size).any()
