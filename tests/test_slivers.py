@@ -501,3 +501,21 @@ def test_volume_cost_is_the_growth_of_the_error_magnitude():
     mesh = raw(BALL3, 0.3)
     missing = mesh.volumes().sum() - ball_volume(3)
     assert volume_error(mesh.points, mesh.cells, BALL3) == pytest.approx(missing, rel=0.1)
+
+
+def test_restoring_slides_win_back_volume_on_the_surface():
+    from ndmesh.slivers.relaxation import restored, volume_error
+
+    mesh = raw(BALL3, 0.3)
+    p, t = mesh.points, mesh.cells
+    s = scores(p, t, RATIO)
+    slide = np.unique(boundary_facets(t))
+    debt = 2e-3  # a mesh of a ball holds too little: sliding must add this much
+    kw = {"domain": BALL3, "size": lambda x: np.full(len(x), 0.3), "ratio": RATIO, "floor": s.min()}
+    q, moved, spent = restored(
+        p, t, slide, rng=np.random.default_rng(0), error=volume_error(p, t, BALL3), debt=debt, **kw
+    )
+    gain = signed_volumes(q, t).sum() - signed_volumes(p, t).sum()
+    assert len(moved) > 0 and gain > 0.5 * debt and gain == pytest.approx(-spent, rel=1e-9)
+    assert np.abs(BALL3.distance(q[slide])).max() < 1e-9
+    assert scores(q, t, RATIO).min() >= s.min() and (signed_volumes(q, t) > 0).all()

@@ -387,9 +387,15 @@ def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3):
         if debt <= 0:
             break
         floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target
-        p, moved, _ = relaxation.uniformized(
+        p, moved, spent = relaxation.uniformized(
             p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
         )
+        if spent > -debt:  # evening out could not repay it all: follow the volume gradient
+            ctx["error"] = _error(p, t, vol)
+            p, more, _ = relaxation.restored(
+                p, t, np.flatnonzero(slide), floor=floor, debt=debt + spent, **ctx
+            )
+            moved = np.concatenate([moved, more])
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)
         if len(moved) == 0:

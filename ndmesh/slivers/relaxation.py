@@ -164,3 +164,61 @@ def relaxed(points, cells, movable, *, ratio, floor, domain, score=None, omega=0
         now[near] = scores(new, cells[near], ratio)
         damaged = near[now[near] < limit[near]]
     return new, now
+
+
+RESTORE_STEPS = (0.1, 0.05, 0.025, 0.0125)  # times h, along the volume gradient
+RESTORE_PROBE = 0.01  # times h: the finite-difference step
+
+
+def restored(points, cells, verts, *, domain, size, ratio, floor, rng, error, debt):
+    """Slide boundary vertices along the surface to win back ``debt`` of volume error.
+
+    Each vertex of an independent set follows the gradient of the error
+    shrinkage along its tangent plane (finite differences; every trial is
+    projected onto the surface) and takes the step of ``RESTORE_STEPS`` that
+    shrinks the error most while keeping the cells around it at or above
+    ``min(their worst score, floor)`` and its normal; sets are drawn until
+    the debt is repaid. For where evening out (:func:`uniformized`) cannot
+    repay it. Returns ``(points, moved, spent)``, ``spent <= 0``.
+    """
+    n, d = points.shape
+    p = np.array(points, dtype=np.float64, copy=True)
+    stars = Stars(cells, n)
+    moved, spent = [], 0.0
+    todo = np.unique(np.asarray(verts, dtype=np.int64))
+    while len(todo) and spent > -debt:
+        sel = independent(todo, stars, cells, rng)
+        if len(sel) == 0:
+            break
+        x, h = p[sel], size(p[sel])
+        everywhere = np.ones(len(sel), dtype=bool)
+        normal = surface.unit_gradient(domain, x)
+        U = surface.tangent_frames(normal)  # (s, d - 1, d)
+        err = spent_error(error, spent)
+        probes = on_surface(
+            domain, np.concatenate([x[:, None], x[:, None] + RESTORE_PROBE * h[:, None, None] * U], 1),
+            everywhere, normal,
+        )
+        _, _, vol, _ = star_values(p, cells, stars, sel, probes, ratio)
+        gain = -volume_cost(vol[:, 1:] - vol[:, :1], err) / (RESTORE_PROBE * h[:, None])
+        g = np.einsum("sj,sjd->sd", gain, U)
+        g /= np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
+        steps = np.asarray(RESTORE_STEPS)[None, :, None] * h[:, None, None]
+        trial = on_surface(
+            domain, np.concatenate([x[:, None], x[:, None] + steps * g[:, None]], 1), everywhere, normal
+        )
+        hard, _, vol, _ = star_values(p, cells, stars, sel, trial, ratio)
+        cost = volume_cost(vol - vol[:, :1], err)
+        ok = admissible(domain, trial, everywhere, normal, h) & (cost < -VOLUME_TOL * h[:, None] ** d)
+        ok &= hard >= np.minimum(hard[:, :1], floor)
+        ok[:, 0] = False
+        col = np.where(ok, cost, np.inf).argmin(axis=1)
+        rows = np.flatnonzero(ok.any(axis=1))
+        rows = rows[np.argsort(cost[rows, col[rows]], kind="stable")]
+        gain = -cost[rows, col[rows]]
+        rows = np.sort(rows[np.cumsum(gain) - gain < debt + spent])
+        p[sel[rows]] = trial[rows, col[rows]]
+        moved.append(sel[rows])
+        spent += float(cost[rows, col[rows]].sum())
+        todo = np.setdiff1d(todo, sel, assume_unique=True)
+    return p, np.concatenate(moved) if moved else np.zeros(0, np.int64), spent
