@@ -171,11 +171,8 @@ def remove(
         "size": size,
         "ratio": RATIO,
         "rng": np.random.default_rng(seed),
-        "error": relaxation.volume_error(p, t, domain),  # made current before each use
     }
-    vol = Volume(
-        volume0, float(np.sign(ctx["error"])), ctx["error"], float(signed_volumes(p, t).sum())
-    )
+    vol = Volume(volume0, relaxation.volume_error(p, t, domain), float(signed_volumes(p, t).sum()))
     stats = {"passes": 0, "flips": 0, "peeled": 0, "collapses": 0, "moves": 0}
 
     clock = {"setup": time.perf_counter() - tic}
@@ -187,9 +184,8 @@ def remove(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
     debt = max(0.0, _growth(p, t, vol))
-    ctx["error"] = _error(p, t, vol)
     p, moved, _ = relaxation.uniformized(
-        p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
+        p, t, np.flatnonzero(slide), floor=floor, debt=debt, error=_error(p, t, vol), **ctx
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
@@ -200,8 +196,7 @@ def remove(
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
-        ctx["error"] = _error(p, t, vol)
-        p, t, s = _polish(p, t, s, target, free, boundary, flat, ctx, stats)
+        p, t, s = _polish(p, t, s, target, free, boundary, flat, _error(p, t, vol), ctx, stats)
     clock["polish"] = time.perf_counter() - lap
     p, s = _repaid(p, t, s, target, slide, vol, ctx, stats)
 
@@ -226,9 +221,10 @@ def remove(
 def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
 
-    ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, fixed)`` of
-    the points (``smooth``: boundary vertices in smooth spots, which peeling may
-    free); ``flat`` is the :class:`.surface.Frames` of constrained vertices.
+    ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, fixed, slide)``
+    of the points (``smooth``: boundary vertices in smooth spots, which peeling
+    may free; ``slide``: those that slide); ``flat`` is the
+    :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`Volume`.
     """
     free, smooth, boundary, fixed, _ = masks
     best, stall, passes, rounds = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS
@@ -258,11 +254,9 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
         t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], fixed)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
-        slack = -_growth(p, t, vol)
-        ctx["error"] = _error(p, t, vol)
         p, moved, _ = smoothing.improve(
-            p, t, verts[free[verts]], boundary=boundary, budget=slack, target=target,
-            flat=flat, **ctx,
+            p, t, verts[free[verts]], boundary=boundary, budget=-_growth(p, t, vol),
+            target=target, flat=flat, error=_error(p, t, vol), **ctx,
         )
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)
@@ -295,7 +289,7 @@ def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
     return p2, t2, s2, n
 
 
-def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
+def _polish(p, t, s, target, free, boundary, flat, error, ctx, stats):
     """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
     floor = max(target, float(s.min()))
     q = quality.radius_ratio(p, t)
@@ -308,7 +302,7 @@ def _polish(p, t, s, target, free, boundary, flat, ctx, stats):
         low = quality.radius_ratio(p, t) < bar
     verts = np.unique(t[low])
     p, moved, _ = smoothing.polished(
-        p, t, verts[free[verts]], boundary=boundary, floor=floor, flat=flat, **ctx
+        p, t, verts[free[verts]], boundary=boundary, floor=floor, flat=flat, error=error, **ctx
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
@@ -353,20 +347,20 @@ def _hugging(p, cand, domain, size):
 class Volume(NamedTuple):
     """The stage's volume bookkeeping.
 
-    ``reference``: the volume whose error must not be exceeded; ``sign``: the
-    sign of the input's estimated error; ``error``: that estimate,
-    ``V - V_exact`` (:func:`.relaxation.volume_error`), at volume ``start``.
+    ``reference``: the volume whose error must not be exceeded; ``error``: the
+    input's estimated error ``V - V_exact`` (:func:`.relaxation.volume_error`),
+    at its volume ``start``.
     """
 
     reference: float
-    sign: float
     error: float
     start: float
 
 
 def _growth(p, t, vol):
-    """How much the mesh's volume error exceeds the reference's (< 0: less)."""
-    return (float(signed_volumes(p, t).sum()) - vol.reference) * vol.sign
+    """How much the mesh's volume error exceeds the reference's (< 0: less),
+    with the sign of the input's error."""
+    return (float(signed_volumes(p, t).sum()) - vol.reference) * float(np.sign(vol.error))
 
 
 def _error(p, t, vol):
@@ -383,17 +377,16 @@ def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3):
     """
     for _ in range(sweeps):
         debt = _growth(p, t, vol)
-        ctx["error"] = _error(p, t, vol)
         if debt <= 0:
             break
         floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target
         p, moved, spent = relaxation.uniformized(
-            p, t, np.flatnonzero(slide), floor=floor, debt=debt, **ctx
+            p, t, np.flatnonzero(slide), floor=floor, debt=debt, error=_error(p, t, vol), **ctx
         )
         if spent > -debt:  # evening out could not repay it all: follow the volume gradient
-            ctx["error"] = _error(p, t, vol)
             p, more, _ = relaxation.restored(
-                p, t, np.flatnonzero(slide), floor=floor, debt=debt + spent, **ctx
+                p, t, np.flatnonzero(slide), floor=floor, debt=debt + spent,
+                error=_error(p, t, vol), **ctx,
             )
             moved = np.concatenate([moved, more])
         s = rescored(p, t, s, moved, RATIO)
