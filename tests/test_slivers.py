@@ -448,7 +448,7 @@ def test_csg_corner_where_an_edge_leaves_a_sphere():
 
 def test_vertices_hugging_a_crease_may_slide():
     """Boundary vertices a hair off a CSG crease are freed; on it or far from it they are not."""
-    from ndmesh.slivers import _hugging
+    from ndmesh.slivers.surface import hugging
 
     h = 0.2
     cut = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
@@ -458,10 +458,10 @@ def test_vertices_hugging_a_crease_may_slide():
     p = np.vstack([on_sphere, on_plane])
     assert np.abs(cut.distance(p)).max() < 1e-12
     size = lambda x: np.full(len(x), h)
-    hug = _hugging(p, np.ones(len(p), dtype=bool), cut, size)
+    hug = hugging(p, np.ones(len(p), dtype=bool), cut, size)
     np.testing.assert_array_equal(hug, [False, True, False, False, False, True])
-    assert not _hugging(p, np.zeros(len(p), dtype=bool), cut, size).any()
-    assert not _hugging(p, np.ones(len(p), dtype=bool), BALL4, size).any()  # no crease
+    assert not hugging(p, np.zeros(len(p), dtype=bool), cut, size).any()
+    assert not hugging(p, np.ones(len(p), dtype=bool), BALL4, size).any()  # no crease
 
 
 def test_crease_frames_point_along_the_rim():

@@ -164,8 +164,8 @@ def remove(
     # ball, h=0.25: 2.3° -> 15.0°). So do vertices a hair off a CSG crease.
     boundary, _, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
-    slide = smooth | _hugging(p, boundary & ~smooth & ~fixed, domain, size)
-    flat = _constrained(p, t, boundary & ~slide & ~fixed, domain, size)
+    slide = smooth | surface.hugging(p, boundary & ~smooth & ~fixed, domain, size)
+    flat = surface.constrained(p, t, boundary & ~slide & ~fixed, domain, size)
     ctx = {
         "domain": domain,
         "size": size,
@@ -307,41 +307,6 @@ def _polish(p, t, s, target, free, boundary, flat, error, ctx, stats):
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
     return p, t, s
-
-
-def _constrained(p, t, stuck, domain, size):
-    """Boundary vertices that move within flat faces or along a CSG crease.
-
-    Returns a :class:`.surface.Frames` for the smoothing
-    (:func:`.surface.flat_frames`, :func:`.surface.crease_frames`).
-    """
-    mask, frames = surface.flat_frames(p, t, np.flatnonzero(stuck))
-    on, along = surface.crease_frames(p, np.flatnonzero(stuck & ~mask), domain, size)
-    frames[on] = along[on]
-    return surface.Frames(mask | on, frames, on, getattr(domain, "crease_parts", None))
-
-
-HUG = 0.1  # times h: a boundary vertex on one operand surface this close to a CSG crease slides
-
-
-def _hugging(p, cand, domain, size):
-    """``(n,)`` bool: the ``cand`` vertices within ``HUG · h`` of a CSG crease (off it).
-
-    For a loop point a hair off the crease (on one operand's smooth surface)
-    the probe of :func:`.surface.classify` reaches over the crease, so it does
-    not count as in a smooth spot; sliding along its own surface (each trial
-    keeps its normal) frees it.
-    """
-    out = np.zeros(len(p), dtype=bool)
-    parts = getattr(domain, "crease_parts", None)
-    verts = np.flatnonzero(cand)
-    if parts is None or len(verts) == 0:
-        return out
-    da, db, _, _ = parts(p[verts])
-    h = size(p[verts])
-    lo, hi = np.minimum(np.abs(da), np.abs(db)), np.maximum(np.abs(da), np.abs(db))
-    out[verts] = (lo <= 1e-9 * h) & (hi > 1e-9 * h) & (hi < HUG * h)  # on one surface, off the crease
-    return out
 
 
 class Volume(NamedTuple):

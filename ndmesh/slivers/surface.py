@@ -7,7 +7,9 @@ next to sharp edges and corners (and the mesh's fixed points) stay put.
 Moved boundary vertices are put back on the surface by Newton projection.
 Vertices on or beside *flat* features (the faces, 2-faces and edges of a
 box) may still slide within every flat face through them (:func:`flat_frames`):
-that keeps them exactly on the surface with no projection.
+that keeps them exactly on the surface with no projection; loop points on a
+CSG crease slide along it (:func:`constrained` gathers both), and those a hair
+off it, on one operand's surface, slide on that surface (:func:`hugging`).
 """
 
 from collections.abc import Callable
@@ -193,6 +195,41 @@ def crease_frames(points, verts, domain, size):
     frames[verts[on], : d - 2] = vt[:, 2:]
     mask[verts[on]] = True
     return mask, frames
+
+
+def constrained(p, t, stuck, domain, size):
+    """Boundary vertices that move within flat faces or along a CSG crease.
+
+    Returns a :class:`Frames` for the smoothing (:func:`flat_frames`,
+    :func:`crease_frames`).
+    """
+    mask, frames = flat_frames(p, t, np.flatnonzero(stuck))
+    on, along = crease_frames(p, np.flatnonzero(stuck & ~mask), domain, size)
+    frames[on] = along[on]
+    return Frames(mask | on, frames, on, getattr(domain, "crease_parts", None))
+
+
+HUG = 0.1  # times h: a boundary vertex on one operand surface this close to a CSG crease slides
+
+
+def hugging(p, cand, domain, size):
+    """``(n,)`` bool: the ``cand`` vertices within ``HUG · h`` of a CSG crease (off it).
+
+    For a loop point a hair off the crease (on one operand's smooth surface)
+    the probe of :func:`classify` reaches over the crease, so it does
+    not count as in a smooth spot; sliding along its own surface (each trial
+    keeps its normal) frees it.
+    """
+    out = np.zeros(len(p), dtype=bool)
+    parts = getattr(domain, "crease_parts", None)
+    verts = np.flatnonzero(cand)
+    if parts is None or len(verts) == 0:
+        return out
+    da, db, _, _ = parts(p[verts])
+    h = size(p[verts])
+    lo, hi = np.minimum(np.abs(da), np.abs(db)), np.maximum(np.abs(da), np.abs(db))
+    out[verts] = (lo <= 1e-9 * h) & (hi > 1e-9 * h) & (hi < HUG * h)  # on one surface, off the crease
+    return out
 
 
 def _flat_faces(normal, start, count, d):
