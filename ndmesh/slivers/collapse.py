@@ -11,9 +11,10 @@ of them is positively oriented (they then have the star's boundary, so each
 point is covered once). A boundary ``v`` goes only into a boundary ``w``, and
 every boundary facet the collapse creates must lie on the surface: its normal
 within ``KEEP_NORMAL_COS`` of the surface normal (a facet cut across a sharp
-edge fails that). No facet may end up in more than two cells. A collapse is
-taken when it raises the worst score of ``v``'s star, and boundary
-collapses spend the volume budget like boundary moves do.
+edge fails that), unless the old facets around ``v`` already cut across the
+feature at least as deep. No facet may end up in more than two cells. A
+collapse is taken when it raises the worst score of ``v``'s star, and
+boundary collapses spend the volume budget like boundary moves do.
 """
 
 import numpy as np

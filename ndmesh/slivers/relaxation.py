@@ -212,11 +212,8 @@ def restored(points, cells, verts, *, domain, size, ratio, floor, rng, error, de
         ok = admissible(domain, trial, everywhere, normal, h) & (cost < -VOLUME_TOL * h[:, None] ** d)
         ok &= hard >= np.minimum(hard[:, :1], floor)
         ok[:, 0] = False
-        col = np.where(ok, cost, np.inf).argmin(axis=1)
-        rows = np.flatnonzero(ok.any(axis=1))
-        rows = rows[np.argsort(cost[rows, col[rows]], kind="stable")]
-        gain = -cost[rows, col[rows]]
-        rows = np.sort(rows[np.cumsum(gain) - gain < debt + spent])
+        none = np.zeros(0, dtype=np.int64)  # every row repays, best first, until the debt is paid
+        col, rows = _repaying(ok, cost, np.zeros(len(sel), dtype=np.int64), none, debt + spent)
         p[sel[rows]] = trial[rows, col[rows]]
         moved.append(sel[rows])
         spent += float(cost[rows, col[rows]].sum())
