@@ -9,6 +9,7 @@ compacted. The ODT rounds (:func:`ndmesh.odt.rounds`) end each round with it.
 import logging
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from . import delaunay, flips2d
 from .simplices import boundary_facets, compacted, signed_volumes
@@ -22,6 +23,13 @@ log = logging.getLogger(__name__)
 # boundary points.
 GEPS_FINAL = 1e-3
 SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
+# A final boundary vertex this deep (times h) whose projection still inverts
+# cells after PLAIN triangulations sits where cells across a feature too small
+# for the loop's points (a hole of radius 0.6 h) were dropped: surface points
+# at least SPACING·h apart are added there instead, and the points triangulated
+# again.
+DEEP, SPACING = 0.25, 0.25
+PLAIN, TRIES = 3, 10  # final triangulations without surface points added, and in all
 
 
 def project(domain, p, mask, steps=1):
@@ -43,6 +51,22 @@ def onto(domain):
     return lambda x: project(domain, x, np.ones(len(x), dtype=bool), steps=6)
 
 
+def _surface_points(domain, p, t, deep, h0):
+    """Surface points ``(k, d)`` where ``deep`` vertices are exposed: the projections
+    of the centroids of the boundary facets of ``t`` around them, at least
+    ``SPACING·h0`` from the points and from each other."""
+    bf = boundary_facets(t)
+    bf = bf[deep[bf].any(axis=1)]
+    if len(bf) == 0:
+        return p[:0]
+    x = onto(domain)(p[bf].mean(axis=1))
+    keep = []
+    for i in np.flatnonzero(cKDTree(p).query(x)[0] >= SPACING * h0):
+        if all(np.sum((x[i] - x[j]) ** 2) >= (SPACING * h0) ** 2 for j in keep):
+            keep.append(i)
+    return x[keep]
+
+
 def finished(domain, p, t, nfix, geps, h0):
     """Final triangulation, exact boundary projection, orientation, compaction.
 
@@ -51,16 +75,19 @@ def finished(domain, p, t, nfix, geps, h0):
     sees them where they will stay (in 2-D by repairing ``t``, as in the loop;
     Qhull if that fails); if projecting the final boundary vertices still
     inverts a cell or puts its centroid outside the domain, the points are
-    retriangulated once more.
+    retriangulated once more (PLAIN times), then with surface points added
+    where the inverting vertices lie deeper than DEEP·h (see there).
     """
     move = np.zeros(len(p), dtype=bool)
     move[boundary_facets(t)] = True
     move |= domain.distance(p) > -SNAP * h0
-    for _ in range(3):
+    grown = False  # surface points added: the 2-D repair of ``t`` cannot place them
+    for attempt in range(TRIES):
         move[:nfix] = False  # fixed points stay exactly where they are
         p = project(domain, p, move, steps=6)
         # 2-D: flips of the loop's triangulation (None if they cannot repair it).
-        t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if p.shape[1] == 2 else None
+        repair = p.shape[1] == 2 and not grown
+        t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if repair else None
         if t is None:
             on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
             t = delaunay.inside_simplices(
@@ -70,8 +97,10 @@ def finished(domain, p, t, nfix, geps, h0):
         move[:] = False
         move[boundary_facets(t)] = True
         move[:nfix] = False
-        if np.abs(domain.distance(p[move])).max(initial=0) <= 1e-12 * h0:
+        depth = np.abs(domain.distance(p))
+        if depth[move].max(initial=0) <= 1e-12 * h0:
             break
+        before = p.copy()
         p = project(domain, p, move, steps=6)
         v = signed_volumes(p, t)
         # A cell whose last free vertex went onto a concave part of the surface
@@ -83,6 +112,16 @@ def finished(domain, p, t, nfix, geps, h0):
             "final projection inverted %d cells and moved %d outside; retriangulating",
             int((v <= 0).sum()), int(out.sum()),
         )
+        # A feature the loop's points missed: give it surface points instead.
+        deep = move & (depth > DEEP * h0)
+        plain = attempt < PLAIN - 1 or attempt == TRIES - 1
+        new = before[:0] if plain else _surface_points(domain, before, t, deep, h0)
+        if len(new):
+            log.debug("%d vertices exposed %.2g h deep: %d surface points added",
+                      int(deep.sum()), float(depth[deep].max() / h0), len(new))
+            p[deep] = before[deep]
+            p, grown = np.vstack([p, new]), True
+            move = np.concatenate([move & ~deep, np.ones(len(new), dtype=bool)])
     fixed = np.arange(len(p)) < nfix
     used = np.zeros(len(p), dtype=bool)
     used[t.ravel()] = True

@@ -1,6 +1,7 @@
 """Properties of the DistMesh engine: validity, fidelity, convergence, determinism."""
 
 from math import gamma, pi
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ import ndmesh
 from ndmesh import finish
 from ndmesh.engine import GEPS, GEPS_ND, l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
-from ndmesh.simplices import boundary_facets
+from ndmesh.simplices import boundary_facets, signed_volumes
 
 
 def ball_volume(d, r=1.0):
@@ -216,6 +217,23 @@ def test_final_projection_never_leaves_a_cell_outside():
     h = 0.1
     points, cells, _ = finish.finished(shell, p, np.zeros((0, 4), int), 0, 1e-3 * h, h)
     assert len(cells) == 0 or (shell(points[cells].mean(axis=1)) < 0).all()
+
+
+def test_final_triangulation_gives_an_unresolved_hole_surface_points():
+    """The loop's points around a hole of radius 0.6 h, none on it (4-D box minus
+    ball, h=0.5; regression data): cells across the hole are dropped, exposing
+    vertices 1 h deep whose projection inverted 52 cells. Surface points added
+    where they are exposed give a valid mesh with its boundary on the surface."""
+    data = np.load(Path(__file__).parent / "data" / "unresolved_hole_4d.npz")
+    domain = ndmesh.Box([-1] * 4, [1] * 4) - ndmesh.Ball([0] * 4, 0.3)
+    nfix, h = int(data["nfix"]), float(data["h0"])
+    p, t, fixed = finish.finished(domain, data["points"], data["cells"], nfix, float(data["geps"]), h)
+    assert (signed_volumes(p, t) > 0).all()
+    assert (domain(p[t].mean(axis=1)) < 0).all()
+    assert np.abs(domain(p[np.unique(boundary_facets(t))])).max() <= 1e-9 * h
+    assert np.array_equal(p[:nfix], data["points"][:nfix]) and fixed[:nfix].all()
+    hole = np.abs(np.linalg.norm(p, axis=1) - 0.3) < 1e-9
+    assert hole.sum() > (np.abs(np.linalg.norm(data["points"], axis=1) - 0.3) < 1e-9).sum()
 
 
 @pytest.mark.parametrize("d, h", [(3, 0.2), (4, 0.3), (4, 0.25)])

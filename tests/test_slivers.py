@@ -194,8 +194,11 @@ def box_edge_segments(points, k, lower, upper):
     for axis in range(d):
         others = [a for a in range(d) if a != axis]
         rows = np.flatnonzero(on[:, others].all(axis=1))
-        for key in {tuple(X[i, others]) for i in rows}:
-            line = rows[(X[rows][:, others] == key).all(axis=1)]
+        # Points projected onto an edge may be off it by round-off (1e-17) in the
+        # other coordinates: group them by the rounded values.
+        keys = np.round(X[rows][:, others], 9)
+        for key in {tuple(k) for k in keys}:
+            line = rows[(keys == key).all(axis=1)]
             line = line[np.argsort(X[line, axis])]
             pairs += [tuple(sorted(p)) for p in zip(line[:-1].tolist(), line[1:].tolist())]
     return pairs
