@@ -7,6 +7,7 @@ from math import gamma, pi
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 from surface_shapes import cube
 
 import ndmesh
@@ -166,9 +167,18 @@ def test_cube_edges_stay_sharp(cube_case):
 
 
 def test_fixed_points_stay(case):
-    domain, _, before, after = case
+    """Fixed points stay, but samples of a CSG crease, which slide along it."""
+    domain, h, before, after = case
     k = before.info["n_fixed"]
-    assert np.array_equal(after.points[:k], before.points[:k])
+    samples = domain.crease_samples(h)
+    on = np.zeros(k, dtype=bool)
+    if len(samples):
+        on = np.abs(before.points[:k, None] - samples[None]).max(axis=2).min(axis=1) < 1e-12
+    assert np.array_equal(after.points[:k][~on], before.points[:k][~on])
+    if on.any():
+        da, db, _, _ = domain.crease_parts(after.points[:k][on])
+        assert max(np.abs(da).max(), np.abs(db).max()) <= 1e-6 * h
+        assert (after.points[:k][on] != before.points[:k][on]).any(axis=1).mean() > 0.1
     if domain in (CUBE, BOX4):
         corners = domain.corners()
         dist = np.abs(after.points[:, None] - corners[None]).max(axis=2).min(axis=0)
@@ -295,31 +305,28 @@ def test_callable_size():
     assert (after.volumes() > 0).all()
 
 
-def test_edge_collapse_frees_a_stuck_space_time_rim_cell():
-    """The 4-D space-time cylinder at h=0.3, seed 1, stalls on a cell at its rim:
-    one edge collapse, and the mesh stays valid, closed and on the surface."""
-    ball = ndmesh.Implicit(
-        lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
-    )
-    cylinder = ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
-    before, after = raw(cylinder, 0.3, seed=1), ndmesh.generate(cylinder, 0.3, seed=1)
+def test_edge_collapse_frees_stuck_rim_cells():
+    """The 4-D unit ball cut at t = 0.3 (h=0.3, seed 3) stalls on cells at its rim:
+    edge collapses, and the mesh stays valid, closed and on the surface."""
+    domain = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
+    before, after = raw(domain, 0.3, seed=3), ndmesh.generate(domain, 0.3, seed=3)
     report = after.info["slivers"]
     assert report["collapses"] >= 1
     assert report["min_dihedral_after"] >= FLOOR[4][0]
     assert (after.volumes() > 0).all()
     assert_conforming_closed(after)
     bv = np.unique(after.boundary_facets())
-    assert np.abs(cylinder(after.points[bv])).max() <= 1e-3 * 0.3
-    k = before.info["n_fixed"]
-    assert np.array_equal(after.points[:k], before.points[:k])
-    exact = ball_volume(3)
+    assert np.abs(domain(after.points[bv])).max() <= 1e-3 * 0.3
+    exact = quad(lambda x: 4 / 3 * np.pi * (1 - x * x) ** 1.5, -1, 0.3)[0]
     assert abs(after.volumes().sum() - exact) <= abs(before.volumes().sum() - exact)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_4d_box_cut_by_a_ball_is_free_of_slivers(seed):
     """The arcs where the box's 2-faces cross the sphere are fixed features;
-    without them cells spanning those arcs stayed at 2-3°."""
+    without them cells spanning those arcs stayed at 2-3°. The crease points
+    (where the box's faces cross the sphere) slide along the crease: while
+    they stayed fixed, seeds 2 and 3 kept a cell at 4.8° and 3.2°."""
     cap = BOX4 & ndmesh.Ball([0, 0, 0, 0], 1.2)
     mesh = ndmesh.generate(cap, 0.25, seed=seed)
     assert quality.min_max_dihedral(mesh)[0].min() >= FLOOR[4][0]

@@ -103,6 +103,12 @@ class Geometry:
         """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
         return self.feature_points(h)
 
+    def crease_samples(self, h):
+        """The feature points ``(k, d)`` that sample this shape's own CSG crease
+        (where its two operands' surfaces cross), none by default. The DistMesh
+        loop keeps them fixed; sliver removal slides them along the crease."""
+        return np.empty((0, self.dim))
+
     # -- checked public evaluation -----------------------------------------
     def __call__(self, p):
         """Signed distance, negative inside.

@@ -68,6 +68,9 @@ class _Binary(Geometry):
         own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
         return self._filter(points), own, self._crease(h, own)
 
+    def crease_samples(self, h):
+        return self._features(h)[2]
+
     def sharp_curves(self, h):
         """The operands' sharp curves, cut to the pieces on this boundary."""
         return self._own(h)[1]

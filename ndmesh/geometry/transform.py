@@ -62,6 +62,9 @@ class Transformed(Geometry):
     def point_features(self, h):
         return self._forward(self.base.point_features(self._h_base(h)))
 
+    def crease_samples(self, h):
+        return self._forward(self.base.crease_samples(self._h_base(h)))
+
     def sharp_curves(self, h):
         return [
             Curve(lambda t, c=c: self._forward(c.at(t)), self.s * c.length, c.closed)

@@ -15,9 +15,10 @@ neighbourhood of the bad cells:
 4. *polish* the mean: flips and smoothing around poor cells that raise the
    mean radius ratio and never push a cell below the target.
 
-Every operation is accepted only if it raises the worst score of the cells
-it touches (or, when polishing, their mean quality without lowering that
-worst score below the target), so the mesh never gets worse. The score of a
+Fixed points never move, except the samples of a CSG crease, which slide
+along it. Every operation is accepted only if it raises the worst score of
+the cells it touches (or, when polishing, their mean quality without lowering
+that worst score below the target), so the mesh never gets worse. The score of a
 cell is its smallest dihedral angle, large angles counting as
 ``RATIO · (180° − θ)``. Boundary moves may not grow the volume error.
 """
@@ -103,7 +104,8 @@ def remove(
     mesh : Mesh
         A 3-D or 4-D mesh of ``domain`` with positively oriented cells and its
         boundary vertices on the surface. Its first ``mesh.info["n_fixed"]``
-        points (0 if absent) never move.
+        points (0 if absent) never move, except those that sample the
+        domain's CSG crease (``domain.crease_samples(h)``): they slide along it.
     domain : Geometry
         The signed distance function the mesh was made from.
     h : float or callable
@@ -153,6 +155,8 @@ def remove(
     n_fixed = int(mesh.info.get("n_fixed", 0))
     fixed = np.zeros(len(p), dtype=bool)
     fixed[:n_fixed] = True
+    # Samples of a CSG crease, fixed in the loop, slide along it here.
+    fixed &= ~surface.crease_sliders(p, n_fixed, domain, h, size)
     lo, hi = quality.min_max_dihedral(p, t)
     before = float(lo.min()), float(hi.max())
     s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
@@ -162,7 +166,7 @@ def remove(
     # trial must stay on the surface with its normal and within the volume
     # budget, and the tilted facet is often the sliver itself (4-D box minus
     # ball, h=0.25: 2.3° -> 15.0°). So do vertices a hair off a CSG crease.
-    boundary, _, smooth = surface.classify(p, t, domain, n_fixed, size, with_smooth=True)
+    boundary, _, smooth = surface.classify(p, t, domain, fixed, size, with_smooth=True)
     interior = ~boundary & ~fixed
     slide = smooth | surface.hugging(p, boundary & ~smooth & ~fixed, domain, size)
     flat = surface.constrained(p, t, boundary & ~slide & ~fixed, domain, size)

@@ -17,6 +17,7 @@ from itertools import combinations
 from typing import NamedTuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .. import linalg
 from ..geometry.base import normals_inside
@@ -65,8 +66,8 @@ def classify(points, cells, domain, n_fixed, size, *, with_smooth=False):
     points : (n, d) float
     cells : (m, d + 1) int
     domain : Geometry
-    n_fixed : int
-        The first ``n_fixed`` points never move.
+    n_fixed : int or (n,) bool
+        The first ``n_fixed`` points, or those marked, never move.
     size : callable
         ``size(x (s, d)) -> (s,)`` local edge length.
     """
@@ -95,7 +96,7 @@ def classify(points, cells, domain, n_fixed, size, *, with_smooth=False):
     for k in range(bf.shape[1]):
         c = np.abs((fn * normal[bf[:, k]]).sum(axis=1))
         np.minimum.at(worst, bf[:, k], c)
-    smooth[:n_fixed] = False
+    smooth[np.arange(n) < n_fixed if np.ndim(n_fixed) == 0 else n_fixed] = False
     movable = smooth & (worst > FACET_COS)
     return (boundary, movable, smooth) if with_smooth else (boundary, movable)
 
@@ -195,6 +196,19 @@ def crease_frames(points, verts, domain, size):
     frames[verts[on], : d - 2] = vt[:, 2:]
     mask[verts[on]] = True
     return mask, frames
+
+
+def crease_sliders(points, n_fixed, domain, h, size):
+    """``(n,)`` bool: those of the first ``n_fixed`` points that sample the
+    domain's CSG crease (:meth:`~ndmesh.geometry.base.Geometry.crease_samples`)
+    and lie on it, so that they may slide along it (:func:`crease_frames`)."""
+    n = len(points)
+    samples = domain.crease_samples(h) if n_fixed else np.zeros((0, points.shape[1]))
+    if len(samples) == 0:
+        return np.zeros(n, dtype=bool)
+    x = points[:n_fixed]
+    near = cKDTree(samples).query(x)[0] <= 1e-9 * size(x)
+    return crease_frames(points, np.flatnonzero(near), domain, size)[0]
 
 
 def constrained(p, t, stuck, domain, size):
