@@ -99,7 +99,7 @@ def run(make, h, seed, exact):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     parser.add_argument(
         "--out", default=os.path.join(os.path.dirname(__file__), "robustness-results.md")
     )
