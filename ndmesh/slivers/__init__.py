@@ -153,10 +153,10 @@ def remove(
     p = np.array(mesh.points, dtype=np.float64)
     t = np.array(mesh.cells, dtype=np.int64)
     n_fixed = int(mesh.info.get("n_fixed", 0))
-    fixed = np.zeros(len(p), dtype=bool)
-    fixed[:n_fixed] = True
+    pinned = np.zeros(len(p), dtype=bool)  # the loop's fixed points: features for peeling
+    pinned[:n_fixed] = True
     # Samples of a CSG crease, fixed in the loop, slide along it here.
-    fixed &= ~surface.crease_sliders(p, n_fixed, domain, h, size)
+    fixed = pinned & ~surface.crease_sliders(p, n_fixed, domain, h, size)
     lo, hi = quality.min_max_dihedral(p, t)
     before = float(lo.min()), float(hi.max())
     s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
@@ -182,7 +182,7 @@ def remove(
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
-    t, s, stats["peeled"] = _peel(p, t, s, target, smooth, domain, fixed)
+    t, s, stats["peeled"] = _peel(p, t, s, target, smooth, domain, pinned)
     for _ in range(RELAX_SWEEPS):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
@@ -195,7 +195,7 @@ def remove(
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat.mask
-    masks = (free, smooth, boundary, fixed, slide)
+    masks = (free, smooth, boundary, pinned, slide)
     p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes)
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
@@ -225,12 +225,14 @@ def remove(
 def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
 
-    ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, fixed, slide)``
+    ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, pinned, slide)``
     of the points (``smooth``: boundary vertices in smooth spots, which peeling
-    may free; ``slide``: those that slide); ``flat`` is the
+    may free; ``pinned``: the loop's fixed points, the sliding crease samples
+    among them, which peeling and collapses treat as features; ``slide``: those
+    that slide); ``flat`` is the
     :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`Volume`.
     """
-    free, smooth, boundary, fixed, _ = masks
+    free, smooth, boundary, pinned, _ = masks
     best, stall, passes, rounds = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS
     while True:
         bad = s < target
@@ -255,7 +257,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
         stats["flips"] += n_flip
-        t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], fixed)
+        t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], pinned)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         p, moved, _ = smoothing.improve(
@@ -275,10 +277,10 @@ def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
     If it cannot, the volume error would grow: the round is undone.
     Returns ``(p, t, s, count)``.
     """
-    _, _, boundary, fixed, slide = masks
+    _, _, boundary, pinned, slide = masks
     before = _growth(p, t, vol)
     t2, s2, n = collapse.collapsed(
-        p, t, s, s < COLLAPSE_BELOW * target, movable=~fixed & ~flat.crease,
+        p, t, s, s < COLLAPSE_BELOW * target, movable=~pinned & ~flat.crease,
         boundary=boundary, domain=ctx["domain"], size=ctx["size"], ratio=RATIO,
         error=_error(p, t, vol), budget=np.inf,
     )
