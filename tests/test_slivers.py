@@ -305,6 +305,21 @@ def test_callable_size():
     assert (after.volumes() > 0).all()
 
 
+def test_flat_side_cells_at_a_sliding_rim_are_peeled():
+    """The space-time cylinder at h=0.3, seed 2: a flat cell on the curved side
+    with two rim points. The rim points slide along the rim but still count
+    as features for peeling; while they did not, the cell stayed at 7.8°."""
+    ball = ndmesh.Implicit(
+        lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
+    )
+    cylinder = ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
+    mesh = ndmesh.generate(cylinder, 0.3, seed=2)
+    assert mesh.info["slivers"]["peeled"] >= 1
+    assert quality.min_max_dihedral(mesh)[0].min() >= FLOOR[4][0]
+    assert (mesh.volumes() > 0).all()
+    assert_conforming_closed(mesh)
+
+
 def test_edge_collapse_frees_stuck_rim_cells():
     """The 4-D unit ball cut at t = 0.3 (h=0.3, seed 3) stalls on cells at its rim:
     edge collapses, and the mesh stays valid, closed and on the surface."""
