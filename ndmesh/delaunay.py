@@ -19,6 +19,7 @@ FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as fla
 # ... and it lies on one smooth part of the surface if its vertices' normals are
 # all within this angle of their mean (a cell spanning a sharp edge fills it).
 SAME_SIDE_COS = np.cos(np.radians(40.0))
+GOLDEN = (5**0.5 - 1) / 2  # spreads the far corners' distances (see _far_corners)
 JOGGLED = "Qbb Qc Q12 QJ"  # the fallback of delaunay_cells (with Qz the point at infinity leaks)
 
 
@@ -32,17 +33,22 @@ def volume_length(points, cells):
 
 
 def _far_corners(points):
-    """The ``2**d`` corners of a box three times the points' extent.
+    """The ``2**d`` corners of a box about three times the points' extent.
 
     Boundary points projected onto a sphere are co-spherical: lifted to the
     paraboloid they are co-planar, one huge degenerate facet of the upper
     hull, and Qhull slows down five- to sixfold merging it. Far corners put
     every real point strictly inside the lifted hull; cells that use them are
     dropped, and interior Delaunay cells (empty circumspheres) do not change.
+    The corners are pushed out by distinct factors up to 1.1 so that they are
+    neither co-spherical nor four to a plane: Qhull then merges nothing
+    among them (a 4-D box's corners left zero-volume cells) and is faster.
     """
     lo, hi = points.min(axis=0), points.max(axis=0)
     c, r = (lo + hi) / 2, 3 * float((hi - lo).max())
-    return np.array(list(itertools.product(*[(ci - r, ci + r) for ci in c])))
+    s = np.array(list(itertools.product(*[(-1.0, 1.0)] * points.shape[1])))
+    spread = (np.arange(s.size).reshape(s.shape) * GOLDEN) % 1
+    return c + r * s * (1 + 0.1 * spread)
 
 
 def delaunay_cells(points, *, joggle=False):

@@ -56,6 +56,21 @@ def test_degenerate_4d_points_are_triangulated():
     assert np.isclose(v.sum(), ConvexHull(p).volume, rtol=1e-9)  # the cells tile the hull
 
 
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_far_corners_add_no_flat_cells(d):
+    # Points on a sphere, as the boundary points of a ball are. The corners of
+    # an exact box are co-spherical and four to a plane: Qhull merged them and
+    # left zero-volume cells among them (4-D: 24 here, 3-D: 1).
+    x = np.random.default_rng(0).normal(size=(400, d))
+    x /= np.sqrt((x**2).sum(axis=1))[:, None]
+    corners = delaunay._far_corners(x)
+    assert len(corners) == 2**d and (np.abs(corners) > 2.5).all()  # far outside the points
+    X = np.vstack([x, corners])
+    v = np.abs(signed_volumes(X, delaunay_cells(X)))
+    assert v.min() > 1e-12 * v.max()
+    assert np.isclose(v.sum(), ConvexHull(X).volume, rtol=1e-9)  # and they tile the hull
+
+
 def test_zero_volume_filler_cells_leave_no_crack():
     # Final-triangulation input of a 4-D space-time cylinder (h=0.4, seed 1):
     # four rim points lie in one plane, and Qhull fills them with zero-volume
