@@ -10,7 +10,7 @@ its corners stay exactly where they are.
 import numpy as np
 
 from .flips2d import _around, flipped
-from .odt import without_inversions
+from .odt import targets, without_inversions
 from .simplices import boundary_facets, edges
 
 # An interior vertex facing a boundary edge with an angle above GAP_ANGLE
@@ -190,28 +190,19 @@ def odt_smoothed(points, cells, movable):
     """One Jacobi sweep of optimal-Delaunay smoothing (Chen & Xu).
 
     Each movable vertex goes to the area-weighted mean of the circumcentres of
-    its triangles; moves that would invert a triangle are undone.
+    its triangles (:func:`ndmesh.odt.targets`); moves that would invert a
+    triangle are undone.
 
     Returns
     -------
     (n, 2) float
     """
     p = np.asarray(points, dtype=np.float64)
-    t = np.asarray(cells)
-    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
-    ba, ca = b - a, c - a
-    D = 2 * (ba[:, 0] * ca[:, 1] - ba[:, 1] * ca[:, 0])
-    b2, c2 = (ba**2).sum(axis=1), (ca**2).sum(axis=1)
-    cc = a + np.stack([ca[:, 1] * b2 - ba[:, 1] * c2, ba[:, 0] * c2 - ca[:, 0] * b2], axis=1) / D[:, None]
-    w = np.repeat(np.abs(D), 3)
-    idx = t.ravel()
-    wsum = np.bincount(idx, w, len(p))
-    free = movable & (wsum > 0)
+    goal = targets(p, cells)
+    free = movable & np.isfinite(goal).all(axis=1)
     new = p.copy()
-    for k in range(2):
-        s = np.bincount(idx, w * np.repeat(cc[:, k], 3), len(p))
-        new[free, k] = s[free] / wsum[free]
-    return without_inversions(p, new, t)
+    new[free] = goal[free]
+    return without_inversions(p, new, cells)
 
 
 def angle_polish(points, cells, movable, *, slide=None, project=None, sweeps=1, target=45.0):
