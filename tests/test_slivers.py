@@ -305,24 +305,44 @@ def test_callable_size():
     assert (after.volumes() > 0).all()
 
 
+def _spacetime_cylinder():
+    ball = ndmesh.Implicit(
+        lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
+    )
+    return ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
+
+
 def test_flat_side_cells_at_a_sliding_rim_are_peeled():
     """The space-time cylinder at h=0.3, seed 2: a flat cell on the curved side
     with two rim points. The rim points slide along the rim but still count
     as features for peeling; while they did not, the cell stayed at 7.8°."""
-    ball = ndmesh.Implicit(
-        lambda p: np.sqrt((p[:, :3] ** 2).sum(axis=1)) - 1.0, [[-1, -1, -1, -0.1], [1, 1, 1, 1.1]]
-    )
-    cylinder = ball & ndmesh.Box([-2, -2, -2, 0], [2, 2, 2, 1])
-    mesh = ndmesh.generate(cylinder, 0.3, seed=2)
+    mesh = ndmesh.generate(_spacetime_cylinder(), 0.3, seed=2)
     assert mesh.info["slivers"]["peeled"] >= 1
     assert quality.min_max_dihedral(mesh)[0].min() >= FLOOR[4][0]
     assert (mesh.volumes() > 0).all()
     assert_conforming_closed(mesh)
 
 
-def test_edge_collapse_frees_stuck_rim_cells():
-    """The 4-D unit ball cut at t = 0.3 (h=0.3, seed 3) stalls on cells at its rim:
+def test_stuck_fix_wins_back_volume_for_its_boundary_moves():
+    """The space-time cylinder at h=0.3, seed 2 got stuck at 12.0° while the ODT
+    sliding's volume debt was unpaid: no boundary move could spend anything.
+    Winning it back (and a little more) when stuck lets it reach the target,
+    and the volume error is still no worse than the raw mesh's."""
+    cylinder = _spacetime_cylinder()
+    before, after = raw(cylinder, 0.3, seed=2), ndmesh.generate(cylinder, 0.3, seed=2)
+    report = after.info["slivers"]
+    assert report["below_target"] == 0 and report["min_dihedral_after"] >= TARGET[4] - 0.1
+    exact = 4 / 3 * np.pi  # the unit 3-ball times [0, 1]
+    assert abs(after.volumes().sum() - exact) <= abs(before.volumes().sum() - exact)
+    assert (after.volumes() > 0).all()
+    assert_conforming_closed(after)
+
+
+def test_edge_collapse_frees_stuck_rim_cells(monkeypatch):
+    """The 4-D unit ball cut at t = 0.3 (h=0.3, seed 3) stalls on cells at its rim
+    (winning back volume when stuck would free them too, so that is off here):
     edge collapses, and the mesh stays valid, closed and on the surface."""
+    monkeypatch.setattr(ndmesh.slivers, "SAVE_ROUNDS", 0)
     domain = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
     before, after = raw(domain, 0.3, seed=3), ndmesh.generate(domain, 0.3, seed=3)
     report = after.info["slivers"]

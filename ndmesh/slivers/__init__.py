@@ -50,6 +50,12 @@ STALL = 2  # stop fixing after this many passes without progress
 COLLAPSE_BELOW = 2.0 / 3.0
 COLLAPSE_PASSES = 3
 COLLAPSE_ROUNDS = 2
+# A stuck fix on a curved boundary first wins back SAVE of the volume error
+# (beyond any debt) for its boundary moves to spend, and goes on for
+# COLLAPSE_PASSES more passes; at most SAVE_ROUNDS times. Space-time cylinder,
+# h=0.25, seed 2: stuck at 12.6° while the ODT sliding's debt was unpaid
+# (no boundary move could spend anything); with it 15.0°.
+SAVE, SAVE_ROUNDS = 0.005, 1
 # Mean-quality sweeps after the worst cells are fixed. In 4-D a second sweep
 # adds 0.0002-0.001 to the mean q for 2 s on the 4-D ball at h=0.2 (measured).
 POLISH_SWEEPS = {3: 2, 4: 1}
@@ -233,17 +239,28 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`Volume`.
     """
     free, smooth, boundary, pinned, _ = masks
-    best, stall, passes, rounds = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS
+    best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS, SAVE_ROUNDS
     while True:
         bad = s < target
         if not bad.any():
             break
         progress = (float(s.min()), -int(bad.sum()))
+        log.debug("fix pass %d: worst score %.2f°, %d cells below %.1f°", passes, *progress[:1], bad.sum(), target)
         stall = 0 if progress > best else stall + 1
         best = max(best, progress)
         if stall >= STALL or passes >= max_passes:
             # Stuck: merge a free vertex of a very bad cell into a neighbour, then go on.
             n_col = 0
+            if saves and vol.error:
+                # Boundary moves may spend only what the volume error is below the
+                # reference's, and in 4-D the ODT sliding's debt is not repaid yet:
+                # repay it now, and SAVE of the error more, for them to spend.
+                saves, grown = saves - 1, _growth(p, t, vol)
+                p, s = _repaid(p, t, s, target, masks[4], vol, ctx, stats, margin=SAVE * abs(vol.error))
+                if _growth(p, t, vol) < grown:
+                    stall, best = 0, (float(s.min()), -int((s < target).sum()))
+                    max_passes = max(max_passes, passes + COLLAPSE_PASSES)
+                    continue
             if rounds:
                 rounds -= 1
                 p, t, s, n_col = _collapse(p, t, s, target, masks, flat, vol, ctx, stats)
@@ -339,15 +356,16 @@ def _error(p, t, vol):
     return vol.error + float(signed_volumes(p, t).sum()) - vol.start
 
 
-def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3):
-    """Win back volume error that the stage (or the ODT sweeps before it) added, if any.
+def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3, margin=0.0):
+    """Win back volume error that the stage (or the ODT sweeps before it) added, if any,
+    and ``margin`` more.
 
     Peeling and the 4-D ODT sliding can leave the volume error above the
     reference's; surface evening in debt-repaying mode then moves sliding
     vertices in error-shrinking steps; the worst score does not drop.
     """
     for _ in range(sweeps):
-        debt = _growth(p, t, vol)
+        debt = _growth(p, t, vol) + margin
         if debt <= 0:
             break
         floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target
