@@ -63,10 +63,24 @@ class _Binary(Geometry):
         return np.vstack([points, crease])
 
     def _features(self, h):
-        """``(point features, all own features, crease points)``, each ``(k, d)``."""
+        """``(point features, all own features, crease points)``, each ``(k, d)``, read-only.
+
+        The engine asks for them with its uniform size function and sliver
+        removal with the float ``h`` (0.1-0.25 s each on a 4-D CSG shape):
+        for a constant size the last result is kept.
+        """
+        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        memo = getattr(self, "_memo", None)
+        if key is not None and memo is not None and memo[0] == key:
+            return memo[1]
         points, curves = self._own(h)
         own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
-        return self._filter(points), own, self._crease(h, own)
+        out = (self._filter(points), own, self._crease(h, own))
+        for a in out:
+            a.flags.writeable = False
+        if key is not None:
+            self._memo = (key, out)
+        return out
 
     def crease_samples(self, h):
         return self._features(h)[2]
