@@ -719,3 +719,17 @@ def test_4d_csg_samples_the_curves_where_box_2_faces_cross_a_sphere():
     assert len(on_arcs) == 12 * (round(np.sqrt(0.44) * np.pi / 2 / h) - 1)  # ends are corners
     parts = np.vstack([cap.point_features(h), samples(cap.sharp_curves(h), h, 4)])
     np.testing.assert_allclose(np.unique(parts.round(12), axis=0), np.unique(f.round(12), axis=0))
+
+
+def test_csg_features_are_kept_per_constant_size():
+    # The engine asks with its uniform size function, sliver removal with the
+    # float h: the same features, computed once; another h gets its own.
+    from ndmesh.sizing import Uniform
+
+    slab_ball = ndmesh.Ball([0, 0, 0], 1.0) & ndmesh.Box([-2, -2, -0.5], [2, 2, 0.5])
+    first = slab_ball.crease_samples(Uniform(0.2))
+    again = slab_ball.crease_samples(0.2)
+    assert again is first and not first.flags.writeable
+    finer = slab_ball.crease_samples(0.1)
+    assert len(finer) > 1.5 * len(first)
+    assert np.array_equal(slab_ball.crease_samples(0.2), first)  # recomputed, the same points
