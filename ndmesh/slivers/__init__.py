@@ -229,7 +229,8 @@ def remove(
 
 
 def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
-    """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps.
+    """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps;
+    when stuck, win back volume for the boundary moves (once), then collapse edges.
 
     ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, pinned, slide)``
     of the points (``smooth``: boundary vertices in smooth spots, which peeling
@@ -238,29 +239,29 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     that slide); ``flat`` is the
     :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`Volume`.
     """
-    free, smooth, boundary, pinned, _ = masks
+    free, smooth, boundary, pinned, slide = masks
     best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS, SAVE_ROUNDS
     while True:
         bad = s < target
         if not bad.any():
             break
         progress = (float(s.min()), -int(bad.sum()))
-        log.debug("fix pass %d: worst score %.2f°, %d cells below %.1f°", passes, *progress[:1], bad.sum(), target)
+        log.debug("fix pass %d: worst score %.2f°, %d cells below %.1f°", passes, progress[0], -progress[1], target)
         stall = 0 if progress > best else stall + 1
         best = max(best, progress)
         if stall >= STALL or passes >= max_passes:
-            # Stuck: merge a free vertex of a very bad cell into a neighbour, then go on.
+            # Stuck. Boundary moves may spend only what the volume error is below
+            # the reference's, and in 4-D the ODT sliding's debt is often unpaid
+            # yet: first repay it, and SAVE of the error more, for them to spend.
             n_col = 0
             if saves and vol.error:
-                # Boundary moves may spend only what the volume error is below the
-                # reference's, and in 4-D the ODT sliding's debt is not repaid yet:
-                # repay it now, and SAVE of the error more, for them to spend.
                 saves, grown = saves - 1, _growth(p, t, vol)
-                p, s = _repaid(p, t, s, target, masks[4], vol, ctx, stats, margin=SAVE * abs(vol.error))
+                p, s = _repaid(p, t, s, target, slide, vol, ctx, stats, margin=SAVE * abs(vol.error))
                 if _growth(p, t, vol) < grown:
                     stall, best = 0, (float(s.min()), -int((s < target).sum()))
                     max_passes = max(max_passes, passes + COLLAPSE_PASSES)
                     continue
+            # Then merge a free vertex of a very bad cell into a neighbour, and go on.
             if rounds:
                 rounds -= 1
                 p, t, s, n_col = _collapse(p, t, s, target, masks, flat, vol, ctx, stats)
