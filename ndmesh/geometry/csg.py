@@ -31,6 +31,7 @@ class _Binary(Geometry):
         self.dim = _same_dim(a, b)
         self.a, self.b = a, b
         self.bbox = self._bbox(a.bbox, b.bbox)
+        self._memo = None  # (constant size, _features of it)
 
     def _bbox(self, A, B):
         return A.copy()
@@ -70,9 +71,8 @@ class _Binary(Geometry):
         for a constant size the last result is kept.
         """
         key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
-        memo = getattr(self, "_memo", None)
-        if key is not None and memo is not None and memo[0] == key:
-            return memo[1]
+        if key is not None and self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
         points, curves = self._own(h)
         own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
         out = (self._filter(points), own, self._crease(h, own))
