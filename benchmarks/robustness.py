@@ -1,7 +1,8 @@
 """Robustness sweep: CSG shapes in 3-D and 4-D at a few sizes and seeds.
 
 Each shape is meshed with the default pipeline; the table says whether it
-raised, warned, left a cell inverted or a boundary vertex off the surface,
+raised, warned, left a cell inverted, a boundary ridge not shared by exactly
+two boundary facets (a pinched or open boundary) or a boundary vertex off the surface,
 and gives the worst dihedral angle, the cells under 10°, the mean radius
 ratio and, where the exact volume is known, the volume error with and
 without sliver removal (issue 4: it must not get worse). The shapes are not in issue 4's table; they are what a user of CSG
@@ -66,6 +67,13 @@ SHAPES = [  # (name, geometry factory, sizes, exact volume or None)
 ]
 
 
+def _bad_ridges(cells):
+    """Ridges of the boundary facets not shared by exactly two of them (0: a closed manifold)."""
+    bf = boundary_facets(cells)
+    ridges = np.sort(np.concatenate([np.delete(bf, i, axis=1) for i in range(bf.shape[1])]), axis=1)
+    return int((np.unique(ridges, axis=0, return_counts=True)[1] != 2).sum())
+
+
 def run(make, h, seed, exact):
     """One row: what went wrong (if anything), the quality numbers, and the volume
     error against the exact volume with and without sliver removal."""
@@ -85,6 +93,7 @@ def run(make, h, seed, exact):
         "warnings": len(caught),
         "cells": len(mesh.cells),
         "inverted": int((mesh.volumes() <= 0).sum()),
+        "pinched": _bad_ridges(mesh.cells),
         "off_surface": float(np.abs(domain.distance(mesh.points[on])).max() / h),
         "min_dih": float(lo.min()),
         "max_dih": float(hi.max()),
@@ -116,10 +125,10 @@ def main(argv=None):
         ),
         "",
         (
-            "| shape | h | seed | cells | raised / warned | inverted | off surface | min dihedral "
+            "| shape | h | seed | cells | raised / warned | inverted | bad ridges | off surface | min dihedral "
             "| max dihedral | < 10° | mean q | volume error (raw) | time (s) |"
         ),
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     print("\n".join(lines))
     for name, make, sizes, exact in SHAPES:
@@ -127,14 +136,14 @@ def main(argv=None):
             for seed in args.seeds:
                 r = run(make, h, seed, exact)
                 if r["error"]:
-                    row = f"| {name} | {h} | {seed} | | {r['error']} | | | | | | | | {r['seconds']:.1f} |"
+                    row = f"| {name} | {h} | {seed} | | {r['error']} | | | | | | | | | {r['seconds']:.1f} |"
                 else:
                     vol = "—" if r["volume"] is None else "{:+.2e} ({:+.2e}){}".format(
                         *r["volume"], " **worse**" if abs(r["volume"][0]) > abs(r["volume"][1]) else ""
                     )
                     row = (
                         f"| {name} | {h} | {seed} | {r['cells']} | {r['warnings']} warnings | "
-                        f"{r['inverted']} | {r['off_surface']:.0e} | {r['min_dih']:.1f}° | "
+                        f"{r['inverted']} | {r['pinched']} | {r['off_surface']:.0e} | {r['min_dih']:.1f}° | "
                         f"{r['max_dih']:.1f}° | {r['below_10']} | {r['q_mean']:.3f} | {vol} | "
                         f"{r['seconds']:.1f} |"
                     )

@@ -30,6 +30,12 @@ SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto i
 # again.
 DEEP, SPACING = 0.25, 0.25
 PLAIN, TRIES = 3, 10  # final triangulations without surface points added, and in all
+# A boundary point this close (times h) to another flat face goes onto the
+# feature where the two meet: a hair off it (4-D box minus ball at h=0.3: a
+# point on a face 0.03·h off a 2-face), the final Delaunay's flat cells there
+# were dropped and pinched the boundary (4 facets on one ridge), and the
+# cells beside the gap stayed at 7° through sliver removal.
+REACH = 0.1
 
 
 def project(domain, p, mask, steps=1):
@@ -49,6 +55,31 @@ def project(domain, p, mask, steps=1):
 def onto(domain):
     """``project(x (s, d)) -> (s, d)``: every point onto the boundary (Newton, as in :func:`finished`)."""
     return lambda x: project(domain, x, np.ones(len(x), dtype=bool), steps=6)
+
+
+def onto_features(domain, p, mask, h0):
+    """Points of ``mask`` within REACH·h0 of another flat face go onto the feature (in place).
+
+    Probed at depth ``r = REACH·h0`` below the point along its normal, the
+    distance is ``-r`` unless another face is closer; the nearest point on that
+    face, backed up by ``r`` along the normal, lies on both faces where they
+    are flat and meet at a right angle (box edges and 2-faces), which is
+    checked. Returns ``p`` and the ``(n,)`` bool mask of the moved points.
+    """
+    idx = np.flatnonzero(mask)
+    x, r, tol = p[idx], REACH * h0, 1e-9 * h0
+    g = domain.gradient(x)
+    n = g / np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
+    below = x - r * n
+    near = domain.distance(below) > -r * (1 - 1e-6)  # another face is closer than r
+    y = project(domain, below, near, steps=6) + r * n
+    on = (np.abs(domain.distance(y)) <= tol) & (np.abs(domain.distance(y - r * n)) <= tol)
+    step = np.sqrt(((y - x) ** 2).sum(axis=1))
+    take = near & on & (step > tol) & (step <= r)
+    p[idx[take]] = y[take]
+    moved = np.zeros(len(p), dtype=bool)
+    moved[idx[take]] = True
+    return p, moved
 
 
 def _surface_points(domain, p, t, deep, h0):
@@ -85,6 +116,7 @@ def finished(domain, p, t, nfix, geps, h0):
     for attempt in range(TRIES):
         move[:nfix] = False  # fixed points stay exactly where they are
         p = project(domain, p, move, steps=6)
+        p, _ = onto_features(domain, p, move, h0)
         # 2-D: flips of the loop's triangulation (None if they cannot repair it).
         repair = p.shape[1] == 2 and not grown
         t = flips2d.retriangulated(p, t, domain.distance, GEPS_FINAL * h0) if repair else None

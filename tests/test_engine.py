@@ -245,3 +245,37 @@ def test_box_filled_to_its_edges(d, h):
     in_face = ((np.abs(X) < 1e-12) | (np.abs(X - 1) < 1e-12)).all(axis=1).any(axis=1)
     assert in_face.all()
     assert mesh.volumes().sum() == pytest.approx(1.0, rel=1e-12)
+
+
+def test_points_a_hair_off_a_box_feature_go_onto_it():
+    """On a face, 0.03·h from a 2-face of the 4-D box (or an edge of the cube):
+    onto the feature, exactly; 0.3·h off, in the middle of a face, or on a
+    sphere: unmoved."""
+    h = 0.3
+    box4 = ndmesh.Box([-1] * 4, [1] * 4)
+    p = np.array([
+        [1 - 0.03 * h, -0.5, 0.1, -1.0],  # face w = -1, a hair off x = 1
+        [1 - 0.3 * h, -0.5, 0.1, -1.0],  # ... far enough off it
+        [0.2, -0.5, 0.1, -1.0],  # middle of the face
+    ])
+    q, moved = finish.onto_features(box4, p.copy(), np.ones(3, dtype=bool), h)
+    assert moved.tolist() == [True, False, False]
+    assert np.array_equal(q[0], [1.0, -0.5, 0.1, -1.0]) and np.array_equal(q[1:], p[1:])
+    cube = ndmesh.Box([0, 0, 0], [1, 1, 1])
+    q, moved = finish.onto_features(cube, np.array([[0.5, 0.02 * h, 1.0]]), np.ones(1, bool), h)
+    assert moved.all() and np.abs(q - [0.5, 0.0, 1.0]).max() <= 1e-12
+    ball = ndmesh.Ball([0, 0, 0], 1.0)
+    x = np.random.default_rng(0).normal(size=(50, 3))
+    x /= np.linalg.norm(x, axis=1)[:, None]
+    q, moved = finish.onto_features(ball, x.copy(), np.ones(50, bool), h)
+    assert not moved.any() and np.array_equal(q, x)
+
+
+def test_4d_box_boundary_closed_where_a_point_hugged_a_2_face():
+    """4-D box minus ball r=0.5, h=0.3, seed 3: a point on the face w = -1 lay
+    0.03·h off the 2-face x = 1, w = -1; the final Delaunay's flat cells
+    between them were dropped and four boundary facets met on a ridge."""
+    domain = ndmesh.Box([-1] * 4, [1] * 4) - ndmesh.Ball([0, 0, 0, 0], 0.5)
+    mesh = ndmesh.generate(domain, 0.3, seed=3, slivers=False)
+    assert closed_manifold(mesh.cells)
+    assert (mesh.volumes() > 0).all()
