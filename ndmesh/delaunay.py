@@ -19,6 +19,7 @@ FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as fla
 # ... and it lies on one smooth part of the surface if its vertices' normals are
 # all within this angle of their mean (a cell spanning a sharp edge fills it).
 SAME_SIDE_COS = np.cos(np.radians(40.0))
+NOTCH = 0.01  # times h: how far outside a well-shaped cell across a crease may have its centroid
 GOLDEN = (5**0.5 - 1) / 2  # spreads the far corners' distances (see _far_corners)
 JOGGLED = "Qbb Qc Q12 QJ"  # the fallback of delaunay_cells (with Qz the point at infinity leaks)
 
@@ -114,7 +115,10 @@ def inside_simplices(
         centroid passes the stricter ``distance(centroid) < -flat_geps``: this
         drops the flat cells that co-planar boundary points make (a cylinder's
         side) and keeps well-shaped cells between boundary points, such as
-        those under a sampled feature curve or at corners and edges.
+        those under a sampled feature curve or at corners and edges; those
+        are kept too if their centroid is inside by less than ``geps``, and,
+        where they span a crease (see ``gradient``), up to NOTCH·h outside:
+        dropping them pinched a 4-D union of balls along its concave crease.
     gradient : callable, optional
         The distance gradient ``(k, d) -> (k, d)``: a flat all-boundary cell is
         then dropped only if the surface normals at its vertices agree (it
@@ -145,11 +149,15 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
     dc = distance(points[t].mean(axis=1))
     keep = dc < -geps
     if on_boundary is not None:
-        doubt = np.flatnonzero(keep & on_boundary[t].all(axis=1) & (dc >= -flat_geps))
-        flat = volume_length(points, t[doubt]) <= FLAT
-        if gradient is not None:
-            flat &= _one_sided(points, t[doubt], gradient)
-        keep[doubt] = ~flat
+        # All-boundary cells near the surface: a flat one lying on one smooth
+        # part of it goes (deeper than geps; shallower, any flat one), a
+        # well-shaped one stays if its centroid is inside at all, or a hair
+        # outside where it spans a crease (the notch of a concave one).
+        ends = np.flatnonzero(on_boundary[t].all(axis=1) & (dc < NOTCH * h) & (dc >= -flat_geps))
+        flat = volume_length(points, t[ends]) <= FLAT
+        smooth = _one_sided(points, t[ends], gradient) if gradient is not None else np.ones(len(ends), bool)
+        deep, inside = dc[ends] < -geps, dc[ends] < 0
+        keep[ends] = np.where(deep, ~(flat & smooth), ~flat & (inside | ~smooth))
     t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)

@@ -136,8 +136,9 @@ def finished(domain, p, t, nfix, geps, h0):
         p = project(domain, p, move, steps=6)
         v = signed_volumes(p, t)
         # A cell whose last free vertex went onto a concave part of the surface
-        # can end up outside the domain (in 4-D, 12 cells on a ball minus ball).
-        out = domain.distance(p[t].mean(axis=1)) >= 0
+        # can end up outside the domain (in 4-D, 12 cells on a ball minus ball);
+        # one across a concave crease may be a hair out (delaunay.NOTCH).
+        out = domain.distance(p[t].mean(axis=1)) >= delaunay.NOTCH * h0
         if (v > 0).all() and not out.any():
             break
         log.debug(

@@ -279,3 +279,20 @@ def test_4d_box_boundary_closed_where_a_point_hugged_a_2_face():
     mesh = ndmesh.generate(domain, 0.3, seed=3, slivers=False)
     assert closed_manifold(mesh.cells)
     assert (mesh.volumes() > 0).all()
+
+
+@pytest.mark.parametrize("slivers", [False, True])
+def test_4d_union_boundary_closed_across_its_concave_crease(slivers):
+    """Two overlapping 4-D balls, h=0.25, seed 0: well-shaped cells across the
+    concave crease whose vertices are all on the boundary have their centroids
+    a hair inside or outside; dropping them pinched the boundary (four facets
+    on a ridge: 1 in the raw mesh, 3 after the ODT rounds). In the raw mesh
+    none is more than NOTCH·h outside (sliver removal's moves along the crease
+    may take one further: 0.036·h before this change, seed 1)."""
+    e = np.array([0.5, 0, 0, 0])
+    union = ndmesh.Ball(-e, 0.8) | ndmesh.Ball(e, 0.8)
+    mesh = ndmesh.generate(union, 0.25, seed=0, slivers=slivers)
+    assert closed_manifold(mesh.cells)
+    assert (mesh.volumes() > 0).all()
+    if not slivers:
+        assert union(mesh.points[mesh.cells].mean(axis=1)).max() < ndmesh.delaunay.NOTCH * 0.25
