@@ -10,7 +10,7 @@ would try (box minus ball, ball cut by a half-space, space-time cylinder,
 box cut by a ball). Output: markdown on stdout and in
 ``benchmarks/robustness-results.md``.
 
-    PYTHONPATH=. python benchmarks/robustness.py          # about 6 min
+    PYTHONPATH=. python benchmarks/robustness.py          # about 13 min
 """
 
 import argparse
