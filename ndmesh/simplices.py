@@ -68,8 +68,9 @@ def facets(cells):
     return out.reshape(m * k, k - 1)
 
 
-def _row_groups(rows, *, stable=True):
-    """Sort order and group starts of the rows taken as vertex sets.
+def row_groups(rows, *, stable=True):
+    """Sort order ``(r,)`` and group starts ``(r,) bool`` (in sorted order) of
+    ``rows (r, k) int`` taken as vertex sets.
 
     Rows become single int64 keys when ``n ** k`` fits (an argsort of one
     array is much cheaper than ``lexsort`` of k); otherwise lexsort. With
@@ -108,7 +109,7 @@ def boundary_facets(cells, *, with_cells=False):
     if len(f) == 0:
         empty = f.reshape(0, k - 1)
         return (empty, np.zeros(0, dtype=np.int64)) if with_cells else empty
-    order, new = _row_groups(f, stable=False)  # only groups of one are used
+    order, new = row_groups(f, stable=False)  # only groups of one are used
     starts = np.flatnonzero(new)
     counts = np.diff(np.append(starts, len(f)))
     once = order[starts[counts == 1]]
@@ -124,7 +125,7 @@ def cell_neighbors(cells):
     c = np.asarray(cells)
     m, k = c.shape
     f = facets(c)
-    order, new = _row_groups(f)
+    order, new = row_groups(f)
     nbr = np.full(m * k, -1, dtype=np.int64)
     pair = ~new[1:]  # sorted row j+1 equals row j: an interior facet
     a, b = order[:-1][pair], order[1:][pair]

@@ -24,7 +24,7 @@ from functools import cache
 import numpy as np
 
 from .. import quality
-from ..simplices import signed_volumes
+from ..simplices import row_groups, signed_volumes
 from .stars import Stars, simplex_scores
 
 GAIN = 1e-3  # degrees: a move must raise the worst score by at least this
@@ -41,14 +41,12 @@ def _grouped_faces(cells, region, size):
     """
     k = cells.shape[1]
     combos = np.array(list(itertools.combinations(range(k), size)))
-    rows = np.sort(cells[region][:, combos], axis=2).reshape(-1, size)
-    owner = np.repeat(region, len(combos))
-    order = np.lexsort(rows.T[::-1])
-    rows, owner = rows[order], owner[order]
-    new = np.r_[True, (rows[1:] != rows[:-1]).any(axis=1)]
+    rows = cells[region][:, combos].reshape(-1, size)
+    order, new = row_groups(rows)
+    owner = np.repeat(region, len(combos))[order]
     start = np.flatnonzero(new)
     count = np.diff(np.r_[start, len(rows)])
-    return rows[start], owner, start, count
+    return np.sort(rows[order[start]], axis=1), owner, start, count
 
 
 def _stars_of(faces, owner, start, count, want, bad):
