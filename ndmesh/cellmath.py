@@ -81,11 +81,11 @@ class _Cells:
     @cached_property
     def gradients(self):
         """Barycentric gradients ``G[i, a]`` ``(d+1, d, m)``: ``∇λ_i`` per cell."""
-        E = (self.X[:, 1:] - self.X[:, :1]).transpose(2, 1, 0)  # (m, k, a) = e_k[a]
+        E = self.X[:, 1:] - self.X[:, :1]  # (a, k, m) = e_k[a]: entry (k, a) of row k = e_k
         if not self.nonzero.all():
-            E = np.where(self.nonzero[:, None, None], E, np.eye(self.d))
+            E = np.where(self.nonzero, E, np.eye(self.d)[:, :, None])
         G = np.empty((self.d + 1, self.d, self.m))
-        G[1:] = linalg.inv(E).transpose(2, 1, 0)  # G[k+1, a] = (E^-1)[a, k]
+        G[1:] = linalg.inv_entrywise(E.transpose(1, 0, 2)).transpose(1, 0, 2)  # G[k+1, a] = (E^-1)[a, k]
         G[0] = -G[1:].sum(axis=0)
         return G
 

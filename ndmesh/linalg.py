@@ -10,7 +10,7 @@ import numpy as np
 
 from .errors import NdmeshError
 
-__all__ = ["det", "inv"]
+__all__ = ["det", "inv", "inv_entrywise"]
 
 
 def _entries(A):
@@ -64,18 +64,29 @@ def inv(A):
 
     Examples
     --------
-    >>> inv(np.array([[2.0, 0.0], [0.0, 4.0]])).tolist()
-    [[0.5, 0.0], [0.0, 0.25]]
+    >>> inv(np.array([[2.0, 0.0], [0.0, 4.0]])).tolist() == [[0.5, 0.0], [0.0, 0.25]]
+    True
     """
     A = np.asarray(A, dtype=np.float64)
     d = A.shape[-1]
     if A.ndim < 2 or A.shape[-2] != d:
         raise NdmeshError(f"inv needs square matrices (..., d, d), got shape {A.shape}")
-    if not 2 <= d <= 4:
-        return np.linalg.inv(A)
     # The closed forms on contiguous (...) entries and back: 4×4 inverses of
     # 60k matrices 2.5 times faster than on the strided entries of A.
     T = np.ascontiguousarray(np.moveaxis(A, (-2, -1), (0, 1)))
+    return np.ascontiguousarray(np.moveaxis(inv_entrywise(T), (0, 1), (-2, -1)))
+
+
+def inv_entrywise(T):
+    """Inverses of the matrices whose entry ``(i, j)`` is the array ``T[i, j] (...)``.
+
+    ``T (d, d, ...)``, best with contiguous ``T[i, j]``; returns the inverses
+    in the same layout. As :func:`inv`, without the copies when the caller
+    holds its matrices entry by entry (one row per entry over all cells).
+    """
+    d = T.shape[0]
+    if not 2 <= d <= 4:
+        return np.moveaxis(np.linalg.inv(np.moveaxis(T, (0, 1), (-2, -1))), (-2, -1), (0, 1))
     a = [[T[i, j] for j in range(d)] for i in range(d)]
     if d == 2:
         adj = [[a[1][1], -a[0][1]], [-a[1][0], a[0][0]]]
@@ -125,4 +136,4 @@ def inv(A):
     for i in range(d):
         for j in range(d):
             np.multiply(adj[i][j], r, out=out[i, j, ...])
-    return np.ascontiguousarray(np.moveaxis(out, (0, 1), (-2, -1)))
+    return out

@@ -90,6 +90,7 @@ class Grid(Geometry):
 
     Examples
     --------
+    >>> from ndmesh import Ball
     >>> g = Grid.from_geometry(Ball([0, 0], 1.0), 0.1)
     >>> bool(abs(g(np.array([[1.0, 0.0]]))[0]) < 1e-3)
     True
