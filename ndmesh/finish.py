@@ -64,7 +64,8 @@ def onto_features(domain, p, mask, h0):
     distance is ``-r`` unless another face is closer; the nearest point on that
     face, backed up by ``r`` along the normal, lies on both faces where they
     are flat and meet at a right angle (box edges and 2-faces), which is
-    checked. Returns ``p`` and the ``(n,)`` bool mask of the moved points.
+    checked; a target within SPACING·h0 of another point (a fixed corner) is
+    not taken. Returns ``p`` and the ``(n,)`` bool mask of the moved points.
     """
     idx = np.flatnonzero(mask)
     x, r, tol = p[idx], REACH * h0, 1e-9 * h0
@@ -75,7 +76,11 @@ def onto_features(domain, p, mask, h0):
     y = project(domain, below, near, steps=6) + r * n
     on = (np.abs(domain.distance(y)) <= tol) & (np.abs(domain.distance(y - r * n)) <= tol)
     step = np.sqrt(((y - x) ** 2).sum(axis=1))
-    take = near & on & (step > tol) & (step <= r)
+    take = np.flatnonzero(near & on & (step > tol) & (step <= r))
+    if len(take):  # not onto (or next to) another point, such as a fixed corner
+        dist, nbr = cKDTree(p).query(y[take], k=2)
+        other = np.where(nbr[:, 0] == idx[take], dist[:, 1], dist[:, 0])
+        take = take[other >= SPACING * h0]
     p[idx[take]] = y[take]
     moved = np.zeros(len(p), dtype=bool)
     moved[idx[take]] = True

@@ -249,8 +249,8 @@ def test_box_filled_to_its_edges(d, h):
 
 def test_points_a_hair_off_a_box_feature_go_onto_it():
     """On a face, 0.03·h from a 2-face of the 4-D box (or an edge of the cube):
-    onto the feature, exactly; 0.3·h off, in the middle of a face, or on a
-    sphere: unmoved."""
+    onto the feature, exactly; 0.3·h off, in the middle of a face, on a
+    sphere, or where the feature is a point already there: unmoved."""
     h = 0.3
     box4 = ndmesh.Box([-1] * 4, [1] * 4)
     p = np.array([
@@ -264,6 +264,9 @@ def test_points_a_hair_off_a_box_feature_go_onto_it():
     cube = ndmesh.Box([0, 0, 0], [1, 1, 1])
     q, moved = finish.onto_features(cube, np.array([[0.5, 0.02 * h, 1.0]]), np.ones(1, bool), h)
     assert moved.all() and np.abs(q - [0.5, 0.0, 1.0]).max() <= 1e-12
+    square = ndmesh.Box([0, 0], [1, 1])  # onto the corner, a point already there: no
+    q, moved = finish.onto_features(square, np.array([[0.0, 0.0], [0.02 * h, 0.0]]), np.array([False, True]), h)
+    assert not moved.any()
     ball = ndmesh.Ball([0, 0, 0], 1.0)
     x = np.random.default_rng(0).normal(size=(50, 3))
     x /= np.linalg.norm(x, axis=1)[:, None]
