@@ -12,6 +12,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import delaunay, flips2d
+from .geometry.base import unit_gradient
 from .simplices import boundary_facets, compacted, signed_volumes
 
 log = logging.getLogger(__name__)
@@ -69,8 +70,7 @@ def onto_features(domain, p, mask, h0):
     """
     idx = np.flatnonzero(mask)
     x, r, tol = p[idx], REACH * h0, 1e-9 * h0
-    g = domain.gradient(x)
-    n = g / np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
+    n = unit_gradient(domain, x)
     below = x - r * n
     near = domain.distance(below) > -r * (1 - 1e-6)  # another face is closer than r
     y = project(domain, below, near, steps=6) + r * n

@@ -228,6 +228,13 @@ def on_boundary(geom, pts, tol=1e-9):
     return pts[np.abs(geom.distance(pts)) <= tol * scale]
 
 
+def unit_gradient(domain, x):
+    """Unit surface normals ``(s, d)`` from the distance gradient at ``x (s, d)`` (zero where it vanishes)."""
+    g = domain.gradient(x)
+    norm = np.sqrt((g**2).sum(axis=1))
+    return g / np.where(norm > 0, norm, 1.0)[:, None]
+
+
 def normals_inside(gradient, X, which=None, step=0.1):
     """Unit surface normals ``(c, k, d)`` at the vertices ``X (c, k, d)`` of cells.
 

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import linalg
-from ..geometry.base import normals_inside
+from ..geometry.base import normals_inside, unit_gradient
 from ..simplices import boundary_facets, cell_neighbors
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
@@ -44,13 +44,6 @@ def facet_normals(points, facets):
         n[:, k] = (-1) ** k * linalg.det(minor)
     norm = np.sqrt((n**2).sum(axis=1))
     return n / np.where(norm > 0, norm, 1.0)[:, None]
-
-
-def unit_gradient(domain, x):
-    """Unit surface normals ``(s, d)`` from the distance gradient at ``x (s, d)``."""
-    g = domain.gradient(x)
-    norm = np.sqrt((g**2).sum(axis=1))
-    return g / np.where(norm > 0, norm, 1.0)[:, None]
 
 
 def classify(points, cells, domain, n_fixed, size, *, with_smooth=False):
