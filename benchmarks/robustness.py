@@ -26,7 +26,7 @@ from scipy.integrate import quad
 
 import ndmesh
 from ndmesh import quality
-from ndmesh.simplices import boundary_facets
+from ndmesh.simplices import boundary_facets, open_ridges
 
 Z3, Z4 = np.zeros(3), np.zeros(4)
 
@@ -67,13 +67,6 @@ SHAPES = [  # (name, geometry factory, sizes, exact volume or None)
 ]
 
 
-def _bad_ridges(cells):
-    """Ridges of the boundary facets not shared by exactly two of them (0: a closed manifold)."""
-    bf = boundary_facets(cells)
-    ridges = np.sort(np.concatenate([np.delete(bf, i, axis=1) for i in range(bf.shape[1])]), axis=1)
-    return int((np.unique(ridges, axis=0, return_counts=True)[1] != 2).sum())
-
-
 def run(make, h, seed, exact):
     """One row: what went wrong (if anything), the quality numbers, and the volume
     error against the exact volume with and without sliver removal."""
@@ -93,7 +86,7 @@ def run(make, h, seed, exact):
         "warnings": len(caught),
         "cells": len(mesh.cells),
         "inverted": int((mesh.volumes() <= 0).sum()),
-        "pinched": _bad_ridges(mesh.cells),
+        "pinched": len(open_ridges(mesh.cells)),
         "off_surface": float(np.abs(domain.distance(mesh.points[on])).max() / h),
         "min_dih": float(lo.min()),
         "max_dih": float(hi.max()),

@@ -127,6 +127,9 @@ def generate(
     Mesh
         With ``info`` recording convergence, iterations, retriangulations,
         the final maximum move, a per-iteration history and stage timings.
+        The first ``info["n_fixed"]`` points are the fixed ones: the domain's
+        corners and feature samples, then ``fixed_points``. Of these, only the
+        samples of a CSG crease move, sliding along it in sliver removal.
 
     Examples
     --------

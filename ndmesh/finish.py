@@ -12,7 +12,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import delaunay, flips2d
-from .geometry.base import unit_gradient
+from .geometry.base import spaced, unit_gradient
 from .simplices import boundary_facets, compacted, signed_volumes
 
 log = logging.getLogger(__name__)
@@ -96,11 +96,8 @@ def _surface_points(domain, p, t, deep, h0):
     if len(bf) == 0:
         return p[:0]
     x = onto(domain)(p[bf].mean(axis=1))
-    keep = []
-    for i in np.flatnonzero(cKDTree(p).query(x)[0] >= SPACING * h0):
-        if all(np.sum((x[i] - x[j]) ** 2) >= (SPACING * h0) ** 2 for j in keep):
-            keep.append(i)
-    return x[keep]
+    x = x[cKDTree(p).query(x)[0] >= SPACING * h0]
+    return x[spaced(x, SPACING * h0)]
 
 
 def finished(domain, p, t, nfix, geps, h0):

@@ -117,6 +117,27 @@ def boundary_facets(cells, *, with_cells=False):
     return (f[once], once // k) if with_cells else f[once]
 
 
+def open_ridges(cells):
+    """Ridges of the boundary not shared by exactly two boundary facets, ``(r, d - 1) int``
+    (sorted vertices): none where the boundary is a closed manifold.
+
+    >>> import numpy as np
+    >>> open_ridges(np.array([[0, 1, 2, 3]])).shape  # one tetrahedron: closed
+    (0, 2)
+    >>> len(open_ridges(np.array([[0, 1, 2, 3], [0, 1, 4, 5]])))  # two that share only an edge
+    1
+    """
+    bf = boundary_facets(cells)
+    k = bf.shape[1]
+    ridges = np.concatenate([np.delete(bf, i, axis=1) for i in range(k)])
+    if len(ridges) == 0:
+        return np.sort(ridges, axis=1)
+    order, new = row_groups(ridges, stable=False)
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.append(starts, len(ridges)))
+    return np.sort(ridges[order[starts[counts != 2]]], axis=1)
+
+
 def cell_neighbors(cells):
     """Neighbor across each facet, ``(m, d + 1) int``; -1 on the boundary.
 

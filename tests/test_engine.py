@@ -10,7 +10,7 @@ import ndmesh
 from ndmesh import finish
 from ndmesh.engine import GEPS, GEPS_ND, l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
-from ndmesh.simplices import boundary_facets, signed_volumes
+from ndmesh.simplices import boundary_facets, open_ridges, signed_volumes
 
 
 def ball_volume(d, r=1.0):
@@ -24,11 +24,7 @@ def mesh_of(d, h, **kw):
 
 def closed_manifold(cells):
     """Every ridge of the boundary is shared by exactly two boundary facets."""
-    bf = boundary_facets(cells)
-    k = bf.shape[1]
-    ridges = np.sort(np.concatenate([np.delete(bf, i, axis=1) for i in range(k)]), axis=1)
-    _, counts = np.unique(ridges, axis=0, return_counts=True)
-    return bool((counts == 2).all())
+    return len(open_ridges(cells)) == 0
 
 
 CASES = [(2, 0.15), (3, 0.25), (4, 0.45)]

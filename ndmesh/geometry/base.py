@@ -7,6 +7,7 @@ CSG with ``|``, ``&`` and ``-`` and the rigid transforms, comes from here.
 """
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import GeometryError
 
@@ -250,3 +251,20 @@ def normals_inside(gradient, X, which=None, step=0.1):
     norm = np.sqrt((g**2).sum(axis=2, keepdims=True))
     return g / np.where(norm > 0, norm, 1.0)
 
+
+
+def spaced(x, radius):
+    """Indices ``(k,)`` of a greedy subset of ``x (n, d)``, taken in order: each point
+    kept removes every other one within its ``radius`` (a float or ``(n,)``).
+
+    >>> spaced(np.array([[0.0], [0.1], [0.5], [0.55], [1.0]]), 0.2).tolist()
+    [0, 2, 4]
+    """
+    r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(x),))
+    tree = cKDTree(x)
+    alive = np.ones(len(x), dtype=bool)
+    for i in range(len(x)):
+        if alive[i]:
+            alive[tree.query_ball_point(x[i], r[i])] = False
+            alive[i] = True
+    return np.flatnonzero(alive)

@@ -13,6 +13,7 @@ with these points fixed.
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .base import spaced
 from .features import _h_values
 
 CREASE_COS = np.cos(np.radians(20.0))  # surfaces meeting at less than 20° have no crease
@@ -67,20 +68,6 @@ def onto(x, parts, tol):
     return x, ok & (cos < CREASE_COS)
 
 
-def _thinned(x, h):
-    """Greedy subset of ``x`` with no two points closer than ``THIN · h`` (in a fixed order)."""
-    order = np.lexsort(x.T[::-1])
-    x, h = x[order], h[order]
-    tree = cKDTree(x)
-    alive = np.ones(len(x), dtype=bool)
-    for i in range(len(x)):
-        if alive[i]:
-            near = tree.query_ball_point(x[i], THIN * h[i])
-            alive[near] = False
-            alive[i] = True
-    return x[alive]
-
-
 def _relaxed(x, parts, size, tol):
     """Repulsion steps within the crease: neighbours closer than ``L0 · h`` push apart."""
     for _ in range(RELAX_STEPS):
@@ -133,7 +120,8 @@ def crease_points(bbox, parts, h, keep_away=None):
     x = x[ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)]
     if len(x) == 0:
         return np.zeros((0, d))
-    x = _relaxed(_thinned(x, size(x)), parts, size, tol)
+    x = x[np.lexsort(x.T[::-1])]  # a fixed order for the greedy thinning
+    x = _relaxed(x[spaced(x, THIN * size(x))], parts, size, tol)
     if keep_away is not None and len(keep_away):
         dist = cKDTree(keep_away).query(x)[0]
         x = x[dist >= THIN * size(x)]

@@ -245,7 +245,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
         bad = s < target
         if not bad.any():
             break
-        progress = (float(s.min()), -int(bad.sum()))
+        progress = _progress(s, target)
         log.debug("fix pass %d: worst score %.2f°, %d cells below %.1f°", passes, progress[0], -progress[1], target)
         stall = 0 if progress > best else stall + 1
         best = max(best, progress)
@@ -258,7 +258,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
                 saves, grown = saves - 1, _growth(p, t, vol)
                 p, s = _repaid(p, t, s, target, slide, vol, ctx, stats, margin=SAVE * abs(vol.error))
                 if _growth(p, t, vol) < grown:
-                    stall, best = 0, (float(s.min()), -int((s < target).sum()))
+                    stall, best = 0, _progress(s, target)
                     max_passes = max(max_passes, passes + COLLAPSE_PASSES)
                     continue
             # Then merge a free vertex of a very bad cell into a neighbour, and go on.
@@ -269,7 +269,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
                 break
             stats["collapses"] += n_col
             bad = s < target
-            stall, best = 0, (float(s.min()), -int(bad.sum()))
+            stall, best = 0, _progress(s, target)
             max_passes = max(max_passes, passes + COLLAPSE_PASSES)
         passes += 1
         stats["passes"] += 1
@@ -285,6 +285,11 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)
     return p, t, s
+
+
+def _progress(s, target):
+    """What a fix pass compares: the worst score, then (negated) the count below ``target``."""
+    return float(s.min()), -int((s < target).sum())
 
 
 def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
