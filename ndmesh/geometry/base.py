@@ -252,7 +252,6 @@ def normals_inside(gradient, X, which=None, step=0.1):
     return g / np.where(norm > 0, norm, 1.0)
 
 
-
 def spaced(x, radius):
     """Indices ``(k,)`` of a greedy subset of ``x (n, d)``, taken in order: each point
     kept removes every other one within its ``radius`` (a float or ``(n,)``).
