@@ -25,7 +25,6 @@ cell is its smallest dihedral angle, large angles counting as
 
 import logging
 import time
-from typing import NamedTuple
 
 import numpy as np
 
@@ -182,7 +181,8 @@ def remove(
         "ratio": RATIO,
         "rng": np.random.default_rng(seed),
     }
-    vol = Volume(volume0, relaxation.volume_error(p, t, domain), float(signed_volumes(p, t).sum()))
+    error0 = relaxation.volume_error(p, t, domain)
+    vol = relaxation.Volume(volume0, error0, float(signed_volumes(p, t).sum()))
     stats = {"passes": 0, "flips": 0, "peeled": 0, "collapses": 0, "moves": 0}
 
     clock = {"setup": time.perf_counter() - tic}
@@ -193,9 +193,9 @@ def remove(
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
-    debt = max(0.0, _growth(p, t, vol))
+    debt = max(0.0, vol.growth(p, t))
     p, moved, _ = relaxation.uniformized(
-        p, t, np.flatnonzero(slide), floor=floor, debt=debt, error=_error(p, t, vol), **ctx
+        p, t, np.flatnonzero(slide), floor=floor, debt=debt, error=vol.now(p, t), **ctx
     )
     s = rescored(p, t, s, moved, RATIO)
     stats["moves"] += len(moved)
@@ -206,7 +206,7 @@ def remove(
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
-        p, t, s = _polish(p, t, s, target, free, boundary, flat, _error(p, t, vol), ctx, stats)
+        p, t, s = _polish(p, t, s, target, free, boundary, flat, vol.now(p, t), ctx, stats)
     clock["polish"] = time.perf_counter() - lap
     p, s = _repaid(p, t, s, target, slide, vol, ctx, stats)
 
@@ -237,7 +237,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     may free; ``pinned``: the loop's fixed points, the sliding crease samples
     among them, which peeling and collapses treat as features; ``slide``: those
     that slide); ``flat`` is the
-    :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`Volume`.
+    :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`.relaxation.Volume`.
     """
     free, smooth, boundary, pinned, slide = masks
     best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS, SAVE_ROUNDS
@@ -255,9 +255,9 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
             # yet: first repay it, and SAVE of the error more, for them to spend.
             n_col = 0
             if saves and vol.error:
-                saves, grown = saves - 1, _growth(p, t, vol)
+                saves, grown = saves - 1, vol.growth(p, t)
                 p, s = _repaid(p, t, s, target, slide, vol, ctx, stats, margin=SAVE * abs(vol.error))
-                if _growth(p, t, vol) < grown:
+                if vol.growth(p, t) < grown:
                     stall, best = 0, _progress(s, target)
                     max_passes = max(max_passes, passes + COLLAPSE_PASSES)
                     continue
@@ -279,8 +279,8 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         p, moved, _ = smoothing.improve(
-            p, t, verts[free[verts]], boundary=boundary, budget=-_growth(p, t, vol),
-            target=target, flat=flat, error=_error(p, t, vol), **ctx,
+            p, t, verts[free[verts]], boundary=boundary, budget=-vol.growth(p, t),
+            target=target, flat=flat, error=vol.now(p, t), **ctx,
         )
         s = rescored(p, t, s, moved, RATIO)
         stats["moves"] += len(moved)
@@ -301,18 +301,18 @@ def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
     Returns ``(p, t, s, count)``.
     """
     _, _, boundary, pinned, slide = masks
-    before = _growth(p, t, vol)
+    before = vol.growth(p, t)
     t2, s2, n = collapse.collapsed(
         p, t, s, s < COLLAPSE_BELOW * target, movable=~pinned & ~flat.crease,
         boundary=boundary, domain=ctx["domain"], size=ctx["size"], ratio=RATIO,
-        error=_error(p, t, vol), budget=np.inf,
+        error=vol.now(p, t), budget=np.inf,
     )
     if n == 0:
         return p, t, s, 0
     used = np.bincount(t2.ravel(), minlength=len(p)) > 0
     evened = {"moves": 0}
     p2, s2 = _repaid(p, t2, s2, target, slide & used, vol, ctx, evened)
-    if _growth(p2, t2, vol) > max(before, 0.0):
+    if vol.growth(p2, t2) > max(before, 0.0):
         return p, t, s, 0
     stats["moves"] += evened["moves"]
     return p2, t2, s2, n
@@ -338,30 +338,6 @@ def _polish(p, t, s, target, free, boundary, flat, error, ctx, stats):
     return p, t, s
 
 
-class Volume(NamedTuple):
-    """The stage's volume bookkeeping.
-
-    ``reference``: the volume whose error must not be exceeded; ``error``: the
-    input's estimated error ``V - V_exact`` (:func:`.relaxation.volume_error`),
-    at its volume ``start``.
-    """
-
-    reference: float
-    error: float
-    start: float
-
-
-def _growth(p, t, vol):
-    """How much the mesh's volume error exceeds the reference's (< 0: less),
-    with the sign of the input's error."""
-    return (float(signed_volumes(p, t).sum()) - vol.reference) * float(np.sign(vol.error))
-
-
-def _error(p, t, vol):
-    """The estimated volume error ``V - V_exact`` now."""
-    return vol.error + float(signed_volumes(p, t).sum()) - vol.start
-
-
 def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3, margin=0.0):
     """Win back volume error that the stage (or the ODT sweeps before it) added, if any,
     and ``margin`` more.
@@ -371,17 +347,17 @@ def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3, margin=0.0):
     vertices in error-shrinking steps; the worst score does not drop.
     """
     for _ in range(sweeps):
-        debt = _growth(p, t, vol) + margin
+        debt = vol.growth(p, t) + margin
         if debt <= 0:
             break
         floor = max(target, float(s.min()))  # no cell falls below the worst, nor the target
         p, moved, spent = relaxation.uniformized(
-            p, t, np.flatnonzero(slide), floor=floor, debt=debt, error=_error(p, t, vol), **ctx
+            p, t, np.flatnonzero(slide), floor=floor, debt=debt, error=vol.now(p, t), **ctx
         )
         if spent > -debt:  # evening out could not repay it all: follow the volume gradient
             p, more, _ = relaxation.restored(
                 p, t, np.flatnonzero(slide), floor=floor, debt=debt + spent,
-                error=_error(p, t, vol), **ctx,
+                error=vol.now(p, t), **ctx,
             )
             moved = np.concatenate([moved, more])
         s = rescored(p, t, s, moved, RATIO)

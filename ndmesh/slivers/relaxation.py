@@ -5,15 +5,17 @@
 * :func:`uniformized` slides boundary vertices toward the mean of their
   boundary neighbours where that does not grow the volume error, which evens
   out the surface triangles (and, on a convex surface, recovers volume).
-* :func:`volume_error` estimates how far, and which way, the mesh volume is off.
+* :func:`volume_error` estimates how far, and which way, the mesh volume is off;
+  :class:`Volume` keeps the stage's account of it.
 """
 
 from math import factorial
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import linalg
-from ..simplices import boundary_facets
+from ..simplices import boundary_facets, signed_volumes
 from . import surface
 from .smoothing import (
     VOLUME_TOL,
@@ -38,6 +40,28 @@ def volume_error(points, cells, domain):
     k = E.shape[1]
     area = np.sqrt(np.abs(linalg.det(np.einsum("fik,fjk->fij", E, E)))) / factorial(k)
     return float((area * domain.distance(X.mean(axis=1))).sum() * (k + 1) / (k + 2))
+
+
+class Volume(NamedTuple):
+    """The sliver stage's volume bookkeeping.
+
+    ``reference``: the volume whose error must not be exceeded; ``error``: the
+    input's estimated error ``V - V_exact`` (:func:`volume_error`), at its
+    volume ``start``.
+    """
+
+    reference: float
+    error: float
+    start: float
+
+    def growth(self, points, cells):
+        """How much the mesh's volume error exceeds the reference's (< 0: less),
+        with the sign of the input's error."""
+        return (float(signed_volumes(points, cells).sum()) - self.reference) * float(np.sign(self.error))
+
+    def now(self, points, cells):
+        """The estimated volume error ``V - V_exact`` of the mesh ``(points, cells)``."""
+        return self.error + float(signed_volumes(points, cells).sum()) - self.start
 
 
 def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, error, debt=0.0):
