@@ -19,7 +19,6 @@ import os
 import platform
 import sys
 import tempfile
-import time
 import warnings
 from dataclasses import dataclass
 

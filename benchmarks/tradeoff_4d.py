@@ -4,7 +4,7 @@ Issue 4 asks, in 4-D, for mean radius ratio q >= 0.85 and for sliver removal
 costing at most as much as the DistMesh loop. Neither is met by the default;
 this sweep shows how they pull against each other. It meshes the 4-D unit
 ball and the ball minus a ball (r = 0.5) at h = 0.2 with three settings of
-the stages after the loop, set through their module constants:
+the stages after the loop, passed as ``ndmesh.Settings``:
 
 * ``default``: 8 ODT rounds of 2 sweeps, sliver aim 15°, one polish sweep;
 * ``short``: 2 ODT rounds of 3 sweeps, aim 15°, no polish;
@@ -25,37 +25,25 @@ import sys
 import numpy as np
 
 import ndmesh
-import ndmesh.slivers as sliver_stage
-from ndmesh import odt, quality
+from ndmesh import quality
+from ndmesh.settings import Settings
 
 Z4 = np.zeros(4)
 SHAPES = [
     ("4-D unit ball", lambda: ndmesh.Ball(Z4, 1.0)),
     ("4-D ball minus ball r=0.5", lambda: ndmesh.Ball(Z4, 1.0) - ndmesh.Ball(Z4, 0.5)),
 ]
-# name: (ODT (rounds, sweeps, retriangulate) or None, polish sweeps, aim in degrees)
+DEFAULT = Settings.for_dim(4)
 SETTINGS = {
-    "default": (odt.ROUNDS[4], sliver_stage.POLISH_SWEEPS[4], sliver_stage.TARGET[4]),
-    "short": ((2, 3, True), 0, sliver_stage.TARGET[4]),
-    "bare": (None, 0, 10.0),
+    "default": DEFAULT,
+    "short": DEFAULT.replace(odt_rounds=2, odt_sweeps=3, polish_sweeps=0),
+    "bare": DEFAULT.replace(stages=("slivers",), polish_sweeps=0, sliver_target=10.0),
 }
 
 
 def run(make, setting, seed, h=0.2):
-    """One mesh with ``setting``; the module constants are restored afterwards."""
-    rounds, polish, aim = SETTINGS[setting]
-    saved = odt.ROUNDS.copy(), dict(sliver_stage.POLISH_SWEEPS)
-    try:
-        if rounds is None:
-            del odt.ROUNDS[4]
-        else:
-            odt.ROUNDS[4] = rounds
-        sliver_stage.POLISH_SWEEPS[4] = polish
-        mesh = ndmesh.generate(make(), h, seed=seed, min_dihedral=aim)
-    finally:
-        odt.ROUNDS.clear()
-        odt.ROUNDS.update(saved[0])
-        sliver_stage.POLISH_SWEEPS.update(saved[1])
+    """One mesh with the Settings named ``setting``."""
+    mesh = ndmesh.generate(make(), h, seed=seed, settings=SETTINGS[setting])
     t = mesh.info["timings"]
     after = t.get("odt", 0.0) + t["slivers"]
     loop = t["total"] - after

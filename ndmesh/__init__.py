@@ -8,30 +8,50 @@
 
 import logging
 
-from .errors import GeometryError, MeshIOError, NdmeshError, SizeError
+from .errors import (
+    ConvergenceWarning,
+    GeometryError,
+    MeshIOError,
+    NdmeshError,
+    SizeError,
+)
 from .geometry import *  # noqa: F401,F403
 from .geometry import __all__ as _geometry_all
 from .mesh import Mesh
+from .settings import Settings
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __version__ = "0.1.0"
 
 
+# Heavier parts load on first use so `import ndmesh` stays cheap.
+_SUBMODULES = {
+    "distmesh": ".distmesh",
+    "improve": ".improve",
+    "io": ".io",
+    "quality": ".quality",
+    "report": ".quality.report",
+    "simplices": ".simplices",
+    "sizing": ".sizing",
+    "slivers": ".improve.slivers",
+    "tags": ".tags",
+}
+
+
 def __getattr__(name):
-    # Heavier parts load on first use so `import ndmesh` stays cheap.
+    import importlib
+
     if name == "generate":
-        from .engine import generate
+        from .pipeline import generate
 
         return generate
     if name in ("read", "write"):
         from . import io
 
         return getattr(io, name)
-    if name in ("quality", "report"):  # submodules: ndmesh.quality.summary(mesh)
-        import importlib
-
-        return importlib.import_module(f".{name}", __name__)
+    if name in _SUBMODULES:  # ndmesh.quality.summary(mesh), ndmesh.slivers.remove(...)
+        return importlib.import_module(_SUBMODULES[name], __name__)
     raise AttributeError(f"module 'ndmesh' has no attribute {name!r}")
 
 
@@ -40,6 +60,8 @@ __all__ = [
     "read",
     "write",
     "Mesh",
+    "Settings",
+    "ConvergenceWarning",
     "NdmeshError",
     "GeometryError",
     "SizeError",

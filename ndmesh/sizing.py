@@ -231,8 +231,8 @@ def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
     GridSize
         Callable ``h(points (n, 3)) -> (n,)``.
     """
-    from .geometry.surface_distance import triangle_samples
-    from .geometry.surface_features import edge_angles
+    from .geometry.surface.distance import triangle_samples
+    from .geometry.surface.features import edge_angles
 
     h = float(h)
     h_min = h / 3 if h_min is None else float(h_min)

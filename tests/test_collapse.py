@@ -8,10 +8,10 @@ from scipy.spatial import Delaunay
 
 import ndmesh
 from ndmesh.errors import ConvergenceWarning
+from ndmesh.improve.slivers import RATIO
+from ndmesh.improve.slivers.collapse import collapsed
+from ndmesh.improve.slivers.stars import scores
 from ndmesh.simplices import boundary_facets, facets, oriented, signed_volumes
-from ndmesh.slivers import RATIO
-from ndmesh.slivers.collapse import collapsed
-from ndmesh.slivers.stars import scores
 
 
 def _sorted_rows(a):
@@ -107,7 +107,7 @@ def test_boundary_collapses_on_a_sphere_spend_only_the_volume_budget(budget):
 
 
 def test_new_boundary_facets_follow_the_surface_or_cut_no_deeper():
-    from ndmesh.slivers.collapse import _on_surface
+    from ndmesh.improve.slivers.collapse import _on_surface
 
     cube = ndmesh.Box([0, 0, 0], [1, 1, 1])
     # Triangles near the edge x = y = 1 (z along it): one in the face x = 1, and

@@ -7,8 +7,13 @@ import pytest
 from scipy.spatial import ConvexHull, QhullError
 
 import ndmesh
-from ndmesh import delaunay
-from ndmesh.delaunay import FLAT, delaunay_cells, inside_simplices, volume_length
+from ndmesh.distmesh import delaunay
+from ndmesh.distmesh.delaunay import (
+    FLAT,
+    delaunay_cells,
+    inside_simplices,
+    volume_length,
+)
 from ndmesh.errors import GeometryError
 from ndmesh.simplices import signed_volumes
 

@@ -3,7 +3,6 @@
 import pathlib
 import runpy
 
-import numpy as np
 import pytest
 
 import ndmesh

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 import ndmesh
-from ndmesh import delaunay, flips2d
+from ndmesh.distmesh import delaunay, flips2d
 from ndmesh.simplices import cell_neighbors, signed_volumes
 
 

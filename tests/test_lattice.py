@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from ndmesh.distmesh.lattice import lattice, thinned
 from ndmesh.errors import SizeError
-from ndmesh.lattice import lattice, thinned
 
 
 @pytest.mark.parametrize("d", [2, 3, 4])

@@ -7,7 +7,8 @@ import pytest
 from scipy.spatial import Delaunay
 
 import ndmesh
-from ndmesh import odt, quality
+from ndmesh import quality
+from ndmesh.improve import odt
 from ndmesh.simplices import boundary_facets, oriented, signed_volumes
 
 
@@ -40,7 +41,7 @@ def test_sweep_moves_a_displaced_centre_back_and_keeps_the_rest():
     interior[0] = True
     before = p.copy()
     q = odt.sweep(p, t, ndmesh.Box([-1] * 3, [1] * 3), interior=interior,
-                  sliding=np.zeros(len(p), dtype=bool), project=lambda x: x)
+                  sliding=np.zeros(len(p), dtype=bool), project=lambda x: x, omega=0.7)
     assert np.array_equal(p, before)  # the input is not changed
     assert np.array_equal(q[1:], p[1:])  # only the interior vertex moved
     assert np.linalg.norm(q[0]) < np.linalg.norm(p[0])
@@ -52,7 +53,7 @@ def test_sliding_vertices_stay_on_the_surface():
     p, t = mesh.points, mesh.cells
     on = np.zeros(len(p), dtype=bool)
     on[boundary_facets(t)] = True
-    q = odt.sweep(p, t, ball, interior=~on, sliding=on, project=ball.project)
+    q = odt.sweep(p, t, ball, interior=~on, sliding=on, project=ball.project, omega=0.7)
     assert np.abs(ball(q[on])).max() < 1e-9
     assert not np.array_equal(q[on], p[on])  # they did slide
 

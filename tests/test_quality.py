@@ -366,7 +366,7 @@ def test_chunks_give_the_same_result(monkeypatch):
     mesh = lattice_mesh(3, n=5)
     whole = quality.metrics(mesh)
     angles = quality.dihedral_angles(mesh)
-    from ndmesh import cellmath
+    from ndmesh.quality import cellmath
 
     monkeypatch.setattr(cellmath, "_CHUNK_FLOATS", 16)
     monkeypatch.setattr(cellmath, "_MIN_CHUNK", 100)  # 100-cell chunks

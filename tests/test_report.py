@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
-from ndmesh import io, quality, report
+from ndmesh import io, quality
 from ndmesh.cli import main
 from ndmesh.errors import NdmeshError
 from ndmesh.mesh import Mesh
+from ndmesh.quality import report, statistics
 from ndmesh.simplices import oriented
 
 
@@ -56,7 +57,7 @@ def test_str_is_a_table_with_every_metric():
         line = next(row for row in rows if row.startswith(name))
         assert len(line.split()) >= 7  # a value in every statistic column
     header = next(row for row in rows if row.startswith("metric"))
-    assert header.split() == ["metric", *report.STATS]
+    assert header.split() == ["metric", *statistics.STATS]
     assert f"{r.n_cells:,} cells" in text and "0 inverted" in text
     assert f"q < 0.3: {r.counts['q < 0.3']}" in text
 
@@ -72,7 +73,7 @@ def test_line_has_the_summary_numbers():
 
 
 def test_stats_of_known_values():
-    s = report.stats(np.arange(101.0))
+    s = statistics.stats(np.arange(101.0))
     assert s == {
         "min": 0,
         "p1": 1,
@@ -92,12 +93,12 @@ def test_rich_tables_one_and_several():
     console.print(report.rich_table([a], ["one.vtu"]))
     single = console.export_text()
     assert "one.vtu" in single and "radius ratio q" in single
-    assert report._fmt(a.metrics["radius_ratio"]["mean"]) in single
+    assert statistics._fmt(a.metrics["radius_ratio"]["mean"]) in single
     console.print(report.rich_table([a, b], ["one.vtu", "two.vtu"]))
     both = console.export_text()
     row = next(line for line in both.splitlines() if "radius ratio q mean" in line)
-    assert report._fmt(a.metrics["radius_ratio"]["mean"]) in row
-    assert report._fmt(b.metrics["radius_ratio"]["mean"]) in row
+    assert statistics._fmt(a.metrics["radius_ratio"]["mean"]) in row
+    assert statistics._fmt(b.metrics["radius_ratio"]["mean"]) in row
 
 
 # -- images --------------------------------------------------------------------------
@@ -162,7 +163,7 @@ def test_cli_quality_writes_json_plot_vtu_and_picture(tmp_path, capsys):
     r = quality.summary(mesh)
     assert (
         "radius ratio q" in stdout
-        and report._fmt(r.metrics["radius_ratio"]["min"]) in stdout
+        and statistics._fmt(r.metrics["radius_ratio"]["min"]) in stdout
     )
     data = json.loads(out["json"].read_text())
     (entry,) = data["reports"]

@@ -13,12 +13,13 @@ from surface_shapes import cube
 import ndmesh
 from ndmesh import quality
 from ndmesh.errors import ConvergenceWarning, NdmeshError
+from ndmesh.improve.slivers import RATIO, remove
+from ndmesh.improve.slivers.flips import flipped, polygon_triangulations
+from ndmesh.improve.slivers.stars import scores
+from ndmesh.improve.slivers.surface import flat_frames, peeled
 from ndmesh.mesh import Mesh
+from ndmesh.settings import Settings
 from ndmesh.simplices import boundary_facets, cell_neighbors, facets, signed_volumes
-from ndmesh.slivers import RATIO, TARGET, remove
-from ndmesh.slivers.flips import flipped, polygon_triangulations
-from ndmesh.slivers.stars import scores
-from ndmesh.slivers.surface import flat_frames, peeled
 
 
 def ball_volume(d, r=1.0):
@@ -92,7 +93,7 @@ def test_quality_floor_reached(case):
     assert quality.radius_ratio(after).min() >= qmin
     report = after.info["slivers"]
     assert report["below_target"] == int(
-        (scores(after.points, after.cells, RATIO) < TARGET[after.dim]).sum()
+        (scores(after.points, after.cells, RATIO) < Settings.for_dim(after.dim).sliver_target).sum()
     )
     assert report["min_dihedral_after"] == pytest.approx(lo.min())
     assert report["min_dihedral_before"] == pytest.approx(
@@ -331,20 +332,20 @@ def test_stuck_fix_wins_back_volume_for_its_boundary_moves():
     cylinder = _spacetime_cylinder()
     before, after = raw(cylinder, 0.3, seed=2), ndmesh.generate(cylinder, 0.3, seed=2)
     report = after.info["slivers"]
-    assert report["below_target"] == 0 and report["min_dihedral_after"] >= TARGET[4] - 0.1
+    assert report["below_target"] == 0 and report["min_dihedral_after"] >= Settings.for_dim(4).sliver_target - 0.1
     exact = 4 / 3 * np.pi  # the unit 3-ball times [0, 1]
     assert abs(after.volumes().sum() - exact) <= abs(before.volumes().sum() - exact)
     assert (after.volumes() > 0).all()
     assert_conforming_closed(after)
 
 
-def test_edge_collapse_frees_stuck_rim_cells(monkeypatch):
+def test_edge_collapse_frees_stuck_rim_cells():
     """The 4-D unit ball cut at t = 0.3 (h=0.3, seed 3) stalls on cells at its rim
     (winning back volume when stuck would free them too, so that is off here):
     edge collapses, and the mesh stays valid, closed and on the surface."""
-    monkeypatch.setattr(ndmesh.slivers, "SAVE_ROUNDS", 0)
     domain = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
-    before, after = raw(domain, 0.3, seed=3), ndmesh.generate(domain, 0.3, seed=3)
+    no_saving = Settings.for_dim(4).replace(save_rounds=0)
+    before, after = raw(domain, 0.3, seed=3), ndmesh.generate(domain, 0.3, seed=3, settings=no_saving)
     report = after.info["slivers"]
     assert report["collapses"] >= 1
     assert report["min_dihedral_after"] >= FLOOR[4][0]
@@ -381,7 +382,7 @@ def test_generate_runs_the_stage_by_default():
     assert "slivers" in on.info and "slivers" in on.info["timings"]
     assert "slivers" not in off.info
     assert low.info["slivers"]["target"] == 12
-    assert quality.min_max_dihedral(on)[0].min() >= TARGET[3]
+    assert quality.min_max_dihedral(on)[0].min() >= Settings.for_dim(3).sliver_target
 
 
 def test_bad_input():
@@ -420,7 +421,7 @@ def test_two_three_flip_kills_a_flat_pair():
     cells = np.array([[0, 1, 2, 3], [0, 2, 1, 4]])
     assert (signed_volumes(p, cells) > 0).all()
     s = scores(p, cells, RATIO)
-    new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
+    new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO, max_ring=5)
     assert count == 1 and len(new) == 3
     assert (signed_volumes(p, new) > 0).all()
     assert signed_volumes(p, new).sum() == pytest.approx(signed_volumes(p, cells).sum())
@@ -438,7 +439,7 @@ def test_flip_rejected_when_union_not_convex():
         signed_volumes(p, cells)[:, None] < 0, cells[:, [1, 0, 2, 3]], cells
     )
     s = scores(p, cells, RATIO)
-    new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO)
+    new, new_s, count = flipped(p, cells, s, np.ones(2, dtype=bool), ratio=RATIO, max_ring=5)
     assert count == 0 and np.array_equal(new, cells) and np.array_equal(new_s, s)
 
 
@@ -493,7 +494,7 @@ def test_csg_corner_where_an_edge_leaves_a_sphere():
 
 def test_vertices_hugging_a_crease_may_slide():
     """Boundary vertices a hair off a CSG crease are freed; on it or far from it they are not."""
-    from ndmesh.slivers.surface import hugging
+    from ndmesh.improve.slivers.surface import hugging
 
     h = 0.2
     cut = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
@@ -512,7 +513,7 @@ def test_vertices_hugging_a_crease_may_slide():
 def test_crease_frames_point_along_the_rim():
     """A vertex on a CSG crease may move only along it, and Newton puts it back on it."""
     from ndmesh.geometry.creases import onto
-    from ndmesh.slivers.surface import crease_frames
+    from ndmesh.improve.slivers.surface import crease_frames
 
     a = np.linspace(0, 2 * np.pi, 7)[:-1]
     rim = np.c_[0.5 * np.cos(a), 0.5 * np.sin(a), np.zeros(6)]
@@ -532,8 +533,8 @@ def test_crease_frames_point_along_the_rim():
 
 
 def test_volume_cost_is_the_growth_of_the_error_magnitude():
-    from ndmesh.slivers.relaxation import volume_error
-    from ndmesh.slivers.smoothing import spent_error, volume_cost
+    from ndmesh.improve.slivers.relaxation import volume_error
+    from ndmesh.improve.slivers.smoothing import spent_error, volume_cost
 
     rng = np.random.default_rng(0)
     error, change = rng.normal(size=200), rng.normal(size=200)
@@ -549,7 +550,7 @@ def test_volume_cost_is_the_growth_of_the_error_magnitude():
 
 
 def test_restoring_slides_win_back_volume_on_the_surface():
-    from ndmesh.slivers.relaxation import restored, volume_error
+    from ndmesh.improve.slivers.relaxation import restored, volume_error
 
     mesh = raw(BALL3, 0.3)
     p, t = mesh.points, mesh.cells

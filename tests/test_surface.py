@@ -9,8 +9,8 @@ from surface_shapes import cube, icosphere, torus
 
 import ndmesh
 from ndmesh.errors import GeometryError, MeshIOError, NdmeshError, SizeError
-from ndmesh.geometry.surface_distance import closest_on_triangles
-from ndmesh.geometry.surface_topology import winding_numbers
+from ndmesh.geometry.surface.distance import closest_on_triangles
+from ndmesh.geometry.surface.topology import winding_numbers
 from ndmesh.sizing import gradient_limited, surface_size
 
 pv = pytest.importorskip("pyvista")

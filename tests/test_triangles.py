@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 import ndmesh
-from ndmesh import triangles
+from ndmesh.improve import polish2d as triangles
 from ndmesh.simplices import boundary_facets, signed_volumes
 
 

@@ -1,11 +1,13 @@
 """Mesh the validation cases with ndmesh and its peers and write the side-by-side report.
 
-An alias of ``python -m validation``. The ``validation`` package (which
-alone may import the AGPL TetGen wrapper) is imported only when the command
-runs, never by ``import ndmesh``.
+An alias of ``python -m validation``, run from the ndmesh source tree. The
+``validation`` folder is not installed with ndmesh (it alone may import the
+AGPL TetGen wrapper); it is imported only when the command runs, from the
+current folder, never by ``import ndmesh``.
 """
 
 import os
+import sys
 
 
 def add_args(parser):
@@ -22,10 +24,14 @@ def run(args):
     """Run the validation; returns the exit status."""
     from ..errors import NdmeshError
 
+    if os.path.isfile(os.path.join("validation", "cli.py")) and os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
     try:
         from validation.cli import run_args
     except ModuleNotFoundError as exc:
-        raise NdmeshError("ndmesh compare needs the validation package of the ndmesh source tree") from exc
+        raise NdmeshError(
+            "ndmesh compare runs the validation folder of the ndmesh source tree: run it there"
+        ) from exc
     options = [f"--{k.replace('_', '-')}" for k in ("quick", "report_only") if getattr(args, k)]
     for key in ("cases", "tools"):
         if getattr(args, key):

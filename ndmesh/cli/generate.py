@@ -218,7 +218,13 @@ def _console():
 
 def _progress(quiet):
     """A rich progress bar on a terminal (else a disabled one) and its callback."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
     console = _console()
     progress = Progress(
@@ -250,7 +256,7 @@ def _check_numbers(args):
 def run(args):
     """Mesh the domain, write the file, print a summary; returns 0."""
     from .. import io
-    from ..engine import generate
+    from ..pipeline import generate
     from .info import quality_line
 
     _check_numbers(args)

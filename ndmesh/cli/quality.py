@@ -96,8 +96,8 @@ def _console():
 
 def run(args):
     """Print the quality table of every file and write the requested outputs."""
-    from .. import io, report
-    from ..quality import cell_arrays, summary
+    from .. import io
+    from ..quality import cell_arrays, report, summary
 
     if args.h is not None and not args.h > 0:
         raise NdmeshError(f"--h must be a positive edge length, got {args.h}")

@@ -13,8 +13,8 @@ with these points fixed.
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .base import spaced
 from .features import _h_values
+from .points import spaced
 
 CREASE_COS = np.cos(np.radians(20.0))  # surfaces meeting at less than 20° have no crease
 NEWTON_STEPS = 10

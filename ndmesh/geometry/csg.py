@@ -9,9 +9,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import GeometryError
-from .base import Geometry, on_boundary
+from .base import Geometry
 from .creases import crease_points
 from .features import _h_values, clipped, face_curves, samples
+from .points import on_boundary
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 

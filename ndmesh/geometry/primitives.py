@@ -11,38 +11,10 @@ import numpy as np
 from ..errors import GeometryError
 from .base import Geometry
 from .features import Curve, samples
+from .points import as_positive, as_unit, as_vector
 
 #: Half-width of the bounding box given to unbounded shapes (HalfSpace).
 UNBOUNDED = 1e6
-
-
-def _vector(v, name, dim=None):
-    try:
-        a = np.array(v, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} must be a vector of numbers, got {v!r}") from exc
-    if a.size == 0 or (dim is not None and a.size != dim) or not np.isfinite(a).all():
-        want = {None: "a finite vector", 1: "one finite number"}.get(dim, f"{dim} finite numbers")
-        raise GeometryError(f"{name} must be {want}, got {v!r}")
-    return a
-
-
-def _positive(x, name):
-    try:
-        x = float(x)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} must be a positive number, got {x!r}") from exc
-    if not np.isfinite(x) or x <= 0:
-        raise GeometryError(f"{name} must be positive and finite, got {x}")
-    return x
-
-
-def _unit(v, name, dim=None):
-    a = _vector(v, name, dim)
-    n = float(np.linalg.norm(a))
-    if n == 0:
-        raise GeometryError(f"{name} must be a nonzero vector")
-    return a / n
 
 
 def _norm(v):
@@ -92,8 +64,8 @@ class Ball(Geometry):
     """
 
     def __init__(self, center, radius):
-        self.center = _vector(center, "center")
-        self.radius = _positive(radius, "radius")
+        self.center = as_vector(center, "center")
+        self.radius = as_positive(radius, "radius")
         self.dim = self.center.size
         self.bbox = np.array([self.center - self.radius, self.center + self.radius])
 
@@ -113,8 +85,8 @@ class Box(Geometry):
     """
 
     def __init__(self, lower, upper):
-        lo = _vector(lower, "lower")
-        hi = _vector(upper, "upper", lo.size)
+        lo = as_vector(lower, "lower")
+        hi = as_vector(upper, "upper", lo.size)
         if not (hi > lo).all():
             raise GeometryError(f"Box needs lower < upper in every axis, got {lo} and {hi}")
         self.dim = lo.size
@@ -196,12 +168,12 @@ class HalfSpace(Geometry):
     """
 
     def __init__(self, normal, offset):
-        n = _vector(normal, "normal")
+        n = as_vector(normal, "normal")
         scale = float(np.linalg.norm(n))
         if scale == 0:
             raise GeometryError("HalfSpace normal must be a nonzero vector")
         self.normal = n / scale
-        self.offset = float(_vector(offset, "HalfSpace offset", 1)[0]) / scale
+        self.offset = float(as_vector(offset, "HalfSpace offset", 1)[0]) / scale
         self.dim = n.size
         box = np.array([np.full(self.dim, -UNBOUNDED), np.full(self.dim, UNBOUNDED)])
         axis = np.flatnonzero(np.abs(self.normal) == 1.0)
@@ -268,9 +240,9 @@ class Ellipsoid(Geometry):
     """
 
     def __init__(self, center, semi_axes):
-        self.center = _vector(center, "center")
+        self.center = as_vector(center, "center")
         self.dim = self.center.size
-        self.semi_axes = _vector(semi_axes, "semi_axes", self.dim)
+        self.semi_axes = as_vector(semi_axes, "semi_axes", self.dim)
         if not (self.semi_axes > 0).all():
             raise GeometryError(f"semi_axes must be positive, got {self.semi_axes.tolist()}")
         self.bbox = np.array([self.center - self.semi_axes, self.center + self.semi_axes])
@@ -315,10 +287,10 @@ class Cylinder(Geometry):
     """
 
     def __init__(self, center, axis, radius, height):
-        self.center = _vector(center, "center", 3)
-        self.axis = _unit(axis, "axis", 3)
-        self.radius = _positive(radius, "radius")
-        self.height = _positive(height, "height")
+        self.center = as_vector(center, "center", 3)
+        self.axis = as_unit(axis, "axis", 3)
+        self.radius = as_positive(radius, "radius")
+        self.height = as_positive(height, "height")
         self.dim = 3
         ext = 0.5 * self.height * np.abs(self.axis) + self.radius * np.sqrt(
             np.clip(1 - self.axis**2, 0, None)
@@ -379,9 +351,9 @@ class Torus(Geometry):
     """
 
     def __init__(self, center, major_radius, minor_radius):
-        self.center = _vector(center, "center", 3)
-        self.major_radius = _positive(major_radius, "major_radius")
-        self.minor_radius = _positive(minor_radius, "minor_radius")
+        self.center = as_vector(center, "center", 3)
+        self.major_radius = as_positive(major_radius, "major_radius")
+        self.minor_radius = as_positive(minor_radius, "minor_radius")
         if self.minor_radius >= self.major_radius:
             raise GeometryError(
                 f"Torus needs minor_radius < major_radius, got {self.minor_radius} "

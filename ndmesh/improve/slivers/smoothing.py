@@ -20,8 +20,8 @@ from math import factorial
 
 import numpy as np
 
-from .. import linalg, quality
-from ..geometry import creases
+from ... import linalg, quality
+from ...geometry import creases
 from . import surface
 from .stars import Stars, independent, simplex_scores
 

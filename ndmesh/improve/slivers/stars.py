@@ -8,7 +8,7 @@ against it too: ``min(θ_min, ratio · (180° − θ_max))``, in degrees. With
 
 import numpy as np
 
-from .. import quality
+from ... import quality
 
 
 def scores(points, cells, ratio):

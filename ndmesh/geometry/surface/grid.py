@@ -15,9 +15,9 @@ import logging
 import numpy as np
 from scipy import ndimage
 
-from ..errors import GeometryError
-from .grid import Grid
-from .surface_distance import _CHUNK, best_of_pairs, closest_on_triangles, parity_inside
+from ...errors import GeometryError
+from ..grid import Grid
+from .distance import _CHUNK, best_of_pairs, closest_on_triangles, parity_inside
 
 log = logging.getLogger(__name__)
 

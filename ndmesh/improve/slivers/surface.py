@@ -19,9 +19,9 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .. import linalg
-from ..geometry.base import normals_inside, unit_gradient
-from ..simplices import boundary_facets, cell_neighbors
+from ... import linalg
+from ...geometry.points import normals_inside, unit_gradient
+from ...simplices import boundary_facets, cell_neighbors
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
 FACET_COS = np.cos(np.radians(60.0))  # and no facet around the vertex is tilted more

@@ -11,9 +11,9 @@ import logging
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..geometry.points import spaced, unit_gradient
+from ..simplices import boundary_facets, compacted, signed_volumes
 from . import delaunay, flips2d
-from .geometry.base import spaced, unit_gradient
-from .simplices import boundary_facets, compacted, signed_volumes
 
 log = logging.getLogger(__name__)
 

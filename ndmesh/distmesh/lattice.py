@@ -8,8 +8,8 @@ domain's feature points and the user's fixed points join them.
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .errors import GeometryError, SizeError
-from .geometry.base import as_points
+from ..errors import GeometryError, SizeError
+from ..geometry.points import as_points
 
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 

@@ -4,13 +4,18 @@ Plain functions on ``points (n, 2) float`` and positively oriented
 ``cells (m, 3) int``. Each round flips an independent set of edges (no two
 flips share a triangle); boundary edges never flip. :func:`retriangulated`
 turns the last triangulation of points that have moved into the one a fresh
-restricted Delaunay (``ndmesh.delaunay``) would give, much more cheaply.
+restricted Delaunay (:mod:`ndmesh.distmesh.delaunay`) would give, much more cheaply.
 """
 
 import numpy as np
 
+from ..simplices import boundary_facets
+
 FLIP_ROUNDS = 30  # cap on rounds of independent flips
 REPAIR_ROUNDS = 12  # cap on rounds of the inversion repair in retriangulated
+# An interior vertex facing a boundary edge with an angle above GAP_ANGLE
+# (degrees) is a point on its way into a gap of the boundary sampling.
+GAP_ANGLE = 120.0
 
 
 def _area2(points, a, b, c):
@@ -97,11 +102,11 @@ def flipped(points, cells, *, active=None, tol=1e-10):
         t[sub[c[go]]] = np.stack([a[go], u[go], b[go]], axis=1)
         t[sub[n[go]]] = np.stack([a[go], b[go], v[go]], axis=1)
         total += int(go.sum())
-        sub = np.flatnonzero(_around(t, np.concatenate([a[go], b[go]]), len(points)))
+        sub = np.flatnonzero(around(t, np.concatenate([a[go], b[go]]), len(points)))
     return t, total
 
 
-def _around(t, verts, n):
+def around(t, verts, n):
     """Cells with a vertex in the closed one-ring of ``verts``."""
     near = np.zeros(n, dtype=bool)
     near[verts] = True
@@ -194,3 +199,25 @@ def retriangulated(points, cells, distance, geps):
     keep = ~(cap[b3] & (b3 < b2)) & ~(cap[b1] & (b1 < b2))  # no two caps share an edge
     caps = np.stack([b1[keep], b3[keep], b2[keep]], axis=1)
     return flipped(points, np.vstack([t, caps]))[0]
+
+
+def gap_apexes(points, cells, *, angle=GAP_ANGLE):
+    """Interior vertices that see a boundary edge under more than ``angle`` degrees.
+
+    Such a vertex sits in a gap of the boundary sampling and will end on the
+    boundary; projecting it there at once saves the loop the slow approach.
+
+    Returns
+    -------
+    (n,) bool
+    """
+    f, own = boundary_facets(cells, with_cells=True)
+    apex = cells[own].sum(axis=1) - f.sum(axis=1)
+    u, v = points[f[:, 0]] - points[apex], points[f[:, 1]] - points[apex]
+    cos = (u * v).sum(axis=1) / np.sqrt((u * u).sum(axis=1) * (v * v).sum(axis=1))
+    on = np.zeros(len(points), dtype=bool)
+    on[f] = True
+    hit = apex[(cos < np.cos(np.radians(angle))) & ~on[apex]]
+    mask = np.zeros(len(points), dtype=bool)
+    mask[hit] = True
+    return mask

@@ -19,7 +19,7 @@ boundary collapses spend the volume budget like boundary moves do.
 
 import numpy as np
 
-from ..simplices import cell_neighbors, facets, signed_volumes
+from ...simplices import cell_neighbors, facets, signed_volumes
 from . import surface
 from .smoothing import GAIN, VOLUME_TOL, volume_cost
 from .stars import Stars, simplex_scores

@@ -11,24 +11,14 @@ and are projected back; fixed and sharp-feature vertices stay.
 each round ending with the final triangulation again (4-D) or not (3-D).
 """
 
+import time
+
 import numpy as np
 
-from . import finish, linalg
-from .simplices import signed_volumes
-
-OMEGA = 0.7  # relaxation: the fraction of the way to x* taken in one sweep
-# 4-D: the loop's spring equilibria are disordered (interior cells q ~ 0.81;
-# the A4* lattice has 0.89 but the loop does not keep it). ODT rounds, each of
-# a few sweeps on a fixed triangulation and then the final triangulation, lift
-# the mean radius ratio on the unit ball at h=0.2 from 0.79 to 0.82 before
-# sliver removal, and make that stage faster. A sweep costs 1/7 of a round
-# (the Qhull call): 8 rounds of 2 sweeps gain 0.001-0.002 over 8 of 1.
-# 3-D: a new triangulation would cost a Qhull call (1 s on the ball at h=0.05),
-# so its 2 sweeps keep the loop's; they gain 0.001-0.003 in mean q after
-# sliver removal for ~0.4 s on that ball (4 sweeps left a smooth difference
-# of balls with 4 cells under the 30° aim, worst 21°).
-# dimension: (rounds, sweeps per round, triangulate again after each round)
-ROUNDS = {3: (1, 2, False), 4: (8, 2, True)}
+from .. import linalg
+from ..distmesh import final as finish
+from ..simplices import signed_volumes
+from ..sizing import as_size_function
 
 
 def circumcentres(points, cells):
@@ -61,7 +51,7 @@ def targets(points, cells):
         return sums / weight[:, None]
 
 
-def sweep(points, cells, domain, *, interior, sliding, project, omega=OMEGA, flat=None):
+def sweep(points, cells, domain, *, interior, sliding, project, omega, flat=None):
     """One ODT sweep; returns new points ``(n, d)`` (the input is not changed).
 
     Parameters
@@ -123,11 +113,11 @@ def without_inversions(old, new, cells):
         p[back] = old[back]
 
 
-def rounds(domain, p, t, fixed, size, geps, h0):
-    """ODT smoothing after the loop: ``ROUNDS[d]`` rounds of :func:`sweep`.
+def rounds(domain, p, t, fixed, size, geps, h0, settings):
+    """ODT smoothing after the loop: ``settings.odt_rounds`` rounds of :func:`sweep`.
 
     Within a round the triangulation stays fixed; after it the points are
-    triangulated again (:func:`ndmesh.finish.finished`) or, without that, a
+    triangulated again (:func:`ndmesh.distmesh.final.finished`) or, without that, a
     sweep never inverts a cell (:func:`without_inversions`). Interior vertices move,
     boundary vertices on smooth parts of the surface slide along it, fixed
     and sharp-feature vertices stay; the fixed points remain the first ones.
@@ -137,7 +127,7 @@ def rounds(domain, p, t, fixed, size, geps, h0):
     from .slivers import surface
 
     project = finish.onto(domain)
-    count, sweeps, again = ROUNDS[p.shape[1]]
+    count, sweeps, again = settings.odt_rounds, settings.odt_sweeps, settings.odt_retriangulate
     for _ in range(count):
         nfix = int(fixed.sum())
         boundary, sliding = surface.classify(p, t, domain, nfix, size)
@@ -145,9 +135,26 @@ def rounds(domain, p, t, fixed, size, geps, h0):
         for _ in range(sweeps):
             new = sweep(
                 p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed,
-                project=project, flat=flat,
+                project=project, flat=flat, omega=settings.odt_omega,
             )
             p = new if again else without_inversions(p, new, t)
         if again:
             p, t, fixed = finish.finished(domain, p, t, nfix, geps, h0)
     return p, t, fixed
+
+
+def stage(state, domain, h, settings):
+    """The improvement stage: :func:`rounds`; records the volume sliver removal must keep."""
+    tic = time.perf_counter()
+    p, t = state.points, state.cells
+    volume = float(signed_volumes(p, t).sum()) if state.volume is None else state.volume
+    size, h0, _ = as_size_function(h, domain.bbox)
+    p, t, fixed = rounds(domain, p, t, state.fixed, size, settings.geps * h0, h0, settings)
+    seconds = time.perf_counter() - tic
+    info = {**state.info, "n_fixed": int(fixed.sum())}
+    info["timings"]["odt"] = seconds
+    info["odt"] = {
+        "rounds": settings.odt_rounds, "sweeps": settings.odt_rounds * settings.odt_sweeps,
+        "retriangulated": settings.odt_retriangulate, "omega": settings.odt_omega, "seconds": seconds,
+    }
+    return state.replace(points=p, cells=t, fixed=fixed, volume=volume, info=info)

@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 import ndmesh
-from ndmesh import finish
-from ndmesh.engine import GEPS, GEPS_ND, l0mult
+from ndmesh.distmesh import delaunay
+from ndmesh.distmesh import final as finish
+from ndmesh.distmesh.loop import l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
+from ndmesh.settings import Settings
 from ndmesh.simplices import boundary_facets, open_ridges, signed_volumes
 
 
@@ -45,7 +47,7 @@ def test_cells_positive(ball_mesh):
 def test_vertices_inside_and_boundary_on_surface(ball_mesh):
     d, h, m = ball_mesh
     dist = ndmesh.Ball(np.zeros(d), 1.0)(m.points)
-    assert dist.max() <= GEPS.get(d, GEPS_ND) * h
+    assert dist.max() <= Settings.for_dim(d).geps * h
     bv = np.unique(m.boundary_facets())
     assert np.abs(dist[bv]).max() <= 1e-6 * h
 
@@ -294,4 +296,4 @@ def test_4d_union_boundary_closed_across_its_concave_crease(slivers):
     assert closed_manifold(mesh.cells)
     assert (mesh.volumes() > 0).all()
     if not slivers:
-        assert union(mesh.points[mesh.cells].mean(axis=1)).max() < ndmesh.delaunay.NOTCH * 0.25
+        assert union(mesh.points[mesh.cells].mean(axis=1)).max() < delaunay.NOTCH * 0.25

@@ -11,8 +11,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .features import polyline, sample_curve
-from .surface_topology import edge_table, face_adjacency
+from ..features import polyline, sample_curve
+from .topology import edge_table, face_adjacency
 
 
 def edge_angles(vertices, faces, normals):

@@ -7,15 +7,15 @@ the vertices the caller marks ``movable`` move, so the domain's boundary and
 its corners stay exactly where they are.
 """
 
+import time
+
 import numpy as np
 
-from .flips2d import _around, flipped
+from ..distmesh.final import onto
+from ..distmesh.flips2d import around, flipped
+from ..simplices import boundary_facets, edges
 from .odt import targets, without_inversions
-from .simplices import boundary_facets, edges
 
-# An interior vertex facing a boundary edge with an angle above GAP_ANGLE
-# (degrees) is a point on its way into a gap of the boundary sampling.
-GAP_ANGLE = 120.0
 # Candidate positions of the polish: RINGS circles of DIRECTIONS points, radii
 # a fraction of the shortest star edge, shrunk by SHRINK on every refinement.
 RINGS, DIRECTIONS, SHRINK = (0.25, 0.1, 0.04, 0.015), 12, 1.0
@@ -47,28 +47,6 @@ def boundary_vertices(n, cells):
     on = np.zeros(n, dtype=bool)
     on[boundary_facets(cells)] = True
     return on
-
-
-def gap_apexes(points, cells, *, angle=GAP_ANGLE):
-    """Interior vertices that see a boundary edge under more than ``angle`` degrees.
-
-    Such a vertex sits in a gap of the boundary sampling and will end on the
-    boundary; projecting it there at once saves the loop the slow approach.
-
-    Returns
-    -------
-    (n,) bool
-    """
-    f, own = boundary_facets(cells, with_cells=True)
-    apex = cells[own].sum(axis=1) - f.sum(axis=1)
-    u, v = points[f[:, 0]] - points[apex], points[f[:, 1]] - points[apex]
-    cos = (u * v).sum(axis=1) / np.sqrt((u * u).sum(axis=1) * (v * v).sum(axis=1))
-    on = np.zeros(len(points), dtype=bool)
-    on[f] = True
-    hit = apex[(cos < np.cos(np.radians(angle))) & ~on[apex]]
-    mask = np.zeros(len(points), dtype=bool)
-    mask[hit] = True
-    return mask
 
 
 def _independent(keys, cand, e):
@@ -179,7 +157,7 @@ def polished(points, cells, movable, *, target=45.0, rounds=8, steps=4, slide=No
             continue
         p[v[gain]] = best[gain]
         moves += int(gain.sum())
-        t, nf = flipped(p, t, active=_around(t, v[gain], len(p)))
+        t, nf = flipped(p, t, active=around(t, v[gain], len(p)))
         flips += nf
         if nf:
             e = edges(t)
@@ -238,3 +216,16 @@ def angle_polish(points, cells, movable, *, slide=None, project=None, sweeps=1, 
         return np.array(points, dtype=np.float64), np.asarray(cells), dict(
             min_before=before, min_after=before, moves=0, flips=0)
     return p, t, dict(min_before=before, min_after=after, moves=moves, flips=flips + nf)
+
+
+def stage(state, domain, h, settings):
+    """The improvement stage: :func:`angle_polish`, boundary vertices sliding, fixed ones still."""
+    tic = time.perf_counter()
+    on = boundary_vertices(len(state.points), state.cells)
+    points, cells, report = angle_polish(
+        state.points, state.cells, ~(state.fixed | on), slide=on & ~state.fixed,
+        project=onto(domain),
+    )
+    report["seconds"] = time.perf_counter() - tic
+    state.info["timings"]["angles"] = report["seconds"]
+    return state.replace(points=points, cells=cells, info={**state.info, "angles": report})

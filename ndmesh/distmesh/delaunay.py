@@ -11,9 +11,9 @@ from math import factorial
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
-from .errors import GeometryError
-from .geometry.base import normals_inside
-from .simplices import regular_volume, signed_volumes
+from ..errors import GeometryError
+from ..geometry.points import normals_inside
+from ..simplices import regular_volume, signed_volumes
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
 # ... and it lies on one smooth part of the surface if its vertices' normals are
@@ -85,7 +85,7 @@ def _one_sided(points, cells, gradient):
     SAME_SIDE_COS of their mean (the cells lie on one smooth part of the surface).
 
     Each normal is taken a tenth of the way from the vertex to the centroid
-    (:func:`~ndmesh.geometry.base.normals_inside`).
+    (:func:`~ndmesh.geometry.points.normals_inside`).
     """
     N = normals_inside(gradient, points[cells])  # (m, k, d)
     mean = N.sum(axis=1)

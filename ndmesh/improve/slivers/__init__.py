@@ -28,57 +28,39 @@ import time
 
 import numpy as np
 
-from .. import quality
-from ..errors import NdmeshError
-from ..geometry.base import Geometry
-from ..mesh import Mesh
-from ..simplices import compacted, signed_volumes
-from ..sizing import as_size_function
+from ... import quality
+from ...errors import NdmeshError
+from ...geometry.base import Geometry
+from ...mesh import Mesh
+from ...settings import Settings
+from ...simplices import compacted, signed_volumes
+from ...sizing import as_size_function
 from . import collapse, flips, relaxation, smoothing, surface
 from .stars import rescored
 
 log = logging.getLogger(__name__)
 
-TARGET = {3: 30.0, 4: 15.0}  # default target score (degrees) per dimension
 RATIO = 25.0 / 30.0  # a dihedral angle θ > 90° scores RATIO·(180° − θ): 150° ≙ 25°
-RELAX_SWEEPS = 3
-MAX_PASSES = 12
-STALL = 2  # stop fixing after this many passes without progress
-# Then (or when the passes run out) collapse edges of cells below this fraction
-# of the target, and fix for COLLAPSE_PASSES more passes; at most COLLAPSE_ROUNDS times.
-COLLAPSE_BELOW = 2.0 / 3.0
-COLLAPSE_PASSES = 3
-COLLAPSE_ROUNDS = 2
-# A stuck fix on a curved boundary first wins back SAVE of the volume error
-# (beyond any debt) for its boundary moves to spend, and goes on for
-# COLLAPSE_PASSES more passes; at most SAVE_ROUNDS times. Space-time cylinder,
-# h=0.25, seed 2: stuck at 12.6° while the ODT sliding's debt was unpaid
-# (no boundary move could spend anything); with it 15.0°.
-SAVE, SAVE_ROUNDS = 0.005, 1
-# Mean-quality sweeps after the worst cells are fixed. In 4-D a second sweep
-# adds 0.0002-0.001 to the mean q for 2 s on the 4-D ball at h=0.2 (measured).
-POLISH_SWEEPS = {3: 2, 4: 1}
-# They work around the cells whose radius ratio is below this. 4-D cells are
-# poorer (a 4-D ball's 5th percentile is 0.66): at 0.7 the polish moves 88 % of
-# its vertices; 0.6 gives the same mean (-0.0002, measured) in 70 % of the time.
-POLISH_Q = {3: 0.7, 4: 0.6}
 
 
-__all__ = ["RATIO", "TARGET", "remove"]
+__all__ = ["RATIO", "remove"]
 
 
-def _checked(mesh, domain, min_dihedral):
+def _checked(mesh, domain, min_dihedral, settings):
     if not isinstance(mesh, Mesh) or not isinstance(domain, Geometry):
         raise NdmeshError(
             "remove(mesh, domain, h=...) needs an ndmesh Mesh and Geometry"
         )
     d = mesh.dim
-    if d not in TARGET or domain.dim != d:
+    if d not in (3, 4) or domain.dim != d:
         raise NdmeshError(
             "sliver removal works on 3-D and 4-D meshes of a domain of the same "
             f"dimension, got a {d}-D mesh and a {domain.dim}-D domain"
         )
-    target = float(TARGET[d] if min_dihedral is None else min_dihedral)
+    if settings is not None and settings.dim != d:
+        raise NdmeshError(f"settings are for {settings.dim}-D meshes, the mesh is {d}-D")
+    cfg = Settings.for_dim(d) if settings is None else settings
+    target = float(cfg.sliver_target if min_dihedral is None else min_dihedral)
     if not 0 < target < 70:
         raise NdmeshError(
             f"min_dihedral must be between 0 and 70 degrees, got {min_dihedral}"
@@ -88,7 +70,7 @@ def _checked(mesh, domain, min_dihedral):
             "sliver removal needs a non-empty mesh of positively oriented cells "
             "(reorder them with ndmesh.simplices.oriented)"
         )
-    return target
+    return target, cfg
 
 
 def remove(
@@ -97,10 +79,11 @@ def remove(
     *,
     h,
     min_dihedral=None,
-    max_passes=MAX_PASSES,
+    max_passes=None,
     polish=None,
     seed=0,
     volume=None,
+    settings=None,
 ):
     """Raise the worst dihedral angles of ``mesh``; returns a new Mesh.
 
@@ -116,22 +99,25 @@ def remove(
     h : float or callable
         Target edge length, or ``h(points) -> (n,)``.
     min_dihedral : float, optional
-        Target score in degrees (default ``TARGET[dim]``): fixing stops when
+        Target score in degrees (default ``settings.sliver_target``): fixing stops when
         every cell's smallest dihedral angle, and ``RATIO`` times ``180° −``
         its largest, reach it, or when no operation helps any more.
-    max_passes : int
-        Budget of fix passes (flip, peel, smooth); each round of edge
-        collapses (at most ``COLLAPSE_ROUNDS``) allows ``COLLAPSE_PASSES`` more.
+    max_passes : int, optional
+        Budget of fix passes (flip, peel, smooth), default
+        ``settings.max_passes``; each round of edge collapses (at most
+        ``settings.collapse_rounds``) allows ``settings.collapse_passes`` more.
     polish : int, optional
-        Mean-quality sweeps afterwards, default ``POLISH_SWEEPS[dim]``: flips
-        and smoothing around cells with radius ratio below ``POLISH_Q[dim]``;
-        they never push a cell below the target.
+        Mean-quality sweeps afterwards, default ``settings.polish_sweeps``:
+        flips and smoothing around cells with radius ratio below
+        ``settings.polish_q``; they never push a cell below the target.
     seed : int
         Seed of the random order in which independent vertex sets are drawn.
     volume : float, optional
         Volume of the mesh whose volume error must not be exceeded (default:
         the input's). ``generate`` passes the volume from before its 4-D ODT
         sweeps; boundary moves then first win back what those sweeps lost.
+    settings : Settings, optional
+        The knobs (default ``Settings.for_dim(mesh.dim)``).
 
     Returns
     -------
@@ -153,7 +139,8 @@ def remove(
     True
     """
     tic = time.perf_counter()
-    target = _checked(mesh, domain, min_dihedral)
+    target, cfg = _checked(mesh, domain, min_dihedral, settings)
+    max_passes = cfg.max_passes if max_passes is None else max_passes
     size = as_size_function(h, domain.bbox)[0]
     p = np.array(mesh.points, dtype=np.float64)
     t = np.array(mesh.cells, dtype=np.int64)
@@ -189,7 +176,7 @@ def remove(
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
     t, s, stats["peeled"] = _peel(p, t, s, target, smooth, domain, pinned)
-    for _ in range(RELAX_SWEEPS):
+    for _ in range(cfg.relax_sweeps):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
         )
@@ -202,11 +189,11 @@ def remove(
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat.mask
     masks = (free, smooth, boundary, pinned, slide)
-    p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes)
+    p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg)
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
-    for _ in range(POLISH_SWEEPS[p.shape[1]] if polish is None else polish):
-        p, t, s = _polish(p, t, s, target, free, boundary, flat, vol.now(p, t), ctx, stats)
+    for _ in range(cfg.polish_sweeps if polish is None else polish):
+        p, t, s = _polish(p, t, s, target, free, boundary, flat, vol.now(p, t), ctx, stats, cfg)
     clock["polish"] = time.perf_counter() - lap
     p, s = _repaid(p, t, s, target, slide, vol, ctx, stats)
 
@@ -228,7 +215,7 @@ def remove(
     return Mesh(p, t, {**mesh.info, "slivers": report})
 
 
-def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
+def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps;
     when stuck, win back volume for the boundary moves (once), then collapse edges.
 
@@ -237,10 +224,11 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
     may free; ``pinned``: the loop's fixed points, the sliding crease samples
     among them, which peeling and collapses treat as features; ``slide``: those
     that slide); ``flat`` is the
-    :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`.relaxation.Volume`.
+    :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`.relaxation.Volume`;
+    ``cfg`` the :class:`~ndmesh.settings.Settings`.
     """
     free, smooth, boundary, pinned, slide = masks
-    best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, COLLAPSE_ROUNDS, SAVE_ROUNDS
+    best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, cfg.collapse_rounds, cfg.save_rounds
     while True:
         bad = s < target
         if not bad.any():
@@ -249,31 +237,31 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes):
         log.debug("fix pass %d: worst score %.2f°, %d cells below %.1f°", passes, progress[0], -progress[1], target)
         stall = 0 if progress > best else stall + 1
         best = max(best, progress)
-        if stall >= STALL or passes >= max_passes:
+        if stall >= cfg.stall or passes >= max_passes:
             # Stuck. Boundary moves may spend only what the volume error is below
             # the reference's, and in 4-D the ODT sliding's debt is often unpaid
-            # yet: first repay it, and SAVE of the error more, for them to spend.
+            # yet: first repay it, and cfg.save of the error more, for them to spend.
             n_col = 0
             if saves and vol.error:
                 saves, grown = saves - 1, vol.growth(p, t)
-                p, s = _repaid(p, t, s, target, slide, vol, ctx, stats, margin=SAVE * abs(vol.error))
+                p, s = _repaid(p, t, s, target, slide, vol, ctx, stats, margin=cfg.save * abs(vol.error))
                 if vol.growth(p, t) < grown:
                     stall, best = 0, _progress(s, target)
-                    max_passes = max(max_passes, passes + COLLAPSE_PASSES)
+                    max_passes = max(max_passes, passes + cfg.collapse_passes)
                     continue
             # Then merge a free vertex of a very bad cell into a neighbour, and go on.
             if rounds:
                 rounds -= 1
-                p, t, s, n_col = _collapse(p, t, s, target, masks, flat, vol, ctx, stats)
+                p, t, s, n_col = _collapse(p, t, s, target, masks, flat, vol, ctx, stats, cfg)
             if n_col == 0:
                 break
             stats["collapses"] += n_col
             bad = s < target
             stall, best = 0, _progress(s, target)
-            max_passes = max(max_passes, passes + COLLAPSE_PASSES)
+            max_passes = max(max_passes, passes + cfg.collapse_passes)
         passes += 1
         stats["passes"] += 1
-        t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO)
+        t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO, max_ring=cfg.max_ring)
         stats["flips"] += n_flip
         t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], pinned)
         stats["peeled"] += n_peel
@@ -292,8 +280,8 @@ def _progress(s, target):
     return float(s.min()), -int((s < target).sum())
 
 
-def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
-    """Edge collapses around cells below ``COLLAPSE_BELOW · target``, their volume repaid.
+def _collapse(p, t, s, target, masks, flat, vol, ctx, stats, cfg):
+    """Edge collapses around cells below ``cfg.collapse_below · target``, their volume repaid.
 
     Boundary collapses shrink the surface's chordal approximation where it is
     curved; surface evening in debt-repaying mode then wins the volume back.
@@ -303,7 +291,7 @@ def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
     _, _, boundary, pinned, slide = masks
     before = vol.growth(p, t)
     t2, s2, n = collapse.collapsed(
-        p, t, s, s < COLLAPSE_BELOW * target, movable=~pinned & ~flat.crease,
+        p, t, s, s < cfg.collapse_below * target, movable=~pinned & ~flat.crease,
         boundary=boundary, domain=ctx["domain"], size=ctx["size"], ratio=RATIO,
         error=vol.now(p, t), budget=np.inf,
     )
@@ -318,14 +306,14 @@ def _collapse(p, t, s, target, masks, flat, vol, ctx, stats):
     return p2, t2, s2, n
 
 
-def _polish(p, t, s, target, free, boundary, flat, error, ctx, stats):
+def _polish(p, t, s, target, free, boundary, flat, error, ctx, stats, cfg):
     """Flips and smoothing that raise the mean radius ratio around poor cells, keeping the floor."""
     floor = max(target, float(s.min()))
     q = quality.radius_ratio(p, t)
-    bar = POLISH_Q[p.shape[1]]
+    bar = cfg.polish_q
     low = q < bar
     judge = flips.mean_judge(s, q, RATIO, floor)
-    t, s, n_flip = flips.flipped(p, t, s, low, ratio=RATIO, judge=judge)
+    t, s, n_flip = flips.flipped(p, t, s, low, ratio=RATIO, judge=judge, max_ring=cfg.max_ring)
     stats["flips"] += n_flip
     if n_flip:
         low = quality.radius_ratio(p, t) < bar
@@ -376,3 +364,13 @@ def _peel(p, t, s, target, smooth, domain, pinned, rounds=200):
             break
         t, s = t[keep], s[keep]
     return t, s, m - len(t)
+
+
+def stage(state, domain, h, settings):
+    """The improvement stage: :func:`remove`, keeping the volume error of ``state.volume``."""
+    tic = time.perf_counter()
+    mesh = Mesh(state.points, state.cells, state.info)
+    mesh = remove(mesh, domain, h=h, volume=state.volume, settings=settings)
+    mesh.info["timings"]["slivers"] = time.perf_counter() - tic
+    fixed = np.arange(len(mesh.points)) < int(mesh.info.get("n_fixed", 0))
+    return state.replace(points=mesh.points, cells=mesh.cells, fixed=fixed, info=mesh.info)

@@ -13,7 +13,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial import cKDTree
 
-from ..errors import GeometryError
+from ...errors import GeometryError
 
 log = logging.getLogger(__name__)
 _SHOW = 3  # locations quoted in an error message

@@ -14,8 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import linalg
-from ..simplices import boundary_facets, signed_volumes
+from ... import linalg
+from ...simplices import boundary_facets, signed_volumes
 from . import surface
 from .smoothing import (
     VOLUME_TOL,

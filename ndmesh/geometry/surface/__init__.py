@@ -12,13 +12,13 @@ from functools import cached_property
 
 import numpy as np
 
-from ..errors import GeometryError
-from .base import Geometry
-from .surface_distance import ClosestPoints, triangle_samples
-from .surface_features import feature_curves, patches, polylines, resampled, sharp_edges
-from .surface_grid import SurfaceGrid
-from .surface_read import read_triangles
-from .surface_topology import checked, face_areas, signed_volume
+from ...errors import GeometryError
+from ..base import Geometry
+from .distance import ClosestPoints, triangle_samples
+from .features import feature_curves, patches, polylines, resampled, sharp_edges
+from .grid import SurfaceGrid
+from .read import read_triangles
+from .topology import checked, face_areas, signed_volume
 
 log = logging.getLogger(__name__)
 

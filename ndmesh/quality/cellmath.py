@@ -13,9 +13,9 @@ from math import factorial
 
 import numpy as np
 
-from . import linalg, simplices
-from .errors import NdmeshError
-from .simplices import regular_volume
+from .. import linalg, simplices
+from ..errors import NdmeshError
+from ..simplices import regular_volume
 
 ZERO_VOLUME = 1e-12  # |V| / (V_d l_max^d) at or below this: a zero-volume cell
 # Edge ratio and radius–edge ratio of zero-volume cells, and the ceiling of both.

@@ -23,14 +23,12 @@ from functools import cache
 
 import numpy as np
 
-from .. import quality
-from ..simplices import row_groups, signed_volumes
+from ... import quality
+from ...simplices import row_groups, signed_volumes
 from .stars import Stars, simplex_scores
 
 GAIN = 1e-3  # degrees: a move must raise the worst score by at least this
 VOLUME_RTOL = 1e-9  # |Σ|V_new| - Σ V_old| <= VOLUME_RTOL · Σ V_old: a valid replacement
-# Largest link cycle tried by face removal, per dimension (in 4-D it never helped).
-MAX_RING = {3: 5, 4: 3}
 
 
 def _grouped_faces(cells, region, size):
@@ -252,7 +250,7 @@ def _apply(cells, score, candidates):
     )
 
 
-def flipped(points, cells, score, bad, *, ratio, judge=None):
+def flipped(points, cells, score, bad, *, ratio, max_ring, judge=None):
     """One round of quality-improving flips and face removals around ``bad`` cells.
 
     Parameters
@@ -265,6 +263,8 @@ def flipped(points, cells, score, bad, *, ratio, judge=None):
     bad : (m,) bool
         Cells to improve; only faces of these are tried.
     ratio : float
+    max_ring : int
+        The largest link cycle that face removal tries (``Settings.max_ring``).
     judge : callable, optional
         How replacements are valued: :func:`worst_judge` (the default) or
         :func:`mean_judge`.
@@ -287,6 +287,6 @@ def flipped(points, cells, score, bad, *, ratio, judge=None):
     cand = [_bistellar(points, cells, region, bad, judge, k) for k in range(1, d)]
     cand += [
         _face_removal(points, cells, region, bad, judge, m)
-        for m in range(4, MAX_RING.get(d, 3) + 1)
+        for m in range(4, max_ring + 1)
     ]
     return _apply(cells, score, cand)

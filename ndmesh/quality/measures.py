@@ -1,4 +1,4 @@
-"""Per-cell quality of simplex meshes in any dimension, and the mesh summary.
+"""Per-cell quality of simplex meshes in any dimension.
 
 Everything comes from the edge matrix ``E`` of each cell (rows ``v_k - v_0``).
 One batched inverse gives the barycentric gradients ``∇λ_i`` (rows of ``G``),
@@ -20,15 +20,13 @@ Large meshes are processed in chunks so that temporaries stay small; the
 arithmetic itself is in :mod:`ndmesh.cellmath`.
 """
 
-from numbers import Real
 
 import numpy as np
 
-from . import cellmath, simplices
+from .. import simplices
+from ..simplices import regular_volume  # noqa: F401  (part of this module's API too)
+from . import cellmath
 from .cellmath import _as_arrays, _chunks, _simplex_chunks
-from .errors import NdmeshError
-from .report import THRESHOLDS, QualityReport, stats
-from .simplices import regular_volume  # noqa: F401  (part of this module's API too)
 
 ZERO_VOLUME, RATIO_CAP = cellmath.ZERO_VOLUME, cellmath.RATIO_CAP  # part of this module's API
 
@@ -232,48 +230,3 @@ def cell_arrays(points, cells=None):
         "volume",
     )
     return {k: m[k] for k in keys}
-
-
-def summary(mesh, *, h=None):
-    """Quality statistics of a mesh, as a :class:`QualityReport`.
-
-    Parameters
-    ----------
-    mesh : Mesh
-    h : float, optional
-        Target edge length for the edge-length statistics; defaults to
-        ``mesh.info["h"]`` when that is a number, else the mean edge length.
-    """
-    if not hasattr(mesh, "cells"):
-        raise NdmeshError(f"summary needs a Mesh, got {type(mesh).__name__}")
-    if len(mesh.cells) == 0:
-        raise NdmeshError("the mesh has no cells; there is no quality to summarise")
-    m = _metric_arrays(mesh.points, mesh.cells)
-    zero = m.pop("zero_volume")
-    e = mesh.edges()
-    lengths = np.sqrt(((mesh.points[e[:, 0]] - mesh.points[e[:, 1]]) ** 2).sum(axis=1))
-    if h is None:
-        h = mesh.info.get("h")
-        usable = (
-            isinstance(h, Real) and not isinstance(h, bool) and np.isfinite(h) and h > 0
-        )
-        h = float(h) if usable else float(lengths.mean())
-    elif not (isinstance(h, Real) and np.isfinite(h) and h > 0):
-        raise NdmeshError(f"h must be a positive number, got {h!r}")
-    q, lo, hi = m["radius_ratio"], m["min_dihedral_deg"], m["max_dihedral_deg"]
-    counts = {f"q < {t:g}": int((q < t).sum()) for t in THRESHOLDS["q"]}
-    counts |= {f"dihedral < {t:g}°": int((lo < t).sum()) for t in THRESHOLDS["small"]}
-    counts |= {f"dihedral > {t:g}°": int((hi > t).sum()) for t in THRESHOLDS["large"]}
-    return QualityReport(
-        dim=mesh.dim,
-        n_vertices=len(mesh.points),
-        n_cells=len(mesh.cells),
-        n_boundary_facets=len(mesh.boundary_facets()),
-        total_volume=float(np.abs(m["volume"]).sum()),
-        h=float(h),
-        metrics={k: stats(v) for k, v in m.items() if k != "volume"},
-        edge_length=stats(lengths / h),
-        counts=counts,
-        n_inverted=int((~zero & (m["volume"] < 0)).sum()),
-        n_zero_volume=int(zero.sum()),
-    )

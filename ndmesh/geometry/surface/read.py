@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from ..errors import MeshIOError, NdmeshError, require
+from ...errors import MeshIOError, NdmeshError, require
 
 MESHIO = {".stl": "stl", ".ply": "ply", ".obj": "obj", ".off": "off", ".vtk": "vtk"}
 PYVISTA = {".vtp", ".vtk"}
@@ -40,7 +40,7 @@ def _fans(blocks):
 def _read_meshio(path, fmt):
     import meshio
 
-    from ..io.meshio_io import quiet_meshio
+    from ...io.meshio_io import quiet_meshio
 
     with quiet_meshio():
         m = getattr(meshio, fmt).read(path)  # not meshio.read(): it may sys.exit

@@ -1,0 +1,175 @@
+"""Steps 3-8 of Persson & Strang (SIAM Review 2004): the DistMesh loop.
+
+The mesh points are the joints of a truss of repulsive springs. Forward-Euler
+steps move them toward force equilibrium; Delaunay retriangulation resets the
+bars when the points have moved enough; points that leave the domain are
+projected back onto its boundary. :func:`loop` is that loop, written as the
+paper's numbered steps; every knob comes from a :class:`~ndmesh.settings.Settings`.
+"""
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..simplices import edges, regular_volume, signed_volumes
+from . import delaunay, flips2d
+from .final import project
+
+
+@dataclass(frozen=True)
+class IterationState:
+    """What the optional callback sees after each force iteration."""
+
+    iteration: int
+    max_iter: int
+    max_move: float
+    n_points: int
+    n_cells: int
+    retriangulations: int
+    elapsed: float
+
+
+@dataclass
+class LoopResult:
+    """What the loop hands to the final triangulation, and its record."""
+
+    points: np.ndarray  # (n, d) float
+    cells: np.ndarray  # (m, d + 1) int: the last triangulation
+    converged: bool
+    stopped: bool  # by the callback
+    iterations: int
+    retriangulations: int
+    max_move: float
+    history: list  # (iteration, max move, retriangulated) per iteration
+
+
+def l0mult(d):
+    """Factor by which bars are stretched so nearly all of them push: 1 + 0.4/2^(d-1).
+
+    The paper's ``Fscale`` (1.2 in 2-D, distmeshnd's ``L0mult`` = 1 + 0.4/2^(d-1)).
+    """
+    return 1 + 0.4 / 2 ** (d - 1)
+
+
+def bar_forces(p, bars, size, h0, uniform):
+    """Step 5: the repulsive bar forces summed at the points, ``(n, d)``.
+
+    ``F = max(L0 - L, 0)`` along each bar, with the rest lengths ``L0`` the
+    size function's, scaled so that the bars' total d-volume matches theirs:
+    nearly all bars push.
+    """
+    n, d = p.shape
+    barvec = np.take(p, bars[:, 0], axis=0) - np.take(p, bars[:, 1], axis=0)
+    L = np.sqrt((barvec**2).sum(axis=1))
+    hbars = h0 if uniform else size((p[bars[:, 0]] + p[bars[:, 1]]) / 2)
+    hb_sum = len(L) * h0**d if uniform else (hbars**d).sum()
+    L0 = hbars * l0mult(d) * ((L**d).sum() / hb_sum) ** (1 / d)
+    F = np.maximum(L0 - L, 0)
+    Fvec = (F / L)[:, None] * barvec
+    Ftot = np.empty_like(p)
+    for k in range(d):
+        Ftot[:, k] = np.bincount(bars[:, 0], Fvec[:, k], n) - np.bincount(bars[:, 1], Fvec[:, k], n)
+    return Ftot
+
+
+def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_limit=None,
+         t_start=None, timings=None):
+    """Steps 3-8 from the starting points ``p (n, d)``; the first ``nfix`` are fixed.
+
+    ``size`` is the size function (``h0`` its smallest value, ``uniform`` if
+    constant), ``s`` the :class:`~ndmesh.settings.Settings`. ``timings``
+    (a dict) receives the seconds of the ``delaunay``, ``forces`` and
+    ``projection`` steps. Returns a :class:`LoopResult`.
+    """
+    d = p.shape[1]
+    t_start = time.perf_counter() if t_start is None else t_start
+    timings = {} if timings is None else timings
+    for key in ("delaunay", "forces", "projection"):
+        timings.setdefault(key, 0.0)
+    pold = np.full_like(p, np.inf)
+    hp = size(p) if not uniform else None
+    history, retri, converged, stopped, move = [], 0, False, False, np.inf
+    best_q, stale, t = -np.inf, 0, None
+    it = 0
+    for it in range(1, s.max_iter + 1):
+        # 3. Retriangulate when some point moved more than ttol·h since the last time.
+        tic = time.perf_counter()
+        moved = np.sqrt(((p - pold) ** 2).sum(axis=1))
+        retriangulated = (moved / (h0 if uniform else hp)).max() > s.ttol_at(retri)
+        if retriangulated:
+            pold = p.copy()
+            # 2-D, after the first phase: repairing the last triangulation by
+            # flips is cheaper than Qhull (None if it cannot be repaired).
+            t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 else None
+            if t is None:
+                t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
+            # 4. The bars are the unique edges of the kept simplices.
+            bars = edges(t)
+            retri += 1
+            if d == 2:  # points in a gap of the boundary sampling go onto it now
+                gap = flips2d.gap_apexes(p, t)
+                gap[:nfix] = False
+                if gap.any():
+                    p = project(domain, p, gap)
+                    pold[gap] = p[gap]
+        timings["delaunay"] += time.perf_counter() - tic
+
+        # 5. Repulsive bar forces; fixed points are pinned.
+        tic = time.perf_counter()
+        Ftot = bar_forces(p, bars, size, h0, uniform)
+        Ftot[:nfix] = 0
+
+        # 6. Forward-Euler step toward equilibrium.
+        p += s.deltat * Ftot
+        timings["forces"] += time.perf_counter() - tic
+
+        # 7. Project the points that left the domain back onto its boundary.
+        tic = time.perf_counter()
+        dist = domain.distance(p)
+        out = dist > 0
+        if out.any():
+            p = project(domain, p, out)
+        if not uniform:
+            hp = size(p)
+        timings["projection"] += time.perf_counter() - tic
+
+        # 8. Termination: interior points have (nearly) stopped moving, or, in
+        #    3-D and up where Delaunay flips keep the points jittering and the
+        #    movement test is rarely met, the mean quality stopped improving.
+        step = s.deltat * np.sqrt((Ftot**2).sum(axis=1)) / (h0 if uniform else hp)
+        interior = dist < -geps
+        if not interior.any():
+            move = 0.0
+        elif s.quantile is not None:
+            move = float(np.quantile(step[interior], s.quantile))
+        else:
+            move = float(step[interior].max())
+        history.append((it, move, bool(retriangulated)))
+        if callback is not None:
+            state = IterationState(it, s.max_iter, move, len(p), len(t), retri, time.perf_counter() - t_start)
+            if callback(state):
+                stopped = True
+                break
+        if move < s.dptol * s.deltat / 0.2 and it > s.warmup:
+            converged = True
+            break
+        if s.check and it > s.warmup and it % s.check == 0:
+            q = mean_quality(p, t)
+            stale = 0 if q > best_q + s.plateau_gain else stale + 1
+            best_q = max(best_q, q)
+            if stale >= s.plateau:
+                converged = True
+                break
+        if time_limit is not None and time.perf_counter() - t_start > time_limit:
+            break  # a budget: the caller warns
+    return LoopResult(p, t, converged, stopped, it, retri, move, history)
+
+
+def mean_quality(p, t):
+    """Mean volume-length ratio of the cells: a cheap plateau signal."""
+    d = p.shape[1]
+    v = np.abs(signed_volumes(p, t))
+    e = p[t[:, 1:]] - p[t[:, :1]]  # edges from vertex 0 only: a cheap length scale
+    lrms = np.sqrt((e**2).sum(axis=2).mean(axis=1))
+    return float(np.mean(v / (regular_volume(d) * lrms**d)))

@@ -1,0 +1,174 @@
+"""``generate``: the starting lattice, the DistMesh loop, the final triangulation, the stages.
+
+The flow, each part in its own home:
+
+1. :mod:`ndmesh.distmesh.lattice`: the paper's steps 1-2 (start points);
+2. :mod:`ndmesh.distmesh.loop`: steps 3-8 (springs, retriangulation, projection);
+3. :mod:`ndmesh.distmesh.final`: the final triangulation of the loop's points;
+4. :mod:`ndmesh.improve`: the stages that ``settings.stages`` names;
+5. the :class:`~ndmesh.mesh.Mesh`, with the record of the run in ``info``.
+"""
+
+import logging
+import time
+import warnings
+
+import numpy as np
+
+from .distmesh import final, lattice
+from .distmesh.loop import IterationState, loop
+from .errors import ConvergenceWarning, GeometryError, NdmeshError
+from .geometry.base import Geometry
+from .improve import STAGES
+from .improve.state import State
+from .mesh import Mesh
+from .settings import Settings
+from .sizing import as_size_function
+
+log = logging.getLogger(__name__)
+
+__all__ = ["IterationState", "generate"]
+
+
+def _check_domain(domain):
+    if not isinstance(domain, Geometry):
+        raise GeometryError(
+            f"domain must be an ndmesh Geometry (e.g. ndmesh.Ball), got {type(domain).__name__}; "
+            "wrap a plain function with ndmesh.Implicit(f, bbox)"
+        )
+    if domain.dim not in (2, 3, 4):
+        raise GeometryError(f"ndmesh meshes 2-D, 3-D and 4-D domains, not {domain.dim}-D")
+    probe = domain.bbox[0] + np.random.default_rng(0).random((64, domain.dim)) * np.ptp(
+        domain.bbox, axis=0
+    )
+    domain(probe)  # raises on NaN or a wrong shape
+
+
+def _settings(d, settings, max_iter, slivers, min_dihedral):
+    s = Settings.for_dim(d) if settings is None else settings
+    if not isinstance(s, Settings) or s.dim != d:
+        raise NdmeshError(f"settings must be ndmesh.Settings.for_dim({d}) or a copy of it, got {s!r}")
+    if max_iter is not None:
+        s = s.replace(max_iter=int(max_iter))
+    if s.max_iter < 1:
+        raise NdmeshError(f"max_iter must be at least 1, got {max_iter}")
+    if not slivers:
+        s = s.replace(stages=())
+    if min_dihedral is not None:
+        s = s.replace(sliver_target=min_dihedral)
+    unknown = [name for name in s.stages if name not in STAGES]
+    if unknown:
+        raise NdmeshError(f"unknown stages {unknown}; the stages are {sorted(STAGES)}")
+    return s
+
+
+def generate(
+    domain,
+    h,
+    *,
+    fixed_points=None,
+    seed=0,
+    max_iter=None,
+    time_limit=None,
+    callback=None,
+    max_points=5_000_000,
+    slivers=True,
+    min_dihedral=None,
+    settings=None,
+):
+    """Mesh ``domain`` with simplices of edge length about ``h``.
+
+    Parameters
+    ----------
+    domain : Geometry
+        Signed distance function, negative inside (``ndmesh.Ball``, CSG, ...).
+    h : float or callable
+        Target edge length, or ``h(points (n, d)) -> (n,)`` absolute lengths.
+    fixed_points : (k, d) float, optional
+        Points that must appear in the mesh, in addition to the domain's corners.
+    seed : int or numpy.random.Generator
+        The only source of randomness; equal inputs give bit-identical meshes.
+    max_iter : int, optional
+        Force-iteration budget (default ``settings.max_iter``: 1000 in 2-D, 300 above).
+    time_limit : float, optional
+        Wall-time budget in seconds. Hitting a budget is a ConvergenceWarning.
+    callback : callable, optional
+        Called with an :class:`IterationState` after each iteration; return
+        True to stop early.
+    max_points : int
+        Guard on the size of the starting lattice.
+    slivers : bool
+        Run the improvement stages after the loop (3-D, 4-D: ODT smoothing
+        sweeps and sliver removal; 2-D: the angle polish).
+    min_dihedral : float, optional
+        Target minimum dihedral angle in degrees for sliver removal.
+    settings : Settings, optional
+        The tuning knobs, for experts (default ``ndmesh.Settings.for_dim(d)``).
+
+    Returns
+    -------
+    Mesh
+        With ``info`` recording convergence, iterations, retriangulations,
+        the final maximum move, a per-iteration history and stage timings.
+        The first ``info["n_fixed"]`` points are the fixed ones: the domain's
+        corners and feature samples, then ``fixed_points``. Of these, only the
+        samples of a CSG crease move, sliding along it in sliver removal.
+
+    Examples
+    --------
+    >>> import ndmesh
+    >>> m = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.25)
+    >>> bool((m.volumes() > 0).all())
+    True
+    """
+    t_start = time.perf_counter()
+    timings = dict.fromkeys(["lattice", "delaunay", "forces", "projection", "finish"], 0.0)
+    _check_domain(domain)
+    d = domain.dim
+    s = _settings(d, settings, max_iter, slivers, min_dihedral)
+    size, h0, uniform = as_size_function(h, domain.bbox)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    geps = s.geps * h0
+
+    # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
+    pfix = lattice.fixed_points(domain, size, fixed_points, geps)
+    nfix = len(pfix)
+    p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points)
+    timings["lattice"] = time.perf_counter() - t_start
+    log.debug("lattice: %d points (%d fixed) in %.3fs", len(p), nfix, timings["lattice"])
+
+    # 3-8. The DistMesh loop.
+    run = loop(domain, size, h0, uniform, p, nfix, s, geps=geps, callback=callback,
+               time_limit=time_limit, t_start=t_start, timings=timings)
+    if not (run.converged or run.stopped):
+        msg = (f"DistMesh loop stopped after {run.iterations} iterations without converging "
+               f"(max move {run.max_move:.2e}·h)")
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+        log.warning(msg)
+
+    # The final triangulation.
+    tic = time.perf_counter()
+    points, cells, fixed = final.finished(domain, run.points, run.cells, nfix, geps, h0)
+    timings["finish"] = time.perf_counter() - tic
+    info = dict(
+        converged=run.converged,
+        stopped_by_callback=run.stopped,
+        iterations=run.iterations,
+        retriangulations=run.retriangulations,
+        max_move=run.max_move,
+        history=run.history,
+        timings=timings,
+        h=h0 if uniform else "callable",
+        seed=seed if isinstance(seed, int) else None,
+        n_fixed=nfix,
+    )
+
+    # The improvement stages.
+    state = State(points, cells, fixed, None, info)
+    for name in s.stages:
+        state = STAGES[name](state, domain, h, s)
+    mesh = Mesh(state.points, state.cells, state.info)
+    mesh.info["timings"]["total"] = time.perf_counter() - t_start
+    for stage, sec in mesh.info["timings"].items():
+        log.debug("stage %-10s %.3fs", stage, sec)
+    return mesh
