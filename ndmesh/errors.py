@@ -47,3 +47,48 @@ def require(module, extra):
 
 class ConvergenceWarning(UserWarning):
     """The engine stopped at its iteration or time budget before converging."""
+
+
+def _invalid_message(checks):
+    lines = checks.failures()
+    return (
+        f"the mesh failed {len(lines)} validity check{'s' if len(lines) > 1 else ''}:\n  "
+        + "\n  ".join(lines)
+        + "\nA finer h usually resolves features thinner than h; a coarser h can help "
+        "when h is near the size of the smallest cells the domain allows. Pass "
+        "strict=False to get the mesh back, flagged in mesh.info['checks'], instead "
+        "of this error."
+    )
+
+
+class InvalidMeshError(NdmeshError):
+    """A mesh failed the validity gate (:mod:`ndmesh.checks`).
+
+    Attributes
+    ----------
+    checks : ndmesh.checks.Checks
+        The record: which checks failed, how many offenders, where.
+    """
+
+    def __init__(self, checks):
+        super().__init__(_invalid_message(checks))
+        self.checks = checks
+
+    def __reduce__(self):  # picklable despite the custom signature
+        return type(self), (self.checks,)
+
+
+class InvalidMeshWarning(UserWarning):
+    """A mesh failed the validity gate and ``strict=False`` returned it anyway.
+
+    ``warning.checks`` holds the :class:`ndmesh.checks.Checks` record.
+    """
+
+    def __init__(self, checks):
+        lines = checks.failures()
+        super().__init__("the mesh is invalid (strict=False returns it flagged in "
+                         "mesh.info['checks']):\n  " + "\n  ".join(lines))
+        self.checks = checks
+
+    def __reduce__(self):
+        return type(self), (self.checks,)
