@@ -1,4 +1,4 @@
-"""Describe a mesh file: dimension, counts, bounding box, volume, boundary, quality.
+"""Describe a mesh file: dimension, counts, bounding box, volume, boundary, checks, quality.
 
 Example: ``ndmesh info ball.vtu``.
 """
@@ -45,6 +45,25 @@ def quality_line(mesh):
     )
 
 
+def file_checks(mesh):
+    """The validity checks of ``mesh`` as it is in the file: orientation and a
+    closed boundary (no domain is known here), an :class:`ndmesh.checks.Checks`."""
+    from ..checks import validity
+
+    return validity(mesh.points, mesh.cells)
+
+
+def check_lines(checks):
+    """``checks`` as lines: ``checks:    ok (...)``, or a head line and one
+    indented line per failed check."""
+    names = ", ".join(c.name for c in checks.ran())
+    failures = checks.failures()
+    if not failures:
+        return [f"checks:    ok ({names})"]
+    head = f"checks:    INVALID, {len(failures)} of {len(checks.ran())} failed ({names})"
+    return [head] + ["  " + line for line in failures]
+
+
 def describe(mesh, path):
     """The ``info`` report of ``mesh`` as a list of lines."""
     vol = mesh.volumes()
@@ -56,6 +75,7 @@ def describe(mesh, path):
         f"bbox:      {_vec(lo)} .. {_vec(hi)}",
         f"volume:    {np.abs(vol).sum():.6g} ({int((vol < 0).sum())} negatively oriented cells)",
         f"boundary:  {len(mesh.boundary_facets())} facets",
+        *check_lines(file_checks(mesh)),
     ]
     q = quality_line(mesh)
     if q:

@@ -54,15 +54,19 @@ def _per_file(path, labels, i):
     return f"{stem}-{tag}{suffix}"
 
 
-def _load(path, notes):
-    """Read a mesh; flip it when most of its cells are negatively oriented."""
+def _load(path, notes, checked):
+    """Read a mesh, append its validity lines (as in ``ndmesh info``, for the
+    file as it is) to ``checked``, and flip it when most of its cells are
+    negatively oriented."""
     from .. import io
     from ..mesh import Mesh
     from ..simplices import oriented
+    from .info import file_checks
 
     mesh = io.read(path)
     if len(mesh.cells) == 0:
         raise NdmeshError(f"{path} has no cells; there is no quality to measure")
+    checked.append(file_checks(mesh))
     vol = mesh.volumes()
     if (vol < 0).sum() > (vol > 0).sum():
         notes.append(
@@ -98,23 +102,28 @@ def run(args):
     """Print the quality table of every file and write the requested outputs."""
     from .. import io, report
     from ..quality import cell_arrays, summary
+    from .info import check_lines
 
     if args.h is not None and not args.h > 0:
         raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
-    notes, labels = [], _labels(args.files)
-    meshes = [_load(f, notes) for f in args.files]
+    notes, checked, labels = [], [], _labels(args.files)
+    meshes = [_load(f, notes, checked) for f in args.files]
     _check_outputs(args, meshes, labels)
     reports = [summary(m, h=args.h) for m in meshes]
     console = _console()
     console.print(report.rich_table(reports, labels))
-    for note in notes:
-        console.print(f"note: {note}")
+    lines = []
+    for label, checks in zip(labels, checked):  # as ndmesh info prints them
+        head, *failures = check_lines(checks)
+        lines += [f"checks: {label}: {head.removeprefix('checks:').strip()}", *failures]
+    for line in lines + [f"note: {note}" for note in notes]:
+        console.print(line, markup=False, soft_wrap=True, highlight=False)
     written = []
     if args.json:
         data = {
             "reports": [
-                {"file": os.fspath(f), "label": lab, **r.to_dict()}
-                for f, lab, r in zip(args.files, labels, reports)
+                {"file": os.fspath(f), "label": lab, **r.to_dict(), "checks": c.as_dict()}
+                for f, lab, r, c in zip(args.files, labels, reports, checked)
             ]
         }
         report.write_text(
