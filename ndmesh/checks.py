@@ -237,6 +237,16 @@ def validity(points, cells, domain=None, *, h=None):
 def gate(points, cells, domain=None, *, h=None, strict=True):
     """Run :func:`validity`; on failure raise (``strict``) or warn.
 
+    Parameters
+    ----------
+    points : (n, d) float
+    cells : (m, d + 1) int
+    domain : Geometry, optional
+    h : float or callable, optional
+        As for :func:`validity`.
+    strict : bool
+        Raise on failure; else warn and return the record.
+
     Returns
     -------
     Checks

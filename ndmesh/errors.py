@@ -50,6 +50,8 @@ class ConvergenceWarning(UserWarning):
 
 
 def _invalid_message(checks):
+    if not hasattr(checks, "failures"):  # raised or warned with a plain message
+        return str(checks)
     lines = checks.failures()
     return (
         f"the mesh failed {len(lines)} validity check{'s' if len(lines) > 1 else ''}:\n  "
@@ -67,28 +69,33 @@ class InvalidMeshError(NdmeshError):
     Attributes
     ----------
     checks : ndmesh.checks.Checks
-        The record: which checks failed, how many offenders, where.
+        The record: which checks failed, how many offenders, where (``None``
+        when the error was made from a plain message).
     """
 
     def __init__(self, checks):
         super().__init__(_invalid_message(checks))
-        self.checks = checks
+        self.checks = checks if hasattr(checks, "failures") else None
 
     def __reduce__(self):  # picklable despite the custom signature
-        return type(self), (self.checks,)
+        return type(self), (str(self) if self.checks is None else self.checks,)
 
 
 class InvalidMeshWarning(UserWarning):
     """A mesh failed the validity gate and ``strict=False`` returned it anyway.
 
-    ``warning.checks`` holds the :class:`ndmesh.checks.Checks` record.
+    ``warning.checks`` holds the :class:`ndmesh.checks.Checks` record
+    (``None`` for ``warnings.warn("message", InvalidMeshWarning)``).
     """
 
     def __init__(self, checks):
-        lines = checks.failures()
-        super().__init__("the mesh is invalid (strict=False returns it flagged in "
-                         "mesh.info['checks']):\n  " + "\n  ".join(lines))
-        self.checks = checks
+        if hasattr(checks, "failures"):
+            message = ("the mesh is invalid (strict=False returns it flagged in "
+                       "mesh.info['checks']):\n  " + "\n  ".join(checks.failures()))
+        else:
+            message = str(checks)
+        super().__init__(message)
+        self.checks = checks if hasattr(checks, "failures") else None
 
     def __reduce__(self):
-        return type(self), (self.checks,)
+        return type(self), (str(self) if self.checks is None else self.checks,)

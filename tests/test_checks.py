@@ -211,6 +211,16 @@ def test_the_gate_warns_when_not_strict_and_is_silent_on_good_meshes(disk):
     assert checks.gate(p, c, domain, h=h).valid  # -W error: any warning would fail
 
 
+def test_the_error_and_warning_also_take_a_plain_message():
+    import warnings
+
+    err = InvalidMeshError("pinched")
+    assert err.checks is None and str(pickle.loads(pickle.dumps(err))) == "pinched"
+    with pytest.warns(InvalidMeshWarning, match="flagged") as record:
+        warnings.warn("flagged", InvalidMeshWarning)
+    assert record[0].message.checks is None
+
+
 def test_bad_shapes_are_an_ndmesh_error():
     with pytest.raises(NdmeshError, match="cells"):
         validity(np.zeros((3, 2)), [[0, 1]])
