@@ -11,6 +11,8 @@ import logging
 from .errors import (
     ConvergenceWarning,
     GeometryError,
+    InvalidMeshError,
+    InvalidMeshWarning,
     MeshIOError,
     NdmeshError,
     SizeError,
@@ -27,6 +29,7 @@ __version__ = "0.1.0"
 
 # Heavier parts load on first use so `import ndmesh` stays cheap.
 _SUBMODULES = {
+    "checks": ".checks",
     "distmesh": ".distmesh",
     "improve": ".improve",
     "io": ".io",
@@ -62,6 +65,8 @@ __all__ = [
     "Mesh",
     "Settings",
     "ConvergenceWarning",
+    "InvalidMeshError",
+    "InvalidMeshWarning",
     "NdmeshError",
     "GeometryError",
     "SizeError",

@@ -6,7 +6,8 @@ The flow, each part in its own home:
 2. :mod:`ndmesh.distmesh.loop`: steps 3-8 (springs, retriangulation, projection);
 3. :mod:`ndmesh.distmesh.final`: the final triangulation of the loop's points;
 4. :mod:`ndmesh.improve`: the stages that ``settings.stages`` names;
-5. the :class:`~ndmesh.mesh.Mesh`, with the record of the run in ``info``.
+5. :mod:`ndmesh.checks`: the validity gate;
+6. the :class:`~ndmesh.mesh.Mesh`, with the record of the run in ``info``.
 """
 
 import logging
@@ -15,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from .checks import gate
 from .distmesh import final, lattice
 from .distmesh.loop import IterationState, loop
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
@@ -75,6 +77,7 @@ def generate(
     slivers=True,
     min_dihedral=None,
     settings=None,
+    strict=True,
 ):
     """Mesh ``domain`` with simplices of edge length about ``h``.
 
@@ -87,11 +90,14 @@ def generate(
     fixed_points : (k, d) float, optional
         Points that must appear in the mesh, in addition to the domain's corners.
     seed : int or numpy.random.Generator
-        The only source of randomness; equal inputs give bit-identical meshes.
+        The only source of randomness (the lattice's jitter, the random orders
+        of sliver removal); equal inputs give bit-identical meshes.
     max_iter : int, optional
         Force-iteration budget (default ``settings.max_iter``: 1000 in 2-D, 300 above).
     time_limit : float, optional
-        Wall-time budget in seconds. Hitting a budget is a ConvergenceWarning.
+        Wall-time budget in seconds for the loop and the improvement stages
+        (the final triangulation and the checks always run). Hitting a
+        budget is a ConvergenceWarning.
     callback : callable, optional
         Called with an :class:`IterationState` after each iteration; return
         True to stop early.
@@ -104,6 +110,13 @@ def generate(
         Target minimum dihedral angle in degrees for sliver removal.
     settings : Settings, optional
         The tuning knobs, for experts (default ``ndmesh.Settings.for_dim(d)``).
+    strict : bool
+        The result must pass the validity checks (:func:`ndmesh.checks.validity`:
+        positively oriented cells, a closed manifold boundary, every vertex
+        inside, the boundary vertices on the surface); else
+        :class:`~ndmesh.errors.InvalidMeshError` says which failed and where.
+        With ``strict=False`` the mesh is returned flagged instead, with an
+        :class:`~ndmesh.errors.InvalidMeshWarning`.
 
     Returns
     -------
@@ -113,6 +126,13 @@ def generate(
         The first ``info["n_fixed"]`` points are the fixed ones: the domain's
         corners and feature samples, then ``fixed_points``. Of these, only the
         samples of a CSG crease move, sliding along it in sliver removal.
+        ``info["valid"]`` and ``info["checks"]`` (per check: ok, count and
+        the first offenders) are always present.
+
+    Raises
+    ------
+    InvalidMeshError
+        With ``strict`` (the default), when the mesh fails a validity check.
 
     Examples
     --------
@@ -164,10 +184,26 @@ def generate(
     )
 
     # The improvement stages.
-    state = State(points, cells, fixed, None, info)
+    deadline = None if time_limit is None else t_start + time_limit
+    stage_seed = seed if isinstance(seed, (int, np.integer)) else int(rng.integers(2**32))
+    state = State(points, cells, fixed, None, info, seed=stage_seed, deadline=deadline)
     for name in s.stages:
         state = STAGES[name](state, domain, h, s)
-    mesh = Mesh(state.points, state.cells, state.info)
+    if state.out_of_time():
+        msg = f"time_limit of {time_limit:g} s reached: the improvement stages were cut short"
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+        log.warning(msg)
+    if len(state.cells) == 0:
+        raise GeometryError(
+            f"the mesh has no cells: no simplex of the points lies inside the domain at h={h0:g}; "
+            "check that the distance is negative inside, or use a smaller h"
+        )
+
+    # The validity gate.
+    tic = time.perf_counter()
+    checks = gate(state.points, state.cells, domain, h=h, strict=strict)
+    timings["checks"] = time.perf_counter() - tic
+    mesh = Mesh(state.points, state.cells, {**state.info, "valid": checks.valid, "checks": checks.as_dict()})
     mesh.info["timings"]["total"] = time.perf_counter() - t_start
     for stage, sec in mesh.info["timings"].items():
         log.debug("stage %-10s %.3fs", stage, sec)

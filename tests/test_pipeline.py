@@ -297,3 +297,76 @@ def test_4d_union_boundary_closed_across_its_concave_crease(slivers):
     assert (mesh.volumes() > 0).all()
     if not slivers:
         assert union(mesh.points[mesh.cells].mean(axis=1)).max() < delaunay.NOTCH * 0.25
+
+
+def _inverting_stage(state, domain, h, settings):
+    """A stage that breaks the mesh: the first cell turned inside out."""
+    cells = state.cells.copy()
+    cells[0, [0, 1]] = cells[0, [1, 0]]
+    return state.replace(cells=cells)
+
+
+def test_generate_refuses_an_invalid_result(monkeypatch):
+    from ndmesh.improve import STAGES
+
+    monkeypatch.setitem(STAGES, "invert", _inverting_stage)
+    settings = Settings.for_dim(2).replace(stages=("polish2d", "invert"))
+    with pytest.raises(ndmesh.InvalidMeshError, match="oriented") as err:
+        ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.3, settings=settings)
+    assert isinstance(err.value, ndmesh.NdmeshError)
+    assert err.value.checks.oriented.count == 1
+
+
+def test_generate_returns_an_invalid_result_flagged_when_not_strict(monkeypatch):
+    from ndmesh.improve import STAGES
+
+    monkeypatch.setitem(STAGES, "invert", _inverting_stage)
+    settings = Settings.for_dim(3).replace(stages=("invert",))
+    with pytest.warns(ndmesh.InvalidMeshWarning, match="oriented"):
+        mesh = ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.4, settings=settings, strict=False)
+    assert mesh.info["valid"] is False
+    assert mesh.info["checks"]["oriented"]["count"] == 1
+    assert mesh.info["checks"]["closed"]["ok"]
+
+
+@pytest.mark.parametrize("domain, h", [
+    (ndmesh.Box([0, 0], [1, 1]) - ndmesh.Ball([0.5, 0.5], 0.2), 0.1),
+    (ndmesh.Ball([0, 0, 0], 1.0), 0.3),
+    (ndmesh.Ball([0, 0, 0, 0], 1.0), 0.5),
+])
+def test_every_mesh_carries_its_checks(domain, h):
+    mesh = ndmesh.generate(domain, h)
+    assert mesh.info["valid"] is True
+    assert set(mesh.info["checks"]) >= {"valid", "oriented", "closed", "inside", "on_surface"}
+    assert all(mesh.info["checks"][k]["ok"] for k in ("oriented", "closed", "inside", "on_surface"))
+
+
+def test_an_empty_result_is_an_error():
+    far = ndmesh.Implicit(lambda p: np.full(len(p), 1.0), [[0, 0], [1, 1]])
+    with pytest.raises(ndmesh.NdmeshError):
+        ndmesh.generate(far, 0.2)
+
+
+def test_the_seed_reaches_sliver_removal(monkeypatch):
+    import ndmesh.improve.slivers as stage_module
+
+    seen = []
+    real = stage_module.remove
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs["seed"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(stage_module, "remove", spy)
+    ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.4, seed=7)
+    assert seen == [7]
+
+
+def test_time_limit_covers_the_stages():
+    with pytest.warns(ConvergenceWarning) as record:
+        mesh = ndmesh.generate(ndmesh.Ball([0, 0, 0, 0], 1.0), 0.4, time_limit=1e-9)
+    assert any("stages were cut short" in str(w.message) for w in record)
+    assert mesh.info["iterations"] == 1
+    assert mesh.info["odt"]["rounds_done"] == 0
+    assert mesh.info["slivers"]["out_of_time"] and mesh.info["slivers"]["passes"] == 0
+    assert mesh.info["valid"]

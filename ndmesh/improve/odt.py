@@ -113,7 +113,7 @@ def without_inversions(old, new, cells):
         p[back] = old[back]
 
 
-def rounds(domain, p, t, fixed, size, geps, h0, settings):
+def rounds(domain, p, t, fixed, size, geps, h0, settings, deadline=None):
     """ODT smoothing after the loop: ``settings.odt_rounds`` rounds of :func:`sweep`.
 
     Within a round the triangulation stays fixed; after it the points are
@@ -122,13 +122,19 @@ def rounds(domain, p, t, fixed, size, geps, h0, settings):
     boundary vertices on smooth parts of the surface slide along it, fixed
     and sharp-feature vertices stay; the fixed points remain the first ones.
     The sliding changes the volume error a little; sliver removal, told the
-    volume from before, wins it back first.
+    volume from before, wins it back first. No round starts after
+    ``deadline`` (a ``time.perf_counter()`` value). Returns ``(p, t, fixed,
+    rounds done)``.
     """
     from .slivers import surface
 
     project = finish.onto(domain)
     count, sweeps, again = settings.odt_rounds, settings.odt_sweeps, settings.odt_retriangulate
+    done = 0
     for _ in range(count):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        done += 1
         nfix = int(fixed.sum())
         boundary, sliding = surface.classify(p, t, domain, nfix, size)
         flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~sliding & ~fixed))
@@ -140,7 +146,7 @@ def rounds(domain, p, t, fixed, size, geps, h0, settings):
             p = new if again else without_inversions(p, new, t)
         if again:
             p, t, fixed = finish.finished(domain, p, t, nfix, geps, h0)
-    return p, t, fixed
+    return p, t, fixed, done
 
 
 def stage(state, domain, h, settings):
@@ -149,12 +155,15 @@ def stage(state, domain, h, settings):
     p, t = state.points, state.cells
     volume = float(signed_volumes(p, t).sum()) if state.volume is None else state.volume
     size, h0, _ = as_size_function(h, domain.bbox)
-    p, t, fixed = rounds(domain, p, t, state.fixed, size, settings.geps * h0, h0, settings)
+    p, t, fixed, done = rounds(
+        domain, p, t, state.fixed, size, settings.geps * h0, h0, settings, deadline=state.deadline
+    )
     seconds = time.perf_counter() - tic
     info = {**state.info, "n_fixed": int(fixed.sum())}
     info["timings"]["odt"] = seconds
     info["odt"] = {
         "rounds": settings.odt_rounds, "sweeps": settings.odt_rounds * settings.odt_sweeps,
         "retriangulated": settings.odt_retriangulate, "omega": settings.odt_omega, "seconds": seconds,
+        "rounds_done": done,
     }
     return state.replace(points=p, cells=t, fixed=fixed, volume=volume, info=info)

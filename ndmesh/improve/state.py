@@ -1,5 +1,6 @@
 """The :class:`State` that flows from improvement stage to improvement stage."""
 
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -22,6 +23,11 @@ class State:
         the first stage that moves the boundary; None before).
     info : dict
         The run's record; each stage adds its own entry.
+    seed : int
+        The user's seed, for the stages that draw random orders.
+    deadline : float or None
+        ``time.perf_counter()`` value by which the stages stop (the user's
+        ``time_limit``); a stage cut short says so in its entry of ``info``.
     """
 
     points: np.ndarray
@@ -29,6 +35,12 @@ class State:
     fixed: np.ndarray
     volume: float
     info: dict
+    seed: int = 0
+    deadline: float = None
+
+    def out_of_time(self):
+        """True when the deadline has passed."""
+        return self.deadline is not None and time.perf_counter() > self.deadline
 
     def replace(self, **changes):
         """A copy with ``changes``."""

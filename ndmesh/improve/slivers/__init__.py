@@ -84,6 +84,7 @@ def remove(
     seed=0,
     volume=None,
     settings=None,
+    deadline=None,
 ):
     """Raise the worst dihedral angles of ``mesh``; returns a new Mesh.
 
@@ -118,6 +119,10 @@ def remove(
         sweeps; boundary moves then first win back what those sweeps lost.
     settings : Settings, optional
         The knobs (default ``Settings.for_dim(mesh.dim)``).
+    deadline : float, optional
+        A ``time.perf_counter()`` value: no fix pass or polish sweep starts
+        after it (``info["slivers"]["out_of_time"]`` says whether it cut the
+        stage short).
 
     Returns
     -------
@@ -189,10 +194,13 @@ def remove(
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat.mask
     masks = (free, smooth, boundary, pinned, slide)
-    p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg)
+    late = (lambda: False) if deadline is None else (lambda: time.perf_counter() > deadline)
+    p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late)
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
     clock["fix"], lap = time.perf_counter() - lap, time.perf_counter()
     for _ in range(cfg.polish_sweeps if polish is None else polish):
+        if late():
+            break
         p, t, s = _polish(p, t, s, target, free, boundary, flat, vol.now(p, t), ctx, stats, cfg)
     clock["polish"] = time.perf_counter() - lap
     p, s = _repaid(p, t, s, target, slide, vol, ctx, stats)
@@ -207,6 +215,7 @@ def remove(
         "min_dihedral_after": float(lo.min()),
         "max_dihedral_after": float(hi.max()),
         "below_target": int((np.minimum(lo, RATIO * (180.0 - hi)) < target).sum()),
+        "out_of_time": late(),
         **stats,
         "seconds": time.perf_counter() - tic,
         "phase_seconds": clock,
@@ -215,7 +224,7 @@ def remove(
     return Mesh(p, t, {**mesh.info, "slivers": report})
 
 
-def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg):
+def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
     """Flip, peel and smooth around the cells below ``target`` until none is left or nothing helps;
     when stuck, win back volume for the boundary moves (once), then collapse edges.
 
@@ -225,13 +234,13 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg):
     among them, which peeling and collapses treat as features; ``slide``: those
     that slide); ``flat`` is the
     :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`.relaxation.Volume`;
-    ``cfg`` the :class:`~ndmesh.settings.Settings`.
+    ``cfg`` the :class:`~ndmesh.settings.Settings`; no pass starts once ``late()``.
     """
     free, smooth, boundary, pinned, slide = masks
     best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, cfg.collapse_rounds, cfg.save_rounds
     while True:
         bad = s < target
-        if not bad.any():
+        if not bad.any() or late():
             break
         progress = _progress(s, target)
         log.debug("fix pass %d: worst score %.2f°, %d cells below %.1f°", passes, progress[0], -progress[1], target)
@@ -370,7 +379,10 @@ def stage(state, domain, h, settings):
     """The improvement stage: :func:`remove`, keeping the volume error of ``state.volume``."""
     tic = time.perf_counter()
     mesh = Mesh(state.points, state.cells, state.info)
-    mesh = remove(mesh, domain, h=h, volume=state.volume, settings=settings)
+    mesh = remove(
+        mesh, domain, h=h, volume=state.volume, settings=settings, seed=state.seed,
+        deadline=state.deadline,
+    )
     mesh.info["timings"]["slivers"] = time.perf_counter() - tic
     fixed = np.arange(len(mesh.points)) < int(mesh.info.get("n_fixed", 0))
     return state.replace(points=mesh.points, cells=mesh.cells, fixed=fixed, info=mesh.info)
