@@ -21,8 +21,8 @@ import numpy as np
 
 from ...simplices import cell_neighbors, facets, signed_volumes
 from . import surface
-from .smoothing import GAIN, VOLUME_TOL, volume_cost
-from .stars import Stars, simplex_scores
+from .smoothing import VOLUME_TOL, volume_cost
+from .stars import GAIN, Stars, simplex_scores
 
 IDENTITY_RTOL = 1e-9  # an interior collapse keeps the star's volume to this
 

@@ -25,9 +25,8 @@ import numpy as np
 
 from ... import quality
 from ...simplices import row_groups, signed_volumes
-from .stars import Stars, simplex_scores
+from .stars import GAIN, Stars, simplex_scores
 
-GAIN = 1e-3  # degrees: a move must raise the worst score by at least this
 VOLUME_RTOL = 1e-9  # |Σ|V_new| - Σ V_old| <= VOLUME_RTOL · Σ V_old: a valid replacement
 
 

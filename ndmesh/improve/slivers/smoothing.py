@@ -23,13 +23,12 @@ import numpy as np
 from ... import linalg, quality
 from ...geometry import creases
 from . import surface
-from .stars import Stars, independent, simplex_scores
+from .stars import GAIN, Stars, independent, simplex_scores
 
 ALPHAS = (0.3, 0.15, 0.075, 0.0375, 0.019, 0.0095)  # line-search steps, times h
 MEAN_ALPHAS = (0.1, 0.05, 0.025)  # shorter ones when raising the mean
 PROBE = 0.01  # finite-difference step, times h
 SOFT = 1.0  # degrees: softness of the smooth minimum that gives the direction
-GAIN = 1e-3  # degrees: the smallest gain of the worst score that counts
 Q_GAIN = 1e-4  # the smallest gain of the star's mean radius ratio that counts
 VOLUME_TOL = 1e-12  # times h^d: volume changes below this do not count
 CHUNK = 400_000  # star-cell evaluations per batch (bounds the memory)

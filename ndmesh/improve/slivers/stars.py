@@ -10,6 +10,8 @@ import numpy as np
 
 from ... import quality
 
+GAIN = 1e-3  # degrees: the smallest gain of a worst score that counts (flips, smoothing, collapses)
+
 
 def scores(points, cells, ratio):
     """Score ``(m,)`` in degrees of each cell; 0 for inverted or flat cells.
