@@ -99,3 +99,7 @@ class InvalidMeshWarning(UserWarning):
 
     def __reduce__(self):
         return type(self), (str(self) if self.checks is None else self.checks,)
+
+
+class ArgumentError(NdmeshError):
+    """An argument of :func:`ndmesh.generate` has the wrong type or lies out of range."""

@@ -1,0 +1,190 @@
+"""ndmesh.arguments: every bad argument of generate is an ndmesh error naming it."""
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from ndmesh import arguments
+from ndmesh.errors import ArgumentError, GeometryError, NdmeshError, SizeError
+
+BAD = [
+    ("h", "0.2", SizeError),
+    ("h", True, SizeError),
+    ("h", np.bool_(True), SizeError),
+    ("h", 0, SizeError),
+    ("h", -0.1, SizeError),
+    ("h", math.nan, SizeError),
+    ("h", math.inf, SizeError),
+    ("h", None, SizeError),
+    ("h", [0.1], SizeError),
+    ("h", 1j, SizeError),
+    ("fixed_points", [[0.0, 0.0, 0.0]], GeometryError),
+    ("fixed_points", [[0.0, math.nan]], GeometryError),
+    ("fixed_points", [[0.0, math.inf]], GeometryError),
+    ("fixed_points", [["0", "1"]], GeometryError),
+    ("fixed_points", [[0.0, 1.0], [2.0]], GeometryError),
+    ("fixed_points", [[True, False]], GeometryError),
+    ("fixed_points", "ab", GeometryError),
+    ("fixed_points", np.zeros((2, 2, 2)), GeometryError),
+    ("fixed_points", [[1j, 0]], GeometryError),
+    ("seed", -1, ArgumentError),
+    ("seed", 1.5, ArgumentError),
+    ("seed", 2.0, ArgumentError),
+    ("seed", "3", ArgumentError),
+    ("seed", True, ArgumentError),
+    ("seed", np.int64(-4), ArgumentError),
+    ("seed", None, ArgumentError),
+    ("seed", [1, 2], ArgumentError),
+    ("max_iter", "ten", ArgumentError),
+    ("max_iter", 0, ArgumentError),
+    ("max_iter", -3, ArgumentError),
+    ("max_iter", 10.5, ArgumentError),
+    ("max_iter", False, ArgumentError),
+    ("time_limit", "abc", ArgumentError),
+    ("time_limit", 0, ArgumentError),
+    ("time_limit", -1.0, ArgumentError),
+    ("time_limit", math.nan, ArgumentError),
+    ("time_limit", math.inf, ArgumentError),
+    ("time_limit", True, ArgumentError),
+    ("callback", 3, ArgumentError),
+    ("callback", "print", ArgumentError),
+    ("max_points", 0, ArgumentError),
+    ("max_points", 1e6, ArgumentError),
+    ("max_points", "many", ArgumentError),
+    ("max_points", None, ArgumentError),
+    ("slivers", "no", ArgumentError),
+    ("slivers", 0, ArgumentError),
+    ("slivers", None, ArgumentError),
+    ("min_dihedral", "abc", ArgumentError),
+    ("min_dihedral", 0, ArgumentError),
+    ("min_dihedral", 70, ArgumentError),
+    ("min_dihedral", 120.0, ArgumentError),
+    ("min_dihedral", -5, ArgumentError),
+    ("min_dihedral", math.nan, ArgumentError),
+    ("min_dihedral", True, ArgumentError),
+]
+
+
+def call(name, value, d=2):
+    kwargs = {"h": 0.1, name: value}
+    h = kwargs.pop("h")
+    return arguments.checked(d, h, **kwargs)
+
+
+@pytest.mark.parametrize(("name", "value", "error"), BAD, ids=[f"{n}={v!r}" for n, v, _ in BAD])
+def test_bad_value_is_refused_with_a_message_naming_it(name, value, error):
+    with pytest.raises(error) as info:
+        call(name, value)
+    assert isinstance(info.value, NdmeshError)
+    message = str(info.value)
+    assert message.startswith(name), message
+    assert len(message.splitlines()) == 1 and len(message) < 300
+
+
+def test_the_per_argument_function_raises_the_same_error():
+    for name, value, error in BAD:
+        check = getattr(arguments, f"{name}_value")
+        with pytest.raises(error):
+            check(value, 2) if name == "fixed_points" else check(value)
+
+
+def h_of(p):
+    return 0.1 + 0.0 * p[:, 0]
+
+
+GOOD = [
+    ("h", 0.2),
+    ("h", 1),
+    ("h", np.float32(0.5)),
+    ("h", Fraction(1, 4)),
+    ("h", h_of),
+    ("seed", 0),
+    ("seed", 2**70),
+    ("seed", np.uint8(7)),
+    ("max_iter", None),
+    ("max_iter", 1),
+    ("max_iter", np.int16(50)),
+    ("time_limit", None),
+    ("time_limit", 0.5),
+    ("time_limit", 3),
+    ("callback", None),
+    ("callback", print),
+    ("max_points", 1),
+    ("max_points", 10**9),
+    ("slivers", True),
+    ("slivers", np.bool_(False)),
+    ("min_dihedral", None),
+    ("min_dihedral", 30),
+    ("min_dihedral", 69.9),
+    ("min_dihedral", np.float64(0.1)),
+    ("fixed_points", None),
+]
+
+
+@pytest.mark.parametrize(("name", "value"), GOOD, ids=[f"{n}={v!r}" for n, v in GOOD])
+def test_good_value_passes_through_unchanged(name, value):
+    out = call(name, value)[name]
+    if callable(value) or value is None:
+        assert out is value
+    else:
+        assert out == value and type(out) in (int, float, bool)
+
+
+def test_a_generator_seed_is_the_same_object():
+    rng = np.random.default_rng(5)
+    assert arguments.checked(3, 0.1, seed=rng)["seed"] is rng
+
+
+def test_defaults_match_generate():
+    import inspect
+
+    from ndmesh.engine import generate
+
+    engine = inspect.signature(generate).parameters
+    ours = inspect.signature(arguments.checked).parameters
+    for name, p in ours.items():
+        if p.kind is p.KEYWORD_ONLY:
+            assert engine[name].default == p.default, name
+    assert set(ours) - {"d"} == set(engine) - {"domain"}
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_fixed_points_become_a_new_float_array(d):
+    given = [list(range(d)), [0] * d]
+    out = arguments.checked(d, 0.1, fixed_points=given)["fixed_points"]
+    assert out.dtype == np.float64 and out.shape == (2, d) and out.flags.c_contiguous
+    np.testing.assert_array_equal(out, np.array(given, dtype=float))
+    single = arguments.fixed_points_value(np.ones(d, dtype=np.int32), d)
+    assert single.shape == (1, d)
+    assert arguments.fixed_points_value([], d).shape == (0, d)
+
+
+def test_input_array_is_not_changed():
+    given = np.arange(6.0).reshape(3, 2)
+    before = given.copy()
+    out = arguments.fixed_points_value(given, 2)
+    assert out is not given
+    out[0, 0] = 99.0
+    np.testing.assert_array_equal(given, before)
+
+
+def test_message_shows_the_value_given():
+    with pytest.raises(ArgumentError, match="'ten'"):
+        arguments.max_iter_value("ten")
+    with pytest.raises(SizeError, match=r"'0\.2' \(str\)"):
+        arguments.h_value("0.2")
+    with pytest.raises(ArgumentError, match="-1"):
+        arguments.seed_value(-1)
+    long = "x" * 10_000
+    with pytest.raises(ArgumentError) as info:
+        arguments.seed_value(long)
+    assert len(str(info.value)) < 200
+
+
+def test_the_first_bad_argument_in_signature_order_is_reported():
+    with pytest.raises(SizeError):
+        arguments.checked(2, "0.1", seed=-1)
+    with pytest.raises(ArgumentError, match="^seed"):
+        arguments.checked(2, 0.1, seed=-1, max_iter="x")
