@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import MeshIOError, require
 from ..mesh import Mesh
+from .guards import checked_cells, checked_points
 
 log = logging.getLogger(__name__)
 
@@ -244,8 +245,14 @@ def from_meshio(m, *, source="the file"):
     m : meshio.Mesh
     source : str
         Named in error messages.
+
+    Raises
+    ------
+    MeshIOError
+        NaN or infinite points, float cells, or cells indexing missing points
+        (see :mod:`ndmesh.io.guards`).
     """
-    points = np.asarray(m.points, dtype=np.float64)
+    points = checked_points(m.points, source, dims=(2, 3))
     types = [b.type for b in m.cells]
     if "tetra" in types and points.shape[1] == 3:
         kind = "tetra"
@@ -271,4 +278,4 @@ def from_meshio(m, *, source="the file"):
             continue
         arr = np.concatenate([np.asarray(blocks[i]) for i in picked])
         cell_data[name] = arr.astype(arr.dtype.newbyteorder("="))
-    return Mesh(points, cells.astype(np.int64)), cell_data
+    return Mesh(points, checked_cells(cells, len(points), points.shape[1], source)), cell_data

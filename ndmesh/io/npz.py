@@ -7,7 +7,8 @@ Arrays in the archive:
 - ``info``: the JSON text of the JSON-able part of ``Mesh.info``;
 - ``format``: the text ``"ndmesh-npz 1"``.
 
-Nothing is pickled; files are loaded with ``allow_pickle=False``.
+Nothing is pickled; arrays are read with ``allow_pickle=False``, and only
+after their declared sizes passed :mod:`ndmesh.io.guards`.
 """
 
 import json
@@ -18,6 +19,7 @@ import numpy as np
 
 from ..errors import MeshIOError
 from ..mesh import Mesh
+from . import guards
 
 log = logging.getLogger(__name__)
 
@@ -82,38 +84,52 @@ def write(path, mesh, cell_data, *, compressed=True):
 
 
 def read(path):
-    """Read an ndmesh ``.npz`` file.
+    """Read an ndmesh ``.npz`` file, checking sizes before inflating anything.
+
+    The zip directory's sizes and each array's ``.npy`` header are checked
+    first (:mod:`ndmesh.io.guards`: at most 256 MiB or 50 times the file
+    size); then points must be finite reals and cells integers indexing them.
 
     Returns
     -------
     mesh : Mesh
         With the stored ``info``.
-    cell_data : dict of str to array
+    cell_data : dict of str to (m,) or (m, k) array
     """
+    with open(path, "rb") as f:
+        if f.read(6) == b"\x93NUMPY":
+            raise MeshIOError(f"{path} holds a single .npy array, not an ndmesh .npz archive")
     try:
-        # Open the file here: np.load leaks its handle when the zip is broken.
-        with open(path, "rb") as f:
-            z = np.load(f, allow_pickle=False)
-            if not isinstance(z, np.lib.npyio.NpzFile):
-                raise MeshIOError(f"{path} holds a single .npy array, not an ndmesh .npz archive")
-            with z:
-                missing = {"points", "cells"} - set(z.files)
-                if missing:
-                    raise MeshIOError(
-                        f"{path} is a .npz archive but not an ndmesh mesh: it lacks "
-                        f"{sorted(missing)} (found {z.files})"
-                    )
-                points, cells = z["points"], z["cells"]
-                info = json.loads(str(z["info"])) if "info" in z.files else {}
-                cell_data = {k[len(CELL_DATA) :]: z[k] for k in z.files if k.startswith(CELL_DATA)}
+        with zipfile.ZipFile(path) as archive:
+            guards.check_zip_sizes(archive, path)
+            names = [n[: -len(".npy")] for n in archive.namelist() if n.endswith(".npy")]
+            missing = {"points", "cells"} - set(names)
+            if missing:
+                raise MeshIOError(
+                    f"{path} is a .npz archive but not an ndmesh mesh: it lacks "
+                    f"{sorted(missing)} (found {sorted(names)})"
+                )
+            arrays = {n: guards.read_npy_member(archive, n, path) for n in names}
+        info = json.loads(str(arrays["info"])) if "info" in arrays else {}
     except MeshIOError:
         raise
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        # np.load calls any non-zip content "pickled data"; say what it means here.
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError, RecursionError) as exc:
         raise MeshIOError(
             f"could not read {path}: not a valid ndmesh .npz file (corrupt, "
-            f"truncated or another format): {exc}"
+            f"truncated or another format): {type(exc).__name__}: {exc}"
         ) from exc
     if not isinstance(info, dict):
         raise MeshIOError(f"{path}: the stored info is not a JSON object")
+    points = guards.checked_points(arrays["points"], path)
+    cells = guards.checked_cells(arrays["cells"], len(points), points.shape[1], path)
+    cell_data = {}
+    for name, a in arrays.items():
+        if not name.startswith(CELL_DATA):
+            continue
+        if a.ndim not in (1, 2) or len(a) != len(cells):
+            raise MeshIOError(
+                f"{path}: cell array {name[len(CELL_DATA):]!r} has shape {a.shape}, "
+                f"it needs one row per cell ({len(cells)})"
+            )
+        cell_data[name[len(CELL_DATA) :]] = a
     return Mesh(points, cells, info), cell_data
