@@ -5,13 +5,18 @@ Each subcommand lives in its own module with ``add_args(parser)`` and
 that is not there (yet) is left out, the others keep working.
 
 :func:`main` is the entry point and never calls ``sys.exit``; tests call it
-directly. Bad input (an :class:`~ndmesh.errors.NdmeshError`) prints one line
-on stderr and returns 2.
+directly. Bad input (an :class:`~ndmesh.errors.NdmeshError` or a usage
+error) prints one line on stderr and returns 2. SIGINT and SIGTERM end the
+command through an exception, so a file being written loses only its temp
+file (see :mod:`ndmesh.io.atomic`).
 """
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
+import threading
 
 from ..errors import NdmeshError
 
@@ -38,6 +43,36 @@ class _Parser(argparse.ArgumentParser):
         if message:
             sys.stderr.write(message)
         raise _Exit(status)
+
+    def error(self, message):
+        # One line, like every input error (argparse prints the usage first).
+        self.exit(2, f"{self.prog}: error: {message} (usage: {self.prog} --help)\n")
+
+
+class _Terminated(BaseException):
+    """SIGTERM arrived; raised in the main thread so ``finally`` blocks and
+    :func:`ndmesh.io.atomic.atomic_path` clean up (the temp file is removed)."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum, frame):
+    raise _Terminated(signum)
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """While inside, SIGTERM raises :class:`_Terminated` (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _modules():
@@ -69,6 +104,10 @@ def build_parser(modules=None):
     return parser
 
 
+def _one_line(exc):
+    return " ".join(str(exc).splitlines())
+
+
 def main(argv=None):
     """Run the ``ndmesh`` command line.
 
@@ -80,7 +119,9 @@ def main(argv=None):
     Returns
     -------
     int
-        0 on success, 2 for bad input or usage, 130 when interrupted.
+        0 on success, 2 for bad input or usage (one line on stderr), 130 when
+        interrupted (SIGINT), 143 when terminated (SIGTERM); a file being
+        written is then left as it was and its temp file removed.
 
     Examples
     --------
@@ -90,13 +131,17 @@ def main(argv=None):
     modules = _modules()
     parser = build_parser(modules)
     try:
-        args = parser.parse_args(argv)
-        return int(modules[args.command].run(args) or 0)
+        with _sigterm_raises():
+            args = parser.parse_args(argv)
+            return int(modules[args.command].run(args) or 0)
     except _Exit as exc:
         return exc.status
     except NdmeshError as exc:
-        print(f"ndmesh: error: {exc}", file=sys.stderr)
+        print(f"ndmesh: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ndmesh: interrupted", file=sys.stderr)
         return 130
+    except _Terminated as exc:
+        print("ndmesh: terminated", file=sys.stderr)
+        return 128 + exc.signum

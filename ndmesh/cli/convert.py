@@ -13,6 +13,9 @@ def add_args(parser):
     parser.add_argument("input", help="mesh file to read")
     parser.add_argument("output", help="mesh file to write (.stl/.obj: the boundary surface)")
     parser.add_argument(
+        "--force", action="store_true", help="allow the output to replace the input file"
+    )
+    parser.add_argument(
         "--no-quality", action="store_true", help="do not store per-cell quality arrays"
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
@@ -21,7 +24,9 @@ def add_args(parser):
 def run(args):
     """Read ``args.input`` and write it to ``args.output``; returns 0."""
     from .. import io
+    from .paths import check_not_an_input
 
+    check_not_an_input(args.output, {"input": args.input}, force=args.force)
     mesh, cell_data = io.read(args.input, with_cell_data=True)
     io.check_writable(args.output, mesh.dim)
     # Quality arrays are recomputed (or left out), never copied stale.

@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 
 from ..errors import NdmeshError
+from .paths import check_not_an_input
 
 
 def _ball(dim):
@@ -59,7 +60,9 @@ def add_args(parser):
     parser.add_argument(
         "--geometry",
         metavar="FILE.py:NAME",
-        help="a Geometry object, or a zero-argument function returning one, from a Python file",
+        help="a Geometry object, or a zero-argument function returning one, from a Python "
+        "file; this RUNS the file's Python code (with your permissions), so use only files "
+        "you trust",
     )
     parser.add_argument(
         "--surface",
@@ -68,7 +71,7 @@ def add_args(parser):
     )
     parser.add_argument(
         "--feature-angle",
-        type=float,
+        type=_angle,
         default=30.0,
         metavar="DEG",
         help="with --surface: edges sharper than this are kept (default 30)",
@@ -98,8 +101,15 @@ def add_args(parser):
         "--output",
         help="output file; the suffix picks the format (default <shape>.vtu, .npz in 4-D)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--max-iter", type=int, help="force-iteration budget")
+    parser.add_argument(
+        "--seed", type=_integer(0), default=0, help="random seed, an integer >= 0 (default 0)"
+    )
+    parser.add_argument(
+        "--max-iter", type=_integer(1), help="force-iteration budget, an integer >= 1"
+    )
+    parser.add_argument(
+        "--force", action="store_true", help="allow the output to replace an input file"
+    )
     parser.add_argument("--no-slivers", action="store_true", help="skip sliver removal")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
 
@@ -111,6 +121,31 @@ def _h_arg(text):
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
+
+
+def _integer(low):
+    """An argparse type: an integer of at least ``low``."""
+
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {value}")
+        return value
+
+    return parse
+
+
+def _angle(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 <= value <= 180:
+        raise argparse.ArgumentTypeError(f"expected an angle from 0 to 180 degrees, got {text!r}")
+    return value
 
 
 AUTO_DIVISOR = 30  # --h auto: the bounding-box diagonal over this
@@ -165,6 +200,11 @@ def load_geometry(spec):
         raise NdmeshError(f"--geometry: {_user_frame(exc, path)}: {exc}") from exc
     except NdmeshError:
         raise
+    except SystemExit as exc:  # the user's file must not end ndmesh, with any status
+        raise NdmeshError(
+            f"--geometry: {_user_frame(exc, path)} called sys.exit({exc.code!r}) while being "
+            f"loaded; the file must define {name} without exiting"
+        ) from exc
     except Exception as exc:  # the user's file failed: say where, without our traceback
         raise NdmeshError(
             f"--geometry: {_user_frame(exc, path)}: {type(exc).__name__}: {exc}"
@@ -262,6 +302,10 @@ def run(args):
     _check_numbers(args)
     domain, name = _domain(args)
     output = args.output or f"{name}.{'npz' if domain.dim > 3 else 'vtu'}"
+    geometry_file = args.geometry.rpartition(":")[0] if args.geometry else None
+    check_not_an_input(
+        output, {"--surface": args.surface, "--geometry": geometry_file}, force=args.force
+    )
     suffix = io.check_writable(output, domain.dim)  # fail now, not after meshing
     if args.boundary_tags and suffix not in io.BOUNDARY_TAGS:
         raise NdmeshError(
