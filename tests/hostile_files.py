@@ -102,3 +102,31 @@ def tetra_off():
         "OFF\n# a tetrahedron\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
         "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
     ).encode()
+
+
+def vtu_bomb(path, *, chunks=100):
+    """A zlib-compressed VTU whose points block declares 32 KiB but inflates to ``chunks`` MiB."""
+    import re
+
+    import meshio
+
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
+    meshio.write(path, meshio.Mesh(points, [("tetra", [[0, 1, 2, 3]])]), compression="zlib")
+    c = zlib.compressobj(9)
+    chunk = bytes(2**20)
+    first = c.compress(chunk) + c.flush(zlib.Z_FULL_FLUSH)
+    again = c.compress(chunk) + c.flush(zlib.Z_FULL_FLUSH)
+    stream = first + again * (chunks - 1) + c.flush()
+    header = np.array([1, 2**15, 2**15, len(stream)], dtype="<u4").tobytes()
+    text = base64_text(header) + base64_text(stream)
+    with open(path, "rb") as f:
+        raw = f.read()
+    raw = re.sub(rb"(<Points>\s*<DataArray[^>]*>)[^<]*", lambda m: m.group(1) + text, raw, count=1)
+    with open(path, "wb") as f:
+        f.write(raw)
+
+
+def base64_text(data):
+    import base64
+
+    return base64.b64encode(data)

@@ -14,12 +14,14 @@ from ndmesh.io import guards
 from ndmesh.mesh import Mesh
 
 from hostile_files import (
+    base64_text,
     npy_bytes,
     npz_bomb,
     npz_of,
     ply_header,
     tetra_off,
     tetra_ply,
+    vtu_bomb,
     write_zip,
 )
 
@@ -77,7 +79,7 @@ def test_npz_with_nonfinite_points_is_refused(tmp_path, bad):
     points = np.array(TRI.points)
     points[1, 0] = bad
     npz_of(path, points=points, cells=np.array(TRI.cells))
-    refused_quickly(ndmesh.read, path, "NaN or infinite")
+    refused_quickly(ndmesh.read, path, "NaN, infinite")
 
 
 @pytest.mark.parametrize("offset", [0.7, 0.0])
@@ -134,7 +136,7 @@ def test_vtu_with_nonfinite_points_is_refused(tmp_path, bad):
     points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
     points[2, 1] = bad
     meshio.write(path, meshio.Mesh(points, [("tetra", [[0, 1, 2, 3]])]))
-    refused_quickly(ndmesh.read, path, "NaN or infinite")
+    refused_quickly(ndmesh.read, path, "NaN, infinite")
 
 
 def test_vtu_with_cells_out_of_range_is_refused(tmp_path):
@@ -227,3 +229,54 @@ def test_other_suffixes_are_not_checked(tmp_path):
     path = tmp_path / "x.stl"
     path.write_bytes(b"anything")
     assert guards.check_surface_file(path) is None
+
+
+def test_vtu_zlib_bomb_is_refused_block_by_block(tmp_path):
+    path = tmp_path / "bomb.vtu"
+    vtu_bomb(path)  # a block declared as 32 KiB that inflates to 100 MiB
+    assert path.stat().st_size < 2**20
+    refused_quickly(ndmesh.read, path, "inflates beyond")
+
+
+def test_vtu_declaring_more_blocks_than_it_holds_is_refused(tmp_path):
+    path = tmp_path / "blocks.vtu"
+    vtu_bomb(path, chunks=1)
+    raw = path.read_bytes()
+    lying = base64_text(np.array([10**9], dtype="<u4").tobytes())
+    start = raw.index(b"<Points>")
+    start = raw.index(b">", raw.index(b"<DataArray", start)) + 1
+    path.write_bytes(raw[:start] + lying + raw[start + len(lying):])
+    refused_quickly(ndmesh.read, path, "blocks")
+
+
+def test_compressed_vtu_written_by_meshio_still_reads(tmp_path):
+    path = tmp_path / "ok.vtu"
+    points = np.random.default_rng(0).random((5000, 3))
+    cells = np.arange(4 * 3000).reshape(-1, 4) % 5000
+    for compression in ("zlib", "lzma", None):
+        meshio.write(path, meshio.Mesh(points, [("tetra", cells)]), compression=compression)
+        mesh = ndmesh.read(path)
+        np.testing.assert_array_equal(mesh.points, points)
+        np.testing.assert_array_equal(mesh.cells, cells)
+
+
+@pytest.mark.parametrize("value", [1e308, -1e101, np.nan])
+def test_absurd_coordinates_are_refused(tmp_path, value):
+    vertices = np.eye(4, 3)
+    vertices[2, 1] = value
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    with pytest.raises(MeshIOError, match="beyond"):
+        guards.checked_surface(vertices, faces, "s.obj")
+    path = tmp_path / "big.npz"
+    npz_of(path, points=vertices, cells=faces[:1].repeat(2, axis=0)[:, [0, 1, 2, 2]][:, :4])
+    refused_quickly(ndmesh.read, path, "beyond")
+
+
+def test_surface_faces_must_index_vertices():
+    vertices = np.eye(4, 3)
+    with pytest.raises(MeshIOError, match="refer to points"):
+        guards.checked_surface(vertices, np.array([[0, 1, 4]]), "s.obj")
+    with pytest.raises(MeshIOError, match="integer"):
+        guards.checked_surface(vertices, np.array([[0, 1, 2.5]]), "s.obj")
+    v, f = guards.checked_surface(vertices, np.array([[0, 1, 2]], dtype=np.int32), "s.obj")
+    assert v.dtype == np.float64 and f.dtype == np.int64

@@ -5,8 +5,10 @@ that inflates to gigabytes, a ``.npy`` header with a huge shape, a PLY header
 that claims 10⁹ vertices in 250 bytes. The readers call these checks first,
 so such a file is a :class:`~ndmesh.errors.MeshIOError` within a second and
 with little memory, instead of a hang or a ``MemoryError``. The checks after
-reading (:func:`checked_points`, :func:`checked_cells`) refuse NaN or
-infinite coordinates, non-integer cells and indices out of range.
+reading (:func:`checked_points`, :func:`checked_cells`,
+:func:`checked_surface`) refuse NaN, infinite or absurd (beyond
+:data:`COORDINATE_LIMIT`) coordinates, non-integer cells and indices out of
+range. Compressed VTU data is checked by :mod:`ndmesh.io.vtu_check`.
 
 Limits
 ------
@@ -38,6 +40,8 @@ INFLATION_RATIO = 50
 INFLATED_FLOOR = 256 * 2**20
 NPY_HEADER_BYTES = 10_000  # numpy's own default limit on a .npy header
 PLY_HEADER_BYTES = 64 * 2**10
+# Coordinates beyond this are refused: a cube of one would overflow float64.
+COORDINATE_LIMIT = 1e100
 
 # PLY scalar types (those meshio reads) and their sizes in bytes.
 PLY_SIZES = {
@@ -127,14 +131,26 @@ def checked_points(points, path, *, dims=None):
     if points.ndim != 2 or points.shape[1] < 1 or (dims and points.shape[1] not in dims):
         raise MeshIOError(f"{path}: points must be an (n, d) array, the file has shape {points.shape}")
     points = points.astype(np.float64)
-    bad = ~np.isfinite(points).all(axis=1)
+    bad = ~(np.abs(points) <= COORDINATE_LIMIT).all(axis=1)  # NaN fails too
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise MeshIOError(
-            f"{path}: {int(bad.sum())} points are NaN or infinite (the first is "
-            f"point {i}: {points[i].tolist()}); a mesh needs finite coordinates"
+            f"{path}: {int(bad.sum())} points are NaN, infinite or beyond "
+            f"±{COORDINATE_LIMIT:g} (the first is point {i}: {points[i].tolist()}); "
+            "a mesh needs finite coordinates whose products do not overflow"
         )
     return points
+
+
+def checked_surface(vertices, faces, path):
+    """``(vertices (n, 3) float64, faces (m, 3) int64)`` of a surface file, or MeshIOError.
+
+    For the end of the surface reader: coordinates finite and within
+    ±:data:`COORDINATE_LIMIT` (beyond it norms and volumes overflow), faces
+    integer indices of existing vertices.
+    """
+    vertices = checked_points(vertices, path, dims=(3,))
+    return vertices, checked_cells(faces, len(vertices), 2, path)
 
 
 def checked_cells(cells, n_points, dim, path):
@@ -307,6 +323,7 @@ def check_surface_file(path):
 
 
 __all__ = [
+    "COORDINATE_LIMIT",
     "INFLATED_FLOOR",
     "INFLATION_RATIO",
     "PLY_HEADER_BYTES",
@@ -316,6 +333,7 @@ __all__ = [
     "check_zip_sizes",
     "checked_cells",
     "checked_points",
+    "checked_surface",
     "inflation_limit",
     "read_npy_member",
 ]

@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import MeshIOError, require
 from ..mesh import Mesh
 from .guards import checked_cells, checked_points
+from .vtu_check import check_vtu_inflation
 
 log = logging.getLogger(__name__)
 
@@ -231,6 +232,8 @@ def read(path, *, file_format):
 
     if file_format == "xdmf":
         _require_h5py()
+    if file_format == "vtu":
+        check_vtu_inflation(path)  # meshio inflates compressed blocks without a limit
     # The format's own reader: meshio.read() calls sys.exit on a bad file.
     with quiet_meshio():
         m = getattr(meshio, file_format).read(path)

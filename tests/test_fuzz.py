@@ -1,0 +1,313 @@
+"""Fuzzing: bad input gives an ndmesh error, never another exception, a hang or a blow-up.
+
+Three targets: the arguments of :func:`ndmesh.generate`, the mesh readers
+(:func:`ndmesh.read`) and the surface readers (header checks of
+:mod:`ndmesh.io.guards`, then :meth:`ndmesh.geometry.surface.Surface.from_file`).
+Inputs are random values and bytes, and small valid files with random
+mutations (bytes flipped, inserted, deleted, the file cut short).
+
+Profiles, chosen by the environment variable ``NDMESH_FUZZ``:
+
+- ``fast`` (the default, for CI): a few dozen derandomised examples per
+  test, the whole file in about 30 s;
+- ``long``: thousands of random examples per test (minutes to hours), e.g.
+  ``NDMESH_FUZZ=long python -m pytest -W error tests/test_fuzz.py``. A
+  failing example is printed by hypothesis; add it to the test as
+  ``@example(...)`` once fixed.
+
+Each read runs under a timer (:data:`HANG_SECONDS`) and a cap on the
+address space (:data:`MEMORY_HEADROOM` above what the process uses), so a
+hang or a huge allocation fails the test instead of stalling the machine.
+"""
+
+import contextlib
+import os
+import resource
+import signal
+import warnings
+
+import meshio
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import ndmesh
+from ndmesh import arguments
+from ndmesh.errors import ConvergenceWarning, NdmeshError
+from ndmesh.geometry.surface import Surface
+from ndmesh.geometry.surface_read import read_triangles
+from ndmesh.io import guards
+from ndmesh.mesh import Mesh
+
+from hostile_files import tetra_off, tetra_ply
+
+PROFILE = os.environ.get("NDMESH_FUZZ", "fast")
+settings.register_profile(
+    "fast", max_examples=25, deadline=None, derandomize=True, database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "long", max_examples=3000, deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+if PROFILE not in ("fast", "long"):
+    raise ValueError(f"NDMESH_FUZZ must be 'fast' or 'long', got {PROFILE!r}")
+FUZZ = settings.get_profile(PROFILE)
+HANG_SECONDS = 10
+MEMORY_HEADROOM = 3 * 2**30
+
+
+class Hang(Exception):
+    """A reader ran longer than HANG_SECONDS."""
+
+
+@contextlib.contextmanager
+def bounded():
+    """Fail on a hang (SIGALRM) and make huge allocations a MemoryError (RLIMIT_AS)."""
+
+    def alarm(signum, frame):
+        raise Hang(f"no answer within {HANG_SECONDS} s")
+
+    with open("/proc/self/statm") as f:
+        used = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    cap = used + MEMORY_HEADROOM
+    if hard != resource.RLIM_INFINITY:
+        cap = min(cap, hard)
+    previous = signal.signal(signal.SIGALRM, alarm)
+    resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+    signal.setitimer(signal.ITIMER_REAL, HANG_SECONDS)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
+def ndmesh_error_or_result(call, *args, **kwargs):
+    """``call(...)``; an NdmeshError is fine, any other exception fails the test."""
+    with bounded():
+        try:
+            return call(*args, **kwargs)
+        except NdmeshError:
+            return None
+
+
+# -- arguments of generate -----------------------------------------------------------
+
+JUNK = st.one_of(
+    st.none(), st.booleans(), st.text(max_size=5), st.binary(max_size=4),
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-(2**70), 2**70),
+    st.complex_numbers(max_magnitude=10), st.lists(st.integers(-2, 2), max_size=3),
+    st.just(np.float64("nan")), st.just(np.int64(-1)), st.just(np.array([0.3])),
+    st.just(object()), st.just(print), st.dictionaries(st.text(max_size=2), st.integers(),
+                                                       max_size=1),
+)
+
+
+def _h_graded(p):
+    return 0.3 + 0.1 * np.abs(p[:, 0])
+
+
+def _h_broken(p):
+    return -np.ones(len(p))
+
+
+def _h_nan(p):
+    return np.full(len(p), np.nan)
+
+
+def _h_wrong_shape(p):
+    return np.ones((len(p), 2))
+
+
+def _h_raises(p):
+    raise ZeroDivisionError("user bug")  # a user's error: passes through as it is
+
+
+ARGUMENTS = {
+    # Good values are kept small so a run that succeeds takes well under a second.
+    "h": st.one_of(st.floats(0.25, 0.6), st.sampled_from([_h_graded, _h_broken, _h_nan,
+                                                         _h_wrong_shape]), JUNK),
+    "fixed_points": st.one_of(
+        st.none(),
+        st.lists(st.lists(st.floats(-1.5, 1.5), min_size=2, max_size=2), max_size=3),
+        st.lists(st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=3),
+                 max_size=2),
+        JUNK,
+    ),
+    "seed": st.one_of(st.integers(0, 2**64), st.just(np.random.default_rng(1)), JUNK),
+    "max_iter": st.one_of(st.integers(1, 5), JUNK.filter(lambda v: v is not None)),
+    "time_limit": st.one_of(st.none(), st.floats(0.01, 2.0), JUNK),
+    "callback": st.one_of(st.none(), st.just(lambda state: state.iteration > 2), JUNK),
+    "max_points": st.one_of(st.integers(1, 3000), JUNK),
+    "slivers": st.one_of(st.booleans(), JUNK),
+    "min_dihedral": st.one_of(st.none(), st.floats(-10, 100), JUNK),
+}
+
+
+def _draw_arguments(data):
+    names = data.draw(st.sets(st.sampled_from(sorted(ARGUMENTS)), max_size=4), label="bad")
+    kwargs = {"max_iter": 3, "max_points": 3000}
+    for name in sorted(names):
+        kwargs[name] = data.draw(ARGUMENTS[name], label=name)
+    h = kwargs.pop("h", 0.4)
+    return h, kwargs
+
+
+def _generate_checked(domain, h, **kwargs):
+    """generate as it will run once it calls arguments.checked first (the lead's wiring)."""
+    good = arguments.checked(domain.dim, h, **kwargs)
+    return ndmesh.generate(domain, good.pop("h"), **good)
+
+
+def _run_generate(call, h, kwargs):
+    domain = ndmesh.Ball([0.0, 0.0], 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        try:
+            mesh = ndmesh_error_or_result(call, domain, h, **kwargs)
+        except ZeroDivisionError:
+            return
+    if mesh is not None:
+        assert isinstance(mesh, Mesh) and (mesh.volumes() > 0).all()
+
+
+@FUZZ
+@given(st.data())
+def test_generate_with_checked_arguments_raises_only_ndmesh_errors(data):
+    h, kwargs = _draw_arguments(data)
+    _run_generate(_generate_checked, h, kwargs)
+
+
+@pytest.mark.xfail(
+    reason="until ndmesh.generate calls ndmesh.arguments.checked first (the lead's wiring): "
+    "e.g. seed=-1 is a numpy ValueError, max_iter='ten' a ValueError from int()",
+    strict=False,
+)
+@settings(FUZZ, max_examples=min(FUZZ.max_examples, 15))
+@given(st.data())
+def test_generate_raises_only_ndmesh_errors(data):
+    h, kwargs = _draw_arguments(data)
+    _run_generate(ndmesh.generate, h, kwargs)
+
+
+# -- mesh readers ----------------------------------------------------------------------
+
+TET = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 1, 2, 3]])
+TRI = Mesh([[0, 0], [1, 0], [0, 1], [1, 1]], [[0, 1, 2], [1, 3, 2]])
+MESH_SUFFIXES = [".npz", ".vtu", ".vtk", ".msh", ".mesh", ".xdmf", ".stl", ".obj"]
+
+
+@pytest.fixture(scope="module")
+def mesh_files(tmp_path_factory):
+    """``{suffix: bytes}`` of small valid files, 2-D and 3-D, written by ndmesh."""
+    folder = tmp_path_factory.mktemp("valid")
+    files = []
+    for mesh in (TRI, TET):
+        for suffix in MESH_SUFFIXES:
+            if suffix in (".stl", ".obj") and mesh.dim != 3:
+                continue
+            path = folder / f"m{mesh.dim}{suffix}"
+            ndmesh.write(path, mesh)
+            files.append((suffix, path.read_bytes()))
+    for binary in (False,):  # ASCII variants hold numbers as text: other parsers
+        for suffix, fmt in ((".vtk", "vtk"), (".msh", "gmsh22")):
+            path = folder / f"ascii{suffix}"
+            meshio.write(path, TET.to_meshio(), file_format=fmt, binary=binary)
+            files.append((suffix, path.read_bytes()))
+    return files
+
+
+def mutated(data, blob):
+    """``blob`` with a few random edits: flips, insertions, deletions, digit swaps, a cut."""
+    blob = bytearray(blob)
+    for _ in range(data.draw(st.integers(1, 4), label="edits")):
+        kind = data.draw(st.sampled_from(["flip", "insert", "delete", "digit", "cut"]))
+        at = data.draw(st.integers(0, max(0, len(blob) - 1)), label="at")
+        if kind == "flip" and blob:
+            blob[at] = data.draw(st.integers(0, 255))
+        elif kind == "insert":
+            blob[at:at] = data.draw(st.binary(min_size=1, max_size=8))
+        elif kind == "delete":
+            del blob[at : at + data.draw(st.integers(1, 16))]
+        elif kind == "digit":
+            blob[at:at] = data.draw(st.sampled_from([b"9999999999", b"-1", b"nan", b"1e308"]))
+        else:
+            del blob[at:]
+    return bytes(blob)
+
+
+def _read_mesh(path):
+    mesh = ndmesh_error_or_result(ndmesh.read, path)
+    if mesh is not None:  # whatever was read is a consistent mesh
+        assert np.isfinite(mesh.points).all()
+        assert len(mesh.cells) == 0 or (0 <= mesh.cells.min() and mesh.cells.max() < len(mesh.points))
+
+
+@FUZZ
+@given(suffix=st.sampled_from(MESH_SUFFIXES), blob=st.binary(min_size=1, max_size=512))
+def test_mesh_readers_on_random_bytes(tmp_path_factory, suffix, blob):
+    path = tmp_path_factory.mktemp("random") / f"f{suffix}"
+    path.write_bytes(blob)
+    _read_mesh(path)
+
+
+@settings(FUZZ, max_examples=FUZZ.max_examples * 3)
+@given(data=st.data())
+def test_mesh_readers_on_mutated_files(tmp_path_factory, mesh_files, data):
+    suffix, blob = data.draw(st.sampled_from(mesh_files), label="file")
+    blob = mutated(data, blob)
+    assume(blob)
+    path = tmp_path_factory.mktemp("mutated") / f"f{suffix}"
+    path.write_bytes(blob)
+    _read_mesh(path)
+
+
+# -- surface readers -------------------------------------------------------------------
+
+SURFACE_SUFFIXES = [".stl", ".ply", ".obj", ".off"]
+
+
+@pytest.fixture(scope="module")
+def surface_files(tmp_path_factory):
+    """``[(suffix, bytes)]`` of small valid closed surfaces."""
+    folder = tmp_path_factory.mktemp("surfaces")
+    files = [(".ply", tetra_ply()), (".ply", tetra_ply("ascii")), (".off", tetra_off())]
+    for suffix, options in ((".stl", {}), (".stl", {"binary": False}), (".obj", {})):
+        path = folder / f"s{len(files)}{suffix}"
+        ndmesh.write(path, TET, **options)
+        files.append((suffix, path.read_bytes()))
+    return files
+
+
+def _read_surface(path):
+    def read():
+        # Surface.from_file as it will run once read_triangles calls the guards
+        # first and last (the lead's wiring).
+        guards.check_surface_file(path)
+        vertices, faces = guards.checked_surface(*read_triangles(path), path)
+        return Surface(vertices, faces)
+
+    ndmesh_error_or_result(read)
+
+
+@FUZZ
+@given(suffix=st.sampled_from(SURFACE_SUFFIXES), blob=st.binary(min_size=1, max_size=512))
+def test_surface_readers_on_random_bytes(tmp_path_factory, suffix, blob):
+    path = tmp_path_factory.mktemp("random") / f"s{suffix}"
+    path.write_bytes(blob)
+    _read_surface(path)
+
+
+@settings(FUZZ, max_examples=FUZZ.max_examples * 2)
+@given(data=st.data())
+def test_surface_readers_on_mutated_files(tmp_path_factory, surface_files, data):
+    suffix, blob = data.draw(st.sampled_from(surface_files), label="file")
+    blob = mutated(data, blob)
+    assume(blob)
+    path = tmp_path_factory.mktemp("mutated") / f"s{suffix}"
+    path.write_bytes(blob)
+    _read_surface(path)
