@@ -99,9 +99,9 @@ def tetra_ply(fmt="binary_little_endian"):
 def tetra_off():
     """A valid OFF file of a tetrahedron's surface."""
     return (
-        "OFF\n# a tetrahedron\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
-        "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
-    ).encode()
+        b"OFF\n# a tetrahedron\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+        b"3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
+    )
 
 
 def vtu_bomb(path, *, chunks=100):

@@ -140,14 +140,15 @@ def test_a_generator_seed_is_the_same_object():
 def test_defaults_match_generate():
     import inspect
 
-    from ndmesh.engine import generate
+    from ndmesh import generate
 
     engine = inspect.signature(generate).parameters
     ours = inspect.signature(arguments.checked).parameters
     for name, p in ours.items():
         if p.kind is p.KEYWORD_ONLY:
             assert engine[name].default == p.default, name
-    assert set(ours) - {"d"} == set(engine) - {"domain"}
+    # Every argument but the domain and the Settings record is checked here.
+    assert set(ours) - {"d"} == set(engine) - {"domain", "settings"}
 
 
 @pytest.mark.parametrize("d", [2, 3, 4])

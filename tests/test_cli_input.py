@@ -5,12 +5,11 @@ import signal
 
 import numpy as np
 import pytest
+from hostile_files import tetra_ply
 
 from ndmesh import io as nio
 from ndmesh.cli import main
 from ndmesh.mesh import Mesh
-
-from hostile_files import tetra_ply
 
 TET = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 1, 2, 3]])
 

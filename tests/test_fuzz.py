@@ -29,6 +29,7 @@ import warnings
 import meshio
 import numpy as np
 import pytest
+from hostile_files import tetra_off, tetra_ply
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -36,11 +37,9 @@ import ndmesh
 from ndmesh import arguments
 from ndmesh.errors import ConvergenceWarning, NdmeshError
 from ndmesh.geometry.surface import Surface
-from ndmesh.geometry.surface_read import read_triangles
+from ndmesh.geometry.surface.read import read_triangles
 from ndmesh.io import guards
 from ndmesh.mesh import Mesh
-
-from hostile_files import tetra_off, tetra_ply
 
 PROFILE = os.environ.get("NDMESH_FUZZ", "fast")
 settings.register_profile(

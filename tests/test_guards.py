@@ -6,13 +6,6 @@ import tracemalloc
 import meshio
 import numpy as np
 import pytest
-
-import ndmesh
-from ndmesh.errors import MeshIOError
-from ndmesh.geometry.surface_read import read_triangles
-from ndmesh.io import guards
-from ndmesh.mesh import Mesh
-
 from hostile_files import (
     base64_text,
     npy_bytes,
@@ -24,6 +17,12 @@ from hostile_files import (
     vtu_bomb,
     write_zip,
 )
+
+import ndmesh
+from ndmesh.errors import MeshIOError
+from ndmesh.geometry.surface.read import read_triangles
+from ndmesh.io import guards
+from ndmesh.mesh import Mesh
 
 TRI = Mesh([[0, 0], [1, 0], [0, 1]], [[0, 1, 2]])
 

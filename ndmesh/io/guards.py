@@ -30,7 +30,6 @@ OFF
 """
 
 import os
-import zipfile
 
 import numpy as np
 
@@ -100,7 +99,7 @@ def read_npy_member(archive, name, path):
     with archive.open(member) as f:
         version = fmt.read_magic(f)
         header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
-        shape, fortran, dtype = header(f, max_header_size=NPY_HEADER_BYTES)
+        shape, _fortran, dtype = header(f, max_header_size=NPY_HEADER_BYTES)
         offset = f.tell()
         if dtype.hasobject:
             raise MeshIOError(f"{path}: array {name!r} holds Python objects; ndmesh never unpickles")
@@ -327,8 +326,8 @@ __all__ = [
     "INFLATED_FLOOR",
     "INFLATION_RATIO",
     "PLY_HEADER_BYTES",
-    "check_ply_header",
     "check_off_header",
+    "check_ply_header",
     "check_surface_file",
     "check_zip_sizes",
     "checked_cells",
