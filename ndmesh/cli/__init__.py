@@ -105,7 +105,8 @@ def build_parser(modules=None):
 
 
 def _one_line(exc):
-    return " ".join(str(exc).splitlines())
+    """The message on one line (e.g. InvalidMeshError lists its failed checks on several)."""
+    return " ".join(line.strip() for line in str(exc).splitlines() if line.strip())
 
 
 def main(argv=None):
