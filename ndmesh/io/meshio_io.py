@@ -15,6 +15,8 @@ import numpy as np
 
 from ..errors import MeshIOError, require
 from ..mesh import Mesh
+from .guards import checked_cells, checked_points
+from .vtu_check import check_vtu_inflation
 
 log = logging.getLogger(__name__)
 
@@ -230,6 +232,8 @@ def read(path, *, file_format):
 
     if file_format == "xdmf":
         _require_h5py()
+    if file_format == "vtu":
+        check_vtu_inflation(path)  # meshio inflates compressed blocks without a limit
     # The format's own reader: meshio.read() calls sys.exit on a bad file.
     with quiet_meshio():
         m = getattr(meshio, file_format).read(path)
@@ -244,8 +248,14 @@ def from_meshio(m, *, source="the file"):
     m : meshio.Mesh
     source : str
         Named in error messages.
+
+    Raises
+    ------
+    MeshIOError
+        NaN or infinite points, float cells, or cells indexing missing points
+        (see :mod:`ndmesh.io.guards`).
     """
-    points = np.asarray(m.points, dtype=np.float64)
+    points = checked_points(m.points, source, dims=(2, 3))
     types = [b.type for b in m.cells]
     if "tetra" in types and points.shape[1] == 3:
         kind = "tetra"
@@ -271,4 +281,4 @@ def from_meshio(m, *, source="the file"):
             continue
         arr = np.concatenate([np.asarray(blocks[i]) for i in picked])
         cell_data[name] = arr.astype(arr.dtype.newbyteorder("="))
-    return Mesh(points, cells.astype(np.int64)), cell_data
+    return Mesh(points, checked_cells(cells, len(points), points.shape[1], source)), cell_data
