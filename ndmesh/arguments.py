@@ -18,6 +18,7 @@ argument            allowed                                                error
 ``max_points``      an int ≥ 1                                             ArgumentError
 ``slivers``         True or False                                          ArgumentError
 ``min_dihedral``    None, or a real number strictly between 0 and 70 (°)   ArgumentError
+``strict``          True or False                                          ArgumentError
 ==================  =====================================================  ==============
 
 ``bool`` and ``numpy.bool_`` are never numbers here, and strings are never
@@ -187,11 +188,21 @@ def max_points_value(max_points):
     return _integer(max_points, "max_points", low=1)
 
 
+def _flag(value, name):
+    """True or False (``numpy.bool_`` too), returned as ``bool``."""
+    if not _is_bool(value):
+        raise ArgumentError(f"{name} must be True or False, got {_shown(value)}")
+    return bool(value)
+
+
 def slivers_value(slivers):
     """True or False (``numpy.bool_`` too), returned as ``bool``."""
-    if not _is_bool(slivers):
-        raise ArgumentError(f"slivers must be True or False, got {_shown(slivers)}")
-    return bool(slivers)
+    return _flag(slivers, "slivers")
+
+
+def strict_value(strict):
+    """True or False (``numpy.bool_`` too), returned as ``bool``."""
+    return _flag(strict, "strict")
 
 
 def min_dihedral_value(min_dihedral):
@@ -220,6 +231,7 @@ def checked(
     max_points=5_000_000,
     slivers=True,
     min_dihedral=None,
+    strict=True,
 ):
     """Every argument of :func:`ndmesh.generate` after the domain, checked and normalised.
 
@@ -227,7 +239,7 @@ def checked(
     ----------
     d : int
         The domain's dimension (``domain.dim``, already checked).
-    h, fixed_points, seed, max_iter, time_limit, callback, max_points, slivers, min_dihedral
+    h, fixed_points, seed, max_iter, time_limit, callback, max_points, slivers, min_dihedral, strict
         As for :func:`ndmesh.generate`, with the same defaults.
 
     Returns
@@ -255,6 +267,7 @@ def checked(
         "max_points": max_points_value(max_points),
         "slivers": slivers_value(slivers),
         "min_dihedral": min_dihedral_value(min_dihedral),
+        "strict": strict_value(strict),
     }
 
 
@@ -269,5 +282,6 @@ __all__ = [
     "min_dihedral_value",
     "seed_value",
     "slivers_value",
+    "strict_value",
     "time_limit_value",
 ]

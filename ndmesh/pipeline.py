@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from .arguments import checked
 from .checks import gate
 from .distmesh import final, lattice
 from .distmesh.loop import IterationState, loop
@@ -145,7 +146,13 @@ def generate(
     timings = dict.fromkeys(["lattice", "delaunay", "forces", "projection", "finish"], 0.0)
     _check_domain(domain)
     d = domain.dim
-    s = _settings(d, settings, max_iter, slivers, min_dihedral)
+    a = checked(d, h, fixed_points=fixed_points, seed=seed, max_iter=max_iter, time_limit=time_limit,
+                callback=callback, max_points=max_points, slivers=slivers, min_dihedral=min_dihedral,
+                strict=strict)
+    h, fixed_points, seed, time_limit, callback, strict = (
+        a[k] for k in ("h", "fixed_points", "seed", "time_limit", "callback", "strict")
+    )
+    s = _settings(d, settings, a["max_iter"], a["slivers"], a["min_dihedral"])
     size, h0, uniform = as_size_function(h, domain.bbox)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     geps = s.geps * h0
@@ -153,7 +160,7 @@ def generate(
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
     pfix = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
-    p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points)
+    p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, a["max_points"])
     timings["lattice"] = time.perf_counter() - t_start
     log.debug("lattice: %d points (%d fixed) in %.3fs", len(p), nfix, timings["lattice"])
 

@@ -189,3 +189,9 @@ def test_the_first_bad_argument_in_signature_order_is_reported():
         arguments.checked(2, "0.1", seed=-1)
     with pytest.raises(ArgumentError, match="^seed"):
         arguments.checked(2, 0.1, seed=-1, max_iter="x")
+
+
+@pytest.mark.parametrize("bad", [1, "yes", None])
+def test_strict_must_be_a_flag(bad):
+    with pytest.raises(ArgumentError, match="strict"):
+        arguments.checked(2, 0.1, strict=bad)

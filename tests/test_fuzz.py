@@ -37,8 +37,6 @@ import ndmesh
 from ndmesh import arguments
 from ndmesh.errors import ConvergenceWarning, NdmeshError
 from ndmesh.geometry.surface import Surface
-from ndmesh.geometry.surface.read import read_triangles
-from ndmesh.io import guards
 from ndmesh.mesh import Mesh
 
 PROFILE = os.environ.get("NDMESH_FUZZ", "fast")
@@ -181,11 +179,6 @@ def test_generate_with_checked_arguments_raises_only_ndmesh_errors(data):
     _run_generate(_generate_checked, h, kwargs)
 
 
-@pytest.mark.xfail(
-    reason="until ndmesh.generate calls ndmesh.arguments.checked first (the lead's wiring): "
-    "e.g. seed=-1 is a numpy ValueError, max_iter='ten' a ValueError from int()",
-    strict=False,
-)
 @settings(FUZZ, max_examples=min(FUZZ.max_examples, 15))
 @given(st.data())
 def test_generate_raises_only_ndmesh_errors(data):
@@ -283,14 +276,7 @@ def surface_files(tmp_path_factory):
 
 
 def _read_surface(path):
-    def read():
-        # Surface.from_file as it will run once read_triangles calls the guards
-        # first and last (the lead's wiring).
-        guards.check_surface_file(path)
-        vertices, faces = guards.checked_surface(*read_triangles(path), path)
-        return Surface(vertices, faces)
-
-    ndmesh_error_or_result(read)
+    ndmesh_error_or_result(lambda: Surface.from_file(path))
 
 
 @FUZZ

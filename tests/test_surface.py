@@ -187,7 +187,7 @@ def test_empty_file_is_refused(tmp_path, suffix):
 def test_garbage_and_unknown_files_are_refused(tmp_path):
     bad = tmp_path / "bad.ply"
     bad.write_bytes(b"this is not a ply file\n")
-    with pytest.raises(MeshIOError, match="could not read"):
+    with pytest.raises(MeshIOError, match="could not read|not a PLY file"):
         ndmesh.Surface.from_file(bad)
     with pytest.raises(MeshIOError, match="unknown surface file suffix"):
         ndmesh.Surface.from_file(tmp_path / "x.step")

@@ -19,6 +19,7 @@ import os
 import numpy as np
 
 from ...errors import MeshIOError, NdmeshError, require
+from ...io import guards
 
 MESHIO = {".stl": "stl", ".ply": "ply", ".obj": "obj", ".off": "off", ".vtk": "vtk"}
 PYVISTA = {".vtp", ".vtk"}
@@ -85,6 +86,7 @@ def read_triangles(path):
         raise MeshIOError(f"no such file: {path}")
     if os.path.getsize(path) == 0:
         raise MeshIOError(f"{path} is empty: it holds no surface")
+    guards.check_surface_file(path)  # declared counts against the file size, before any reader
     errors = []
     readers = []
     if suffix in MESHIO:
@@ -108,4 +110,4 @@ def read_triangles(path):
         raise MeshIOError(f"{path} holds no triangles (an empty or point-only surface)")
     if vertices.shape[1] == 2:
         vertices = np.column_stack([vertices, np.zeros(len(vertices))])
-    return vertices, faces
+    return guards.checked_surface(vertices, faces, path)
