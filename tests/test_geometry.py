@@ -733,3 +733,25 @@ def test_csg_features_are_kept_per_constant_size():
     finer = slab_ball.crease_samples(0.1)
     assert len(finer) > 1.5 * len(first)
     assert np.array_equal(slab_ball.crease_samples(0.2), first)  # recomputed, the same points
+
+
+@pytest.mark.parametrize("move", [
+    lambda g: g.translated([0.3, -0.2, 0.1]),
+    lambda g: g.rotated([[0, -1, 0], [1, 0, 0], [0, 0, 1]]).scaled(1.5),
+])
+def test_a_transformed_csg_slides_its_crease_samples_as_the_original(move):
+    import warnings
+
+    from ndmesh.errors import ConvergenceWarning
+    from ndmesh.improve.slivers.surface import crease_sliders
+    from ndmesh.sizing import as_size_function
+
+    base = ndmesh.Box([0, 0, 0], [1, 1, 1]) - ndmesh.Ball([1, 1, 1], 0.5)
+    counts = []
+    for dom, h in ((base, 0.2), (move(base), 0.2 * (1.5 if move(base).s != 1 else 1))):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            m = ndmesh.generate(dom, h, slivers=False)
+        size = as_size_function(h, dom.bbox)[0]
+        counts.append(int(crease_sliders(m.points, m.info["n_fixed"], dom, h, size).sum()))
+    assert counts[0] > 0 and counts[1] == counts[0]

@@ -65,6 +65,20 @@ class Transformed(Geometry):
     def crease_samples(self, h):
         return self._forward(self.base.crease_samples(self._h_base(h)))
 
+    @property
+    def crease_parts(self):
+        """The base's ``crease_parts`` (see :meth:`ndmesh.geometry.csg._Binary.crease_parts`),
+        mapped: distances scaled by ``s``, gradients rotated by ``Q``; None if the base has none."""
+        parts = getattr(self.base, "crease_parts", None)
+        if parts is None:
+            return None
+
+        def mapped(x):
+            da, db, ga, gb = parts(self._back(x))
+            return self.s * da, self.s * db, ga @ self.Q.T, gb @ self.Q.T
+
+        return mapped
+
     def sharp_curves(self, h):
         return [
             Curve(lambda t, c=c: self._forward(c.at(t)), self.s * c.length, c.closed)
