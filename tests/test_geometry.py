@@ -755,3 +755,22 @@ def test_a_transformed_csg_slides_its_crease_samples_as_the_original(move):
         size = as_size_function(h, dom.bbox)[0]
         counts.append(int(crease_sliders(m.points, m.info["n_fixed"], dom, h, size).sum()))
     assert counts[0] > 0 and counts[1] == counts[0]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_boxes_overlapping_by_a_tenth_of_h_mesh_like_one_block(seed):
+    """An L-block as three boxes that overlap by 0.1·h (a CAD habit): their edges on the
+    faces of the union are no features, and the corners 0.1·h apart are one."""
+    rng = np.random.default_rng(seed)
+    t, Lx, Ly, D, h = *rng.uniform([0.4, 1.0, 1.0, 0.4], [0.6, 1.4, 1.4, 0.6]), 0.12
+    o = 0.1 * h
+    union = (ndmesh.Box([0, 0, 0], [t, t, D]) | ndmesh.Box([t - o, 0, 0], [Lx, t, D])
+             | ndmesh.Box([0, t - o, 0], [t, Ly, D]))
+    mesh = ndmesh.generate(union, h, seed=seed)
+    assert mesh.info["valid"]
+    assert ndmesh.quality.min_max_dihedral(mesh)[0].min() >= 25.0
+    exact = t * t * D + (Lx - t) * t * D + (Ly - t) * t * D
+    assert abs(mesh.volumes().sum() - exact) < 1e-3 * exact
+    # No feature point on a face of the union: each is where the boundary bends.
+    features = union.feature_points(h)
+    assert union._bent(features, h).all()

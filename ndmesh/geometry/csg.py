@@ -5,6 +5,8 @@ outside, intersection and difference inside) and bounds elsewhere; the
 engine's Newton projection ``p -= d ∇d/|∇d|²`` copes with that.
 """
 
+import itertools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -12,9 +14,26 @@ from ..errors import GeometryError
 from .base import Geometry
 from .creases import crease_points
 from .features import _h_values, clipped, face_curves, samples
-from .points import on_boundary
+from .points import on_boundary, spaced
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
+# An operand's feature is one of the result only where the result's surface is
+# not smooth: probed PROBE·h around the point, the distance deviates from its
+# tangent plane by more than BENT times the probe radius (about a 10° turn of
+# the normal). Faces that coincide, an operand's edge lying on a face of the
+# result (boxes that overlap), make no feature.
+PROBE, BENT = 0.05, 0.1
+# Feature points closer than TWINS·h (the operands' corners and curve samples
+# where faces nearly coincide) are one. A curve's own samples sit 0.4-0.5·h
+# from its end where a piece is short, so a larger radius would open gaps.
+TWINS = 0.3
+
+
+def _directions(d):
+    """Unit probe directions ``(3^d - 1, d)``: the steps to the neighbours of a lattice cell."""
+    u = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=d)))
+    u = u[np.abs(u).sum(axis=1) > 0]
+    return u / np.linalg.norm(u, axis=1)[:, None]
 
 
 def _same_dim(a, b):
@@ -75,8 +94,12 @@ class _Binary(Geometry):
         if key is not None and self._memo is not None and self._memo[0] == key:
             return self._memo[1]
         points, curves = self._own(h)
-        own = self._filter(np.vstack([points, samples(curves, h, self.dim)]))
-        out = (self._filter(points), own, self._crease(h, own))
+        points, along = self._filter(points), self._filter(samples(curves, h, self.dim))
+        # Twins (see TWINS) are one: the corners first, then the curve samples.
+        own = np.vstack([points, along])
+        keep = spaced(own, TWINS * _h_values(h, own)) if len(own) else np.zeros(0, dtype=np.int64)
+        own, points = np.unique(own[keep], axis=0), points[keep[keep < len(points)]]
+        out = (points, own, self._crease(h, own))
         for a in out:
             a.flags.writeable = False
         if key is not None:
@@ -90,11 +113,32 @@ class _Binary(Geometry):
         """The operands' sharp curves, cut to the pieces on this boundary."""
         return self._own(h)[1]
 
+    def _bent(self, x, h):
+        """``(k,) bool``: where the boundary is not smooth at ``x (k, d)`` (see PROBE, BENT)."""
+        if len(x) == 0:
+            return np.zeros(0, dtype=bool)
+        u = _directions(self.dim)
+        r = PROBE * _h_values(h, x)
+        g = self.gradient(x)
+        d0 = self.distance(x)
+        y = x[:, None, :] + r[:, None, None] * u[None]
+        dy = self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
+        linear = d0[:, None] + r[:, None] * (u @ g.T).T
+        return np.abs(dy - linear).max(axis=1) > BENT * r
+
+    def _on_bent(self, curve, h):
+        """Whether ``curve`` (an operand's, clipped) has a point where the boundary is not smooth."""
+        return bool(self._bent(curve.at(np.array([0.25, 0.5, 0.75])), h).any())
+
     def _own(self, h):
-        """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces."""
+        """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces.
+
+        Only those where the result's boundary is not smooth (:meth:`_bent`).
+        """
         if self.crease_parts is None:  # a blend: operand features near it are off the boundary
             return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), []
         points = self._filter(np.vstack([self.a.point_features(h), self.b.point_features(h)]))
+        points = points[self._bent(points, h)]
         tol = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
         curves, cuts = [], [np.empty((0, self.dim))]
         for k, op in enumerate((self.a, self.b)):
@@ -102,10 +146,10 @@ class _Binary(Geometry):
             grad = lambda x, k=k: self._grads(x)[1 - k]
             for c in op.sharp_curves(h):
                 kept, ends = clipped(c, other, lambda v: self.side * v <= tol, h)
-                curves += kept
-                cuts.append(ends)
+                curves += [piece for piece in kept if self._on_bent(piece, h)]
+                cuts.append(ends[self._bent(ends, h)] if len(ends) else ends)
             for origin, span in op.sharp_faces():  # 4-D: where a 2-face crosses the other
-                curves += face_curves(origin, span, other, grad, h)
+                curves += [c for c in face_curves(origin, span, other, grad, h) if self._on_bent(c, h)]
         cuts = np.vstack(cuts)
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
             near = cKDTree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
