@@ -14,6 +14,7 @@ from scipy.spatial import Delaunay, QhullError
 from ..errors import GeometryError
 from ..geometry.points import normals_inside
 from ..simplices import regular_volume, signed_volumes
+from .manifold import mended
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
 # ... and it lies on one smooth part of the surface if its vertices' normals are
@@ -158,6 +159,12 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         smooth = _one_sided(points, t[ends], gradient) if gradient is not None else np.ones(len(ends), bool)
         deep, inside = dc[ends] < -geps, dc[ends] < 0
         keep[ends] = np.where(deep, ~(flat & smooth), ~flat & (inside | ~smooth))
+        # Where the rule pinched the boundary, drop flat all-boundary cells or
+        # fill with cells inside (see .manifold).
+        big = np.abs(signed_volumes(points, t)) > vol_tol * h**d / factorial(d)
+        removable = np.zeros(len(t), dtype=bool)
+        removable[ends[flat]] = True
+        keep = mended(t, keep, removable=removable, addable=big & (dc < 0))
     t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)

@@ -37,6 +37,7 @@ PLAIN, TRIES = 3, 10  # final triangulations without surface points added, and i
 # were dropped and pinched the boundary (4 facets on one ridge), and the
 # cells beside the gap stayed at 7° through sliver removal.
 REACH = 0.1
+LATE = 40  # more Newton steps for boundary points still off the surface (see onto_surface)
 
 
 def project(domain, p, mask, steps=1):
@@ -50,6 +51,23 @@ def project(domain, p, mask, steps=1):
         ok = g2 > 1e-12  # guard a vanishing gradient (medial axis, flat regions)
         q[ok] -= (dq[ok] / g2[ok])[:, None] * g[ok]
         p[idx] = q
+    return p
+
+
+def onto_surface(domain, p, mask, h0):
+    """:func:`project` of the rows in ``mask`` with 6 steps, then up to LATE more for those
+    still off the surface by more than 1e-12·h0 (a sharp edge of an ``Implicit``, where
+    Newton's steps alternate between the two sides and converge only linearly)."""
+    p = project(domain, p, mask, steps=6)
+    idx = np.flatnonzero(mask)
+    for _ in range(LATE):
+        off = idx[np.abs(domain.distance(p[idx])) > 1e-12 * h0]
+        if len(off) == 0:
+            break
+        off_mask = np.zeros(len(p), dtype=bool)
+        off_mask[off] = True
+        p = project(domain, p, off_mask, steps=1)
+        idx = off
     return p
 
 
@@ -117,7 +135,7 @@ def finished(domain, p, t, nfix, geps, h0):
     grown = False  # surface points added: the 2-D repair of ``t`` cannot place them
     for attempt in range(TRIES):
         move[:nfix] = False  # fixed points stay exactly where they are
-        p = project(domain, p, move, steps=6)
+        p = onto_surface(domain, p, move, h0)
         p, _ = onto_features(domain, p, move, h0)
         # 2-D: flips of the loop's triangulation (None if they cannot repair it).
         repair = p.shape[1] == 2 and not grown
@@ -135,7 +153,7 @@ def finished(domain, p, t, nfix, geps, h0):
         if depth[move].max(initial=0) <= 1e-12 * h0:
             break
         before = p.copy()
-        p = project(domain, p, move, steps=6)
+        p = onto_surface(domain, p, move, h0)
         v = signed_volumes(p, t)
         # A cell whose last free vertex went onto a concave part of the surface
         # can end up outside the domain (in 4-D, 12 cells on a ball minus ball);

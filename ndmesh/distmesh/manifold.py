@@ -1,0 +1,82 @@
+"""Local repair of a pinched boundary in the final triangulation.
+
+The final triangulation keeps a subset of the Delaunay cells of the points.
+Where the keep rule decides differently for neighbouring cells around one
+ridge (an edge in 3-D, a triangle in 4-D), the kept cells meet at that ridge
+in two or more sectors: the boundary is pinched there, four or more boundary
+facets share the ridge (:func:`ndmesh.simplices.open_ridges`). It happens
+where the surface bends within a cell size (a cone's apex, a scan's thin
+parts) and between feature points closer than h.
+
+:func:`mended` changes the kept set around the pinched ridges only, in
+rounds: it tries to drop the kept flat cells whose vertices are all on the
+boundary there (the cells that bridge two sheets of the surface), then to
+add the dropped cells inside the domain there (the cells that fill the gap
+between two sectors), and takes a change only if it leaves fewer open
+ridges. Cells of negligible volume are never added.
+"""
+
+from itertools import combinations
+
+import numpy as np
+
+from ..simplices import open_ridges, row_groups
+
+ROUNDS = 6  # repair rounds; each takes the better of the two changes
+
+
+def _touching(cells, ridges):
+    """``(m,) bool``: cells that contain one of ``ridges (r, k)`` (vertex sets)."""
+    m, k1 = cells.shape
+    k = ridges.shape[1]
+    if len(ridges) == 0 or len(cells) == 0:
+        return np.zeros(m, dtype=bool)
+    subsets = list(combinations(range(k1), k))
+    faces = np.concatenate([cells[:, list(s)] for s in subsets])  # (m * s, k)
+    rows = np.concatenate([np.sort(ridges, axis=1), np.sort(faces, axis=1)])
+    order, new = row_groups(rows, stable=True)
+    group = np.cumsum(new) - 1
+    gid = np.empty(len(rows), dtype=np.int64)
+    gid[order] = group
+    bad = np.zeros(group[-1] + 1, dtype=bool)
+    bad[gid[: len(ridges)]] = True
+    hit = bad[gid[len(ridges):]].reshape(len(subsets), m)
+    return hit.any(axis=0)
+
+
+def mended(cells, keep, *, removable, addable, rounds=ROUNDS):
+    """The kept mask ``keep (m,) bool`` of ``cells (m, d + 1)`` with pinched ridges repaired.
+
+    Parameters
+    ----------
+    cells : (m, d + 1) int
+        All candidate cells (the Delaunay cells inside the convex hull).
+    keep : (m,) bool
+        The keep rule's choice.
+    removable, addable : (m,) bool
+        Cells that the repair may drop (flat all-boundary cells) and add
+        (dropped cells inside the domain with non-negligible volume).
+
+    Returns
+    -------
+    (m,) bool
+        A new mask; the same as ``keep`` where nothing is pinched.
+    """
+    keep = keep.copy()
+    bad = open_ridges(cells[keep])
+    for _ in range(rounds):
+        if len(bad) == 0:
+            break
+        near = _touching(cells, bad)
+        best = None
+        for change in (near & keep & removable, near & ~keep & addable):
+            if not change.any():
+                continue
+            trial = keep ^ change
+            left = open_ridges(cells[trial])
+            if len(left) < len(bad) and (best is None or len(left) < len(best[1])):
+                best = (trial, left)
+        if best is None:
+            break
+        keep, bad = best
+    return keep

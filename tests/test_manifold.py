@@ -1,0 +1,72 @@
+"""The repair of pinched boundaries (ndmesh.distmesh.manifold) and the shapes it serves."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import ndmesh
+from ndmesh.checks import SURFACE_TOL
+from ndmesh.distmesh.manifold import mended
+from ndmesh.errors import ConvergenceWarning
+from ndmesh.simplices import open_ridges
+
+# Four tetrahedra around the edge a-b, a ring of four points about it.
+RING = np.array([[0, 0, -1], [0, 0, 1], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], float)
+CELLS = np.array([[0, 1, 2, 3], [0, 1, 3, 4], [0, 1, 4, 5], [0, 1, 5, 2]])
+NONE = np.zeros(4, dtype=bool)
+
+
+def test_two_sectors_around_an_edge_are_a_pinch():
+    keep = np.array([True, False, True, False])
+    assert len(open_ridges(CELLS[keep])) == 1
+
+
+def test_the_gap_is_filled_when_cells_may_be_added():
+    keep = np.array([True, False, True, False])
+    out = mended(CELLS, keep, removable=NONE, addable=~keep)
+    assert out.all() and len(open_ridges(CELLS[out])) == 0
+    assert keep.tolist() == [True, False, True, False]  # the input is not changed
+
+
+def test_a_bridging_cell_is_dropped_when_it_may_be_removed():
+    keep = np.array([True, False, True, False])
+    out = mended(CELLS, keep, removable=np.array([False, False, True, False]), addable=NONE)
+    assert out.tolist() == [True, False, False, False]
+
+
+def test_nothing_changes_without_a_pinch_or_a_choice():
+    closed = np.ones(4, dtype=bool)
+    assert mended(CELLS, closed, removable=closed, addable=NONE).all()
+    keep = np.array([True, False, True, False])
+    assert mended(CELLS, keep, removable=NONE, addable=NONE).tolist() == keep.tolist()
+
+
+def _family(name, seed):
+    from benchmarks import families
+
+    _, make = families.family(name)
+    return make(np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_cone_meshes_with_a_closed_boundary(seed):
+    """An implicit cone (apex and rim): the keep rule pinched the boundary where the
+    surface bends within a cell (2-5 open ridges at seeds 0-3 before the repair)."""
+    geom, h, facts = _family("cone", seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        mesh = ndmesh.generate(geom, h, seed=seed)
+    assert mesh.info["valid"] and len(open_ridges(mesh.cells)) == 0
+    assert abs(mesh.volumes().sum() - facts["volume"]) < 0.02 * facts["volume"]
+
+
+def test_boundary_vertices_reach_the_sharp_edge_of_an_implicit():
+    """A capped hyperboloid as one Implicit (a max of three functions): six Newton steps
+    left rim vertices 3e-3 h off the surface; the finish now iterates on those."""
+    geom, h, _ = _family("implicit-quadric", 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        mesh = ndmesh.generate(geom, h)
+    bv = np.unique(mesh.boundary_facets())
+    assert np.abs(geom(mesh.points[bv])).max() <= SURFACE_TOL * h  # 3.3e-3 h before
