@@ -46,6 +46,12 @@ class Settings:
     #: defects, which changes no angle; the 2-D polish settles the rest.
     #: ``None``: the largest move must pass (3-D and up).
     quantile: float = None
+    #: 2-D: the same test holds for the moves of the boundary points (after
+    #: their projection): the lattice's interior starts near equilibrium and
+    #: passes the test after 5 iterations while the boundary layer is still
+    #: settling (unit disk at h=0.01 stopped there: 1.1 deg, 209 triangles
+    #: under 30 deg).
+    boundary_settles: bool = False
     #: 3-D and up: after ``warmup`` iterations, measure the mean quality every
     #: ``check`` iterations and stop after ``plateau`` checks without a gain of
     #: ``plateau_gain``. 2-D keeps the paper's movement test: stopping on a
@@ -126,7 +132,7 @@ class Settings:
 
 
 _PER_DIM = {
-    2: dict(ttol=0.3, deltat=0.3, geps=1e-3, max_iter=1000, quantile=0.9, check=0, stages=("polish2d",)),
+    2: dict(ttol=0.3, deltat=0.3, geps=1e-3, max_iter=1000, quantile=0.9, boundary_settles=True, check=0, stages=("polish2d",)),
     3: dict(ttol=0.3),
     4: dict(
         ttol=0.5, odt_rounds=8, odt_sweeps=2, odt_retriangulate=True, sliver_target=15.0,

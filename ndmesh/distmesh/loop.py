@@ -121,6 +121,7 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         Ftot[:nfix] = 0
 
         # 6. Forward-Euler step toward equilibrium.
+        before = p.copy()
         p += s.deltat * Ftot
         timings["forces"] += time.perf_counter() - tic
 
@@ -137,14 +138,17 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         # 8. Termination: interior points have (nearly) stopped moving, or, in
         #    3-D and up where Delaunay flips keep the points jittering and the
         #    movement test is rarely met, the mean quality stopped improving.
-        step = s.deltat * np.sqrt((Ftot**2).sum(axis=1)) / (h0 if uniform else hp)
+        scale = h0 if uniform else hp
+        step = s.deltat * np.sqrt((Ftot**2).sum(axis=1)) / scale
         interior = dist < -geps
-        if not interior.any():
-            move = 0.0
-        elif s.quantile is not None:
-            move = float(np.quantile(step[interior], s.quantile))
-        else:
-            move = float(step[interior].max())
+        move = _move(step[interior], s.quantile)
+        if s.boundary_settles:
+            # The boundary points' own moves, along the boundary after the
+            # projection: the interior can rest while they still glide.
+            glide = np.sqrt(((p - before) ** 2).sum(axis=1)) / scale
+            on = ~interior
+            on[:nfix] = False
+            move = max(move, _move(glide[on], s.quantile))
         history.append((it, move, bool(retriangulated)))
         if callback is not None:
             state = IterationState(it, s.max_iter, move, len(p), len(t), retri, time.perf_counter() - t_start)
@@ -164,6 +168,13 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         if time_limit is not None and time.perf_counter() - t_start > time_limit:
             break  # a budget: the caller warns
     return LoopResult(p, t, converged, stopped, it, retri, move, history)
+
+
+def _move(step, quantile):
+    """The movement measure of ``step (k,)``: its ``quantile``, or its largest value if None."""
+    if len(step) == 0:
+        return 0.0
+    return float(step.max() if quantile is None else np.quantile(step, quantile))
 
 
 def mean_quality(p, t):
