@@ -153,7 +153,7 @@ def generate(
         a[k] for k in ("h", "fixed_points", "seed", "time_limit", "callback", "strict")
     )
     s = _settings(d, settings, a["max_iter"], a["slivers"], a["min_dihedral"])
-    size, h0, uniform = as_size_function(h, domain.bbox)
+    size, h0, uniform = as_size_function(h, domain, geps=s.geps)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     geps = s.geps * h0
 

@@ -22,7 +22,8 @@ class Uniform:
         return np.full(len(p), self.h0)
 
 
-def _checked(fh, p):
+def _values(fh, p):
+    """``fh(p)`` as a float array ``(n,)``, its shape checked."""
     try:
         v = np.asarray(fh(p), dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -31,34 +32,133 @@ def _checked(fh, p):
         v = np.full(len(p), float(v.reshape(-1)[0]))
     if v.shape != (len(p),):
         raise SizeError(f"h(points) must return shape ({len(p)},), got {v.shape}")
-    if not np.isfinite(v).all() or (v <= 0).any():
-        bad = p[~(np.isfinite(v) & (v > 0))][0]
-        raise SizeError(
-            f"h(points) must be positive and finite everywhere in the bounding box; "
-            f"it gave {v[~(np.isfinite(v) & (v > 0))][0]} at {bad.tolist()}"
-        )
     return v
 
 
-def as_size_function(h, bbox, *, samples=4096, seed=0):
-    """Return ``(size, h_min_estimate, is_uniform)`` for a float or callable ``h``.
+def _refused(v, p):
+    raise SizeError(
+        f"h(points) must be positive and finite inside the domain; "
+        f"it gave {v} at {np.asarray(p).tolist()}"
+    )
+
+
+class DomainSize:
+    """A callable size ``h`` that counts only inside the domain, as in the paper.
+
+    Values are checked where the domain's distance is below ``geps``; a point
+    further out whose value is not positive and finite (the paper's sizes
+    grow from a hole's boundary and are negative inside it) takes the value
+    at its projection onto the boundary. Outside values never reach the mesh:
+    the loop asks for sizes at its points and at midpoints of its bars.
+
+    Parameters
+    ----------
+    fh : callable
+        ``fh(points (n, d)) -> (n,)``.
+    domain : Geometry
+    geps : float
+        The inside tolerance.
+    """
+
+    def __init__(self, fh, domain, geps):
+        self.fh, self.domain, self.geps = fh, domain, float(geps)
+
+    def __call__(self, p):
+        with np.errstate(all="ignore"):  # outside values may be nonsense; they are replaced
+            v = _values(self.fh, p)
+        bad = ~(np.isfinite(v) & (v > 0))
+        if bad.any():
+            idx = np.flatnonzero(bad)
+            inside = self.domain.distance(p[idx]) < self.geps
+            if inside.any():
+                _refused(v[idx[inside][0]], p[idx[inside][0]])
+            x = self.domain.project(p[idx], steps=6)
+            w = _values(self.fh, x)
+            if not (np.isfinite(w) & (w > 0)).all():
+                k = int(np.flatnonzero(~(np.isfinite(w) & (w > 0)))[0])
+                _refused(w[k], x[k])
+            v[idx] = w
+        return v
+
+
+def _inside_samples(domain, per_axis, rng, samples):
+    """A grid and random points of ``domain.bbox``, those with distance < 0; ``(k, d)``."""
+    bbox = domain.bbox
+    d = bbox.shape[1]
+    axes = [np.linspace(lo, hi, per_axis) for lo, hi in bbox.T]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
+    probe = np.vstack([grid, bbox[0] + rng.random((samples, d)) * np.ptp(bbox, axis=0)])
+    return probe[domain.distance(probe) < 0]
+
+
+def smallest_size(size, domain, *, samples=4096, seed=0, starts=16, steps=40):
+    """The smallest value of ``size`` inside ``domain``: coarse samples, then refined.
+
+    The domain's feature points, a grid and random points of its box that
+    lie inside are sampled; around the ``starts`` smallest values a compass
+    search (``2d`` directions, the radius halved when nothing improves) walks
+    down for ``steps`` steps, staying inside. A point source between the
+    samples is found to within rounding: a cone ``0.005 + 0.3 |x - c|`` on a
+    4 x 4 square gives 0.005, where the samples alone gave 0.0153.
+
+    Parameters
+    ----------
+    size : callable
+        ``size(points (n, d)) -> (n,)``, positive inside.
+    domain : Geometry
+
+    Returns
+    -------
+    float
+    """
+    bbox = domain.bbox
+    d = bbox.shape[1]
+    rng = np.random.default_rng(seed)
+    per_axis = max(2, int(round(samples ** (1 / d))))
+    x = np.vstack([domain.corners().reshape(-1, d), _inside_samples(domain, per_axis, rng, samples)])
+    if len(x) == 0:
+        return float(size(domain.bbox.mean(axis=0, keepdims=True))[0])
+    v = size(x)
+    order = np.argsort(v, kind="stable")[:starts]
+    best, score = x[order], v[order]
+    radius = np.full(len(best), float(np.ptp(bbox, axis=0).max()) / per_axis)
+    dirs = np.vstack([np.eye(d), -np.eye(d)])
+    for _ in range(steps):
+        cand = (best[:, None, :] + radius[:, None, None] * dirs[None]).reshape(-1, d)
+        vc = np.full(len(cand), np.inf)
+        ok = domain.distance(cand) < 0
+        vc[ok] = size(cand[ok])
+        vc = vc.reshape(len(best), len(dirs))
+        k = vc.argmin(axis=1)
+        gain = vc[np.arange(len(k)), k] < score
+        best[gain] = cand.reshape(len(best), len(dirs), d)[gain, k[gain]]
+        score[gain] = vc[gain, k[gain]]
+        radius[~gain] /= 2
+    return float(min(score.min(), v.min()))
+
+
+def as_size_function(h, domain, *, geps=1e-3, samples=4096, seed=0):
+    """Return ``(size, h_min, is_uniform)`` for a float or callable ``h``.
 
     Parameters
     ----------
     h : float or callable
-        Target edge length, or ``h(points (n, d)) -> (n,)``.
-    bbox : (2, d) float
-        Box used to estimate the smallest size of a callable ``h``.
+        Target edge length, or ``h(points (n, d)) -> (n,)``, which needs to be
+        positive only inside the domain (see :class:`DomainSize`). A callable
+        with an ``h_min`` attribute gives its smallest value itself; else it
+        is found by :func:`smallest_size`.
+    domain : Geometry
+        Where ``h`` counts.
+    geps : float
+        The inside tolerance, times the smallest size (``Settings.geps``).
     """
     if callable(h):
-        d = bbox.shape[1]
-        rng = np.random.default_rng(seed)
-        per_axis = max(2, int(round(samples ** (1 / d))))
-        axes = [np.linspace(lo, hi, per_axis) for lo, hi in bbox.T]
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
-        probe = np.vstack([grid, bbox[0] + rng.random((samples, d)) * np.ptp(bbox, axis=0)])
-        values = _checked(h, probe)
-        return (lambda p: _checked(h, p)), float(values.min()), False
+        rough = DomainSize(h, domain, 0.0)
+        given = getattr(h, "h_min", None)
+        h0 = float(given) if given is not None else smallest_size(rough, domain, samples=samples, seed=seed)
+        if not (np.isfinite(h0) and h0 > 0):
+            raise SizeError(f"the smallest size inside the domain must be positive, got {h0}")
+        return DomainSize(h, domain, geps * h0), h0, False
     try:
         h0 = float(h)
     except (TypeError, ValueError) as exc:

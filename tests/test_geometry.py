@@ -752,6 +752,6 @@ def test_a_transformed_csg_slides_its_crease_samples_as_the_original(move):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             m = ndmesh.generate(dom, h, slivers=False)
-        size = as_size_function(h, dom.bbox)[0]
+        size = as_size_function(h, dom)[0]
         counts.append(int(crease_sliders(m.points, m.info["n_fixed"], dom, h, size).sum()))
     assert counts[0] > 0 and counts[1] == counts[0]

@@ -1,9 +1,12 @@
 """2-D at every size and corner: the loop's stop, sizes inside the domain, sharp tips."""
 
 import numpy as np
+import pytest
 
 import ndmesh
+from ndmesh.errors import SizeError
 from ndmesh.improve.polish2d import min_angles
+from ndmesh.sizing import as_size_function
 
 
 def test_loop_waits_for_the_boundary_points():
@@ -14,3 +17,48 @@ def test_loop_waits_for_the_boundary_points():
     assert m.info["converged"]
     assert m.info["iterations"] > 30
     assert min_angles(m.points, m.cells).min() > 15
+
+
+SOURCE = [0.123, 0.456]
+
+
+def _point_source(p):
+    return np.minimum(0.005 + 0.3 * np.linalg.norm(p - SOURCE, axis=1), 0.5)
+
+
+def test_the_smallest_size_is_found_between_the_samples():
+    square = ndmesh.Box([-2, -2], [2, 2])
+    h0 = as_size_function(_point_source, square)[1]
+    assert 0.005 <= h0 < 0.0051  # the coarse samples alone gave 0.0153
+    m = ndmesh.generate(square, _point_source)
+    near = np.linalg.norm(m.points - SOURCE, axis=1) < 0.05
+    assert near.sum() > 20
+
+
+def test_a_given_smallest_size_is_used():
+    def h(p):
+        return np.full(len(p), 0.2)
+
+    h.h_min = 0.1
+    assert as_size_function(h, ndmesh.Ball([0, 0], 1.0))[1] == 0.1
+
+
+def test_sizes_outside_the_domain_do_not_change_the_mesh():
+    disk = ndmesh.Ball([0, 0], 1.0)
+    r = lambda p: np.linalg.norm(p, axis=1)  # noqa: E731
+    free = ndmesh.generate(disk, lambda p: 0.1 + 0.1 * np.minimum(1 - r(p), 1))
+    clamped = ndmesh.generate(disk, lambda p: 0.1 + 0.1 * np.clip(1 - r(p), 0, 1))
+    assert len(free.points) == len(clamped.points)
+
+
+def test_a_size_negative_inside_a_hole_is_accepted():
+    # The paper's rectangle with a circular hole, its size as written: negative in the hole.
+    domain = ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], 0.5)
+    m = ndmesh.generate(domain, lambda p: 0.05 + 0.3 * (np.linalg.norm(p, axis=1) - 0.5))
+    assert m.info["valid"] and min_angles(m.points, m.cells).min() >= 30
+
+
+def test_a_size_not_positive_inside_names_the_place():
+    domain = ndmesh.Box([-1, -1], [1, 1])
+    with pytest.raises(SizeError, match=r"inside the domain.*at \["):
+        ndmesh.generate(domain, lambda p: 0.1 - 0.2 * (p[:, 0] > 0.5))

@@ -146,7 +146,7 @@ def remove(
     tic = time.perf_counter()
     target, cfg = _checked(mesh, domain, min_dihedral, settings)
     max_passes = cfg.max_passes if max_passes is None else max_passes
-    size = as_size_function(h, domain.bbox)[0]
+    size = as_size_function(h, domain, geps=cfg.geps)[0]
     p = np.array(mesh.points, dtype=np.float64)
     t = np.array(mesh.cells, dtype=np.int64)
     n_fixed = int(mesh.info.get("n_fixed", 0))
