@@ -159,7 +159,9 @@ def test_polygon_matches_brute_force(name, reverse):
     assert (truth < 0).sum() > 300
     np.testing.assert_allclose(poly(p), truth, atol=1e-13)
     np.testing.assert_array_equal(poly.corners(), v)
-    np.testing.assert_array_equal(poly.feature_points(0.1), v)
+    fp = poly.feature_points(0.1)  # the corners, then the fans of corners under 60 deg
+    np.testing.assert_array_equal(fp[: len(v)], v)
+    assert np.abs(poly(fp)).max() < 1e-12
 
 
 def test_polygon_drops_closing_vertex_and_works_in_blocks(monkeypatch):

@@ -6,6 +6,7 @@ import pytest
 import ndmesh
 from ndmesh.errors import SizeError
 from ndmesh.improve.polish2d import min_angles
+from ndmesh.quality.measures import radius_ratio
 from ndmesh.sizing import as_size_function
 
 
@@ -62,3 +63,25 @@ def test_a_size_not_positive_inside_names_the_place():
     domain = ndmesh.Box([-1, -1], [1, 1])
     with pytest.raises(SizeError, match=r"inside the domain.*at \["):
         ndmesh.generate(domain, lambda p: 0.1 - 0.2 * (p[:, 0] > 0.5))
+
+
+def _wedge(alpha):
+    a = np.radians(alpha) / 2
+    return ndmesh.Polygon([[0, 0], [np.cos(a), -np.sin(a)], [np.cos(a), np.sin(a)]])
+
+
+def _isosceles_q(alpha):
+    a = np.radians(alpha)
+    base, area = 2 * np.sin(a / 2), 0.5 * np.sin(a)
+    return 2 * (area / (1 + base / 2)) / (base / (4 * area))
+
+
+@pytest.mark.parametrize("alpha", [5, 15, 30])
+@pytest.mark.parametrize("h", [0.2, 0.03])
+def test_a_sharp_tip_is_split_by_a_fan(alpha, h):
+    m = ndmesh.generate(_wedge(alpha), h)
+    p, t = m.points, m.cells
+    at_tip = (np.linalg.norm(p[t], axis=2) < 1e-12).any(axis=1)
+    q = radius_ratio(p, t)
+    assert at_tip.sum() == 1 and q[at_tip].min() >= 0.8 * _isosceles_q(alpha)
+    assert min_angles(p, t)[~at_tip].min() >= (30 if alpha >= 15 else 20)

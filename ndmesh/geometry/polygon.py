@@ -4,6 +4,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
+from .tips import tip_points
 
 _BLOCK = 1 << 20  # point-edge pairs handled per vectorised block
 
@@ -133,3 +134,7 @@ class Polygon(Geometry):
 
     def corners(self):
         return self.vertices.copy()
+
+    def feature_points(self, h):
+        """The corners, and the fixed fan of each corner sharper than 60° (:mod:`.tips`)."""
+        return np.vstack([self.corners(), tip_points(self.vertices, h)])
