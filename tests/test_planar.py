@@ -85,3 +85,37 @@ def test_a_sharp_tip_is_split_by_a_fan(alpha, h):
     q = radius_ratio(p, t)
     assert at_tip.sum() == 1 and q[at_tip].min() >= 0.8 * _isosceles_q(alpha)
     assert min_angles(p, t)[~at_tip].min() >= (30 if alpha >= 15 else 20)
+
+
+FAMILIES = {
+    "disk": ndmesh.Ball([0, 0], 1.0),
+    "square-disk": ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], 0.5),
+    "L-shape": ndmesh.Polygon([[0, 0], [1, 0], [1, 1], [-1, 1], [-1, -1], [0, -1]]),
+    "quarter-annulus": ndmesh.Ball([0, 0], 1.0) - ndmesh.Ball([0, 0], 0.5) & ndmesh.Box([0, 0], [1, 1]),
+    "triangle-60": ndmesh.Polygon([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FAMILIES))
+@pytest.mark.parametrize("h, seed", [(0.2, 0), (0.07, 1), (0.04, 2)])
+def test_families_keep_30_degrees(name, h, seed):
+    m = ndmesh.generate(FAMILIES[name], h, seed=seed)
+    assert m.info["valid"] and m.info["converged"]
+    assert min_angles(m.points, m.cells).min() >= 30
+
+
+@pytest.mark.parametrize("h", [0.1, 0.05])
+def test_disk_area_error_is_below_h_squared(h):
+    m = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), h)
+    assert abs(m.volumes().sum() - np.pi) <= h * h
+
+
+@pytest.mark.parametrize("case", ["paper-hole", "paper-sources", "paper-naca", "paper-polygon"])
+def test_the_papers_examples_run_as_written(case):
+    from benchmarks.planar import PAPER
+
+    make, size, fixed, _ = PAPER[case]
+    fix = fixed() if callable(fixed) else fixed
+    m = ndmesh.generate(make(), size, fixed_points=fix)
+    assert m.info["valid"]
+    assert min_angles(m.points, m.cells).min() >= 29
