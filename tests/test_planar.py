@@ -1,0 +1,121 @@
+"""2-D at every size and corner: the loop's stop, sizes inside the domain, sharp tips."""
+
+import numpy as np
+import pytest
+
+import ndmesh
+from ndmesh.errors import SizeError
+from ndmesh.improve.polish2d import min_angles
+from ndmesh.quality.measures import radius_ratio
+from ndmesh.sizing import as_size_function
+
+
+def test_loop_waits_for_the_boundary_points():
+    # The lattice's interior starts near equilibrium: without the boundary
+    # test and without a warm-up the loop stopped after 5 iterations here.
+    s = ndmesh.Settings.for_dim(2).replace(warmup=0)
+    m = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.012, settings=s, slivers=False)
+    assert m.info["converged"]
+    assert m.info["iterations"] > 30
+    assert min_angles(m.points, m.cells).min() > 15
+
+
+SOURCE = [0.123, 0.456]
+
+
+def _point_source(p):
+    return np.minimum(0.005 + 0.3 * np.linalg.norm(p - SOURCE, axis=1), 0.5)
+
+
+def test_the_smallest_size_is_found_between_the_samples():
+    square = ndmesh.Box([-2, -2], [2, 2])
+    h0 = as_size_function(_point_source, square)[1]
+    assert 0.005 <= h0 < 0.0051  # the coarse samples alone gave 0.0153
+    m = ndmesh.generate(square, _point_source)
+    near = np.linalg.norm(m.points - SOURCE, axis=1) < 0.05
+    assert near.sum() > 20
+
+
+def test_a_given_smallest_size_is_used():
+    def h(p):
+        return np.full(len(p), 0.2)
+
+    h.h_min = 0.1
+    assert as_size_function(h, ndmesh.Ball([0, 0], 1.0))[1] == 0.1
+
+
+def test_sizes_outside_the_domain_do_not_change_the_mesh():
+    disk = ndmesh.Ball([0, 0], 1.0)
+    r = lambda p: np.linalg.norm(p, axis=1)  # noqa: E731
+    free = ndmesh.generate(disk, lambda p: 0.1 + 0.1 * np.minimum(1 - r(p), 1))
+    clamped = ndmesh.generate(disk, lambda p: 0.1 + 0.1 * np.clip(1 - r(p), 0, 1))
+    assert len(free.points) == len(clamped.points)
+
+
+def test_a_size_negative_inside_a_hole_is_accepted():
+    # The paper's rectangle with a circular hole, its size as written: negative in the hole.
+    domain = ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], 0.5)
+    m = ndmesh.generate(domain, lambda p: 0.05 + 0.3 * (np.linalg.norm(p, axis=1) - 0.5))
+    assert m.info["valid"] and min_angles(m.points, m.cells).min() >= 30
+
+
+def test_a_size_not_positive_inside_names_the_place():
+    domain = ndmesh.Box([-1, -1], [1, 1])
+    with pytest.raises(SizeError, match=r"inside the domain.*at \["):
+        ndmesh.generate(domain, lambda p: 0.1 - 0.2 * (p[:, 0] > 0.5))
+
+
+def _wedge(alpha):
+    a = np.radians(alpha) / 2
+    return ndmesh.Polygon([[0, 0], [np.cos(a), -np.sin(a)], [np.cos(a), np.sin(a)]])
+
+
+def _isosceles_q(alpha):
+    a = np.radians(alpha)
+    base, area = 2 * np.sin(a / 2), 0.5 * np.sin(a)
+    return 2 * (area / (1 + base / 2)) / (base / (4 * area))
+
+
+@pytest.mark.parametrize("alpha", [5, 15, 30])
+@pytest.mark.parametrize("h", [0.2, 0.03])
+def test_a_sharp_tip_is_split_by_a_fan(alpha, h):
+    m = ndmesh.generate(_wedge(alpha), h)
+    p, t = m.points, m.cells
+    at_tip = (np.linalg.norm(p[t], axis=2) < 1e-12).any(axis=1)
+    q = radius_ratio(p, t)
+    assert at_tip.sum() == 1 and q[at_tip].min() >= 0.8 * _isosceles_q(alpha)
+    assert min_angles(p, t)[~at_tip].min() >= (30 if alpha >= 15 else 20)
+
+
+FAMILIES = {
+    "disk": ndmesh.Ball([0, 0], 1.0),
+    "square-disk": ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], 0.5),
+    "L-shape": ndmesh.Polygon([[0, 0], [1, 0], [1, 1], [-1, 1], [-1, -1], [0, -1]]),
+    "quarter-annulus": ndmesh.Ball([0, 0], 1.0) - ndmesh.Ball([0, 0], 0.5) & ndmesh.Box([0, 0], [1, 1]),
+    "triangle-60": ndmesh.Polygon([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FAMILIES))
+@pytest.mark.parametrize("h, seed", [(0.2, 0), (0.07, 1), (0.04, 2)])
+def test_families_keep_30_degrees(name, h, seed):
+    m = ndmesh.generate(FAMILIES[name], h, seed=seed)
+    assert m.info["valid"] and m.info["converged"]
+    assert min_angles(m.points, m.cells).min() >= 30
+
+
+@pytest.mark.parametrize("h", [0.1, 0.05])
+def test_disk_area_error_is_below_h_squared(h):
+    m = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), h)
+    assert abs(m.volumes().sum() - np.pi) <= h * h
+
+
+@pytest.mark.parametrize("case", ["paper-hole", "paper-sources", "paper-naca", "paper-polygon"])
+def test_the_papers_examples_run_as_written(case):
+    from benchmarks.planar import PAPER
+
+    make, size, fixed, _ = PAPER[case]
+    fix = fixed() if callable(fixed) else fixed
+    m = ndmesh.generate(make(), size, fixed_points=fix)
+    assert m.info["valid"]
+    assert min_angles(m.points, m.cells).min() >= 29
