@@ -298,3 +298,20 @@ def test_generate_reports_non_convergence(tmp_path, capsys):
     assert rc == 0
     assert "converged: no" in out and "warning" in err
     assert nio.read(tmp_path / "b.vtu").dim == 2
+
+
+def test_generate_refuses_an_invalid_mesh_unless_allowed(tmp_path, capsys, monkeypatch):
+    from ndmesh.improve import STAGES
+
+    def invert(state, domain, h, settings):
+        cells = state.cells.copy()
+        cells[0, [0, 1]] = cells[0, [1, 0]]
+        return state.replace(cells=cells)
+
+    monkeypatch.setitem(STAGES, "polish2d", invert)
+    out = tmp_path / "b.vtu"
+    rc, _, err = run(capsys, "generate", "box", "--dim", 2, "--h", 0.3, "-o", out)
+    assert rc == 2 and "oriented" in err and not out.exists()
+    rc, _, err = run(capsys, "generate", "box", "--dim", 2, "--h", 0.3, "-q", "--allow-invalid", "-o", out)
+    assert rc == 0 and out.exists()
+    assert "warning" in err and "oriented" in err  # -q keeps the warning

@@ -111,7 +111,12 @@ def add_args(parser):
         "--force", action="store_true", help="allow the output to replace an input file"
     )
     parser.add_argument("--no-slivers", action="store_true", help="skip sliver removal")
-    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    parser.add_argument(
+        "--allow-invalid", action="store_true",
+        help="write the mesh even when it fails a validity check (flagged in its info, with a "
+        "warning); by default such a mesh is an error and nothing is written",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but warnings and errors")
 
 
 def _h_arg(text):
@@ -332,6 +337,7 @@ def run(args):
             max_iter=args.max_iter,
             callback=callback,
             slivers=not args.no_slivers,
+            strict=not args.allow_invalid,
         )
     elapsed = time.perf_counter() - start
     tags = None
@@ -340,10 +346,10 @@ def run(args):
 
         tags = boundary_tags(mesh, domain)
     io.write(output, mesh, boundary_tags=tags)
+    for w in caught:  # warnings are printed even with --quiet
+        print(f"ndmesh: warning: {w.message}", file=sys.stderr)
     if args.quiet:
         return 0
-    for w in caught:
-        print(f"ndmesh: warning: {w.message}", file=sys.stderr)
     converged = mesh.info.get("converged")
     verdict = {True: "yes", False: "no", None: "unknown"}.get(converged, str(converged))
     print(
