@@ -118,6 +118,8 @@ def markdown(results):
         "",
         f"Generated {meta['date']} by `{meta['command']}` ({meta['mode']} mode, timeout {meta['timeout']:g} s "
         f"per run, {meta['elapsed']:.0f} s in all).",
+        *(f"Cases {', '.join(u['cases'])} re-run {u['date']} by `{u['command']}`, all tools."
+          for u in meta.get("updates", [])),
         "",
         f"Machine: {m['cpu_count']} CPUs ({m['cpu']}), {m['ram_gib']:.1f} GiB RAM, {m['platform']}, Python {m['python']}.",
         "",
