@@ -71,6 +71,29 @@ class Mesh:
         """A copy whose ``info`` has the given entries added."""
         return Mesh(self.points, self.cells, {**self.info, **info})
 
+    def slice(self, axis=None, value=None, *, normal=None, offset=None, split=False, tol=1e-9):
+        """The exact section by the plane ``x[axis] = value`` (or ``normal · x = offset``).
+
+        A 4-D mesh gives tetrahedra and wedges (pyramids where a vertex lies
+        on the plane), a 3-D mesh triangles and quadrilaterals; ``split=True``
+        gives simplices only. See :func:`ndmesh.slicing.slice_mesh`.
+
+        Returns
+        -------
+        ndmesh.slicing.Slice
+            ``points (k, d - 1)``, ``cells`` (type to array), ``cell_data``,
+            ``boundary``; ``to_meshio()`` and ``to_pyvista()`` convert it.
+
+        Examples
+        --------
+        >>> m = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 1, 2, 3]])
+        >>> round(m.slice(2, 0.5).volume(), 6)
+        0.125
+        """
+        from .slicing import slice_mesh
+
+        return slice_mesh(self, axis, value, normal=normal, offset=offset, split=split, tol=tol)
+
     def to_meshio(self, *, cell_data=None):
         """A ``meshio.Mesh`` (2-D triangles or 3-D tetrahedra).
 

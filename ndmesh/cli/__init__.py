@@ -1,4 +1,4 @@
-"""The ``ndmesh`` command line: ``generate | info | convert | quality | compare``.
+"""The ``ndmesh`` command line: ``generate | info | convert | quality | compare | slice``.
 
 Each subcommand lives in its own module with ``add_args(parser)`` and
 ``run(args) -> int``; :data:`COMMANDS` maps names to module paths. A module
@@ -26,6 +26,7 @@ COMMANDS = {
     "convert": "ndmesh.cli.convert",
     "quality": "ndmesh.cli.quality",
     "compare": "ndmesh.cli.compare",
+    "slice": "ndmesh.cli.slice",
 }
 
 

@@ -72,8 +72,7 @@ def write_slices(path, slices, times=None):
             "",
         ]
     )
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
     written.append(os.path.abspath(path))
     return written
