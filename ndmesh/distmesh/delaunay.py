@@ -163,7 +163,7 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         # fill with cells inside (see .manifold).
         big = np.abs(signed_volumes(points, t)) > vol_tol * h**d / factorial(d)
         removable = np.zeros(len(t), dtype=bool)
-        removable[ends[flat]] = True
+        removable[ends] = True
         keep = mended(t, keep, removable=removable, addable=big & (dc < 0))
     t = t[keep]
     v = signed_volumes(points, t)
