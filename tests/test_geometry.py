@@ -776,3 +776,42 @@ def test_boxes_overlapping_by_a_tenth_of_h_mesh_like_one_block(seed):
     # No feature point on a face of the union: each is where the boundary bends.
     features = union.feature_points(h)
     assert union._bent(features, h).all()
+
+
+def _implicit_cube(**features):
+    return ndmesh.Implicit(lambda p: np.max(np.abs(p - 0.5), axis=1) - 0.5, [[-0.1] * 3, [1.1] * 3],
+                           **features)
+
+
+def test_an_implicit_keeps_the_sharp_features_it_is_given():
+    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
+    edges = [np.array([a, b]) for a in corners for b in corners
+             if np.abs(a - b).sum() == 1 and tuple(a) < tuple(b)]
+    cube = _implicit_cube(corners=corners, edges=edges)
+    mesh = ndmesh.generate(cube, 0.2)
+    assert abs(mesh.volumes().sum() - 1.0) < 1e-9  # the edges and corners are exact
+    assert ndmesh.quality.min_max_dihedral(mesh)[0].min() >= 25.0
+    assert np.isclose(mesh.points[:, None, :], corners[None]).all(axis=2).any(axis=0).all()
+    rounded = ndmesh.generate(_implicit_cube(), 0.2)
+    assert rounded.volumes().sum() < 1.0 - 1e-3  # without them the edges are cut off
+
+
+def test_an_implicit_cylinder_takes_closed_rims():
+    t = np.linspace(0, 2 * np.pi, 65)
+    rim = np.c_[np.cos(t), np.sin(t)]
+    f = lambda p: np.maximum(np.hypot(p[:, 0], p[:, 1]) - 1, np.abs(p[:, 2]) - 0.5)
+    cyl = ndmesh.Implicit(f, [[-1.1, -1.1, -0.6], [1.1, 1.1, 0.6]],
+                          edges=[np.c_[rim, np.full(65, z)] for z in (-0.5, 0.5)])
+    assert len(cyl.corners()) == 0  # closed curves have no end points
+    mesh = ndmesh.generate(cyl, 0.25)
+    assert ndmesh.quality.min_max_dihedral(mesh)[0].min() >= 25.0
+
+
+@pytest.mark.parametrize("edges, match", [
+    ([np.array([[0.0, 0.0, 0.0]])], "at least 2"),
+    ([np.zeros((3, 3))], "zero length"),
+    ([np.zeros((2, 2))], "shape"),
+])
+def test_an_implicit_refuses_bad_edges(edges, match):
+    with pytest.raises(ndmesh.GeometryError, match=match):
+        _implicit_cube(edges=edges)

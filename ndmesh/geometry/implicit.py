@@ -4,6 +4,8 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
+from .features import polyline, samples
+from .points import as_points
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
 
@@ -26,6 +28,13 @@ class Implicit(Geometry):
     gradient : callable, optional
         ``gradient(points (n, d)) -> (n, d)``, the gradient of ``f``. Central
         differences with step ``eps^(1/3)`` times the box size by default.
+    corners : (k, d) float, optional
+        Sharp corners of the surface: they are fixed mesh vertices.
+    edges : list of (k_i, d) float, optional
+        Sharp edges as polylines on the surface (closed when the last point
+        equals the first): sampled at spacing about h as fixed mesh vertices,
+        their end points corners. A function gives no sign of its sharp
+        edges; without them the mesh rounds them off.
 
     Examples
     --------
@@ -34,7 +43,7 @@ class Implicit(Geometry):
     array([-0.75])
     """
 
-    def __init__(self, f, bbox, *, gradient=None):
+    def __init__(self, f, bbox, *, gradient=None, corners=None, edges=None):
         if not callable(f):
             raise GeometryError(f"Implicit needs a callable f(points) -> (n,), got {f!r}")
         if gradient is not None and not callable(gradient):
@@ -45,6 +54,11 @@ class Implicit(Geometry):
         extent = np.ptp(self.bbox, axis=0)
         self._step = _FD_STEP * float(extent.max())
         self._cap = float(np.linalg.norm(extent))
+        d = self.dim
+        self._corners = np.empty((0, d)) if corners is None else as_points(corners, d, "corners")
+        self._edges = [] if edges is None else [_polyline(e, d) for e in edges]
+        ends = [e.at(np.array([0.0, 1.0])) for e in self._edges if not e.closed]
+        self._points = np.unique(np.vstack([self._corners, *ends]), axis=0) if ends else self._corners
 
     def _f(self, p):
         v = np.asarray(self.f(p), dtype=np.float64)
@@ -85,5 +99,29 @@ class Implicit(Geometry):
         gn = np.sqrt(np.einsum("ij,ij->i", g, g))[:, None]
         return np.divide(g, gn, out=np.zeros_like(g), where=gn > 0)
 
+    def corners(self):
+        return self._points
+
+    def point_features(self, h):
+        return self._points
+
+    def sharp_curves(self, h):
+        return list(self._edges)
+
+    def feature_points(self, h):
+        return np.vstack([self._points, samples(self._edges, h, self.dim)])
+
     def __repr__(self):
         return f"Implicit({getattr(self.f, '__name__', 'f')}, dim={self.dim})"
+
+
+def _polyline(points, d):
+    """A user's edge ``(k, d)`` as a :class:`~.features.Curve`, closed if it ends where it starts."""
+    x = as_points(points, d, "an edge's points")
+    if len(x) < 2:
+        raise GeometryError(f"an edge needs at least 2 points, got {len(x)}")
+    closed = bool(np.allclose(x[0], x[-1]))
+    curve = polyline(x, closed=closed)
+    if curve is None:
+        raise GeometryError("an edge has zero length: its points coincide")
+    return curve
