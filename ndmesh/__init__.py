@@ -17,7 +17,24 @@ from .errors import (
     NdmeshError,
     SizeError,
 )
-from .geometry import *  # noqa: F401,F403
+from .geometry import (  # noqa: F401  (listed in __all__ through _geometry_all)
+    Ball,
+    Box,
+    Cylinder,
+    Difference,
+    Ellipsoid,
+    Geometry,
+    HalfSpace,
+    Implicit,
+    Intersection,
+    Polygon,
+    SmoothDifference,
+    SmoothIntersection,
+    SmoothUnion,
+    Torus,
+    Transformed,
+    Union,
+)
 from .geometry import __all__ as _geometry_all
 from .mesh import Mesh
 from .settings import Settings
@@ -49,6 +66,10 @@ def __getattr__(name):
         from .pipeline import generate
 
         return generate
+    if name in ("Grid", "Surface"):  # they need scipy.spatial and scipy.ndimage
+        from . import geometry
+
+        return getattr(geometry, name)
     if name in ("read", "write"):
         from . import io
 

@@ -370,3 +370,14 @@ def test_time_limit_covers_the_stages():
     assert mesh.info["odt"]["rounds_done"] == 0
     assert mesh.info["slivers"]["out_of_time"] and mesh.info["slivers"]["passes"] == 0
     assert mesh.info["valid"]
+
+
+def test_import_ndmesh_leaves_the_heavy_parts_for_later():
+    import subprocess
+    import sys
+
+    code = ("import sys, ndmesh; heavy = [m for m in ('scipy.spatial', 'scipy.ndimage', "
+            "'ndmesh.pipeline', 'ndmesh.geometry.surface', 'meshio') if m in sys.modules]; "
+            "print(heavy); ndmesh.Surface; ndmesh.Grid; print('scipy.spatial' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:2] == ["[]", "True"]

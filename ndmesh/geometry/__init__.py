@@ -9,12 +9,23 @@ from .csg import (
     SmoothUnion,
     Union,
 )
-from .grid import Grid
 from .implicit import Implicit
 from .polygon import Polygon
 from .primitives import Ball, Box, Cylinder, Ellipsoid, HalfSpace, Torus
-from .surface import Surface
 from .transform import Transformed
+
+
+def __getattr__(name):
+    # Grid and Surface need scipy.ndimage and scipy.spatial: they load on first use.
+    if name == "Grid":
+        from .grid import Grid
+
+        return Grid
+    if name == "Surface":
+        from .surface import Surface
+
+        return Surface
+    raise AttributeError(f"module 'ndmesh.geometry' has no attribute {name!r}")
 
 __all__ = [
     "Ball",

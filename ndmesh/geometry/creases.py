@@ -11,10 +11,9 @@ with these points fixed.
 """
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .features import _h_values
-from .points import spaced
+from .points import kd_tree, spaced
 
 CREASE_COS = np.cos(np.radians(20.0))  # surfaces meeting at less than 20° have no crease
 NEWTON_STEPS = 10
@@ -72,7 +71,7 @@ def _relaxed(x, parts, size, tol):
     """Repulsion steps within the crease: neighbours closer than ``L0 · h`` push apart."""
     for _ in range(RELAX_STEPS):
         hx = size(x)
-        pairs = cKDTree(x).query_pairs(L0 * float(hx.max()), output_type="ndarray")
+        pairs = kd_tree(x).query_pairs(L0 * float(hx.max()), output_type="ndarray")
         if len(pairs) == 0:
             break
         i, j = pairs.T
@@ -123,6 +122,6 @@ def crease_points(bbox, parts, h, keep_away=None):
     x = x[np.lexsort(x.T[::-1])]  # a fixed order for the greedy thinning
     x = _relaxed(x[spaced(x, THIN * size(x))], parts, size, tol)
     if keep_away is not None and len(keep_away):
-        dist = cKDTree(keep_away).query(x)[0]
+        dist = kd_tree(keep_away).query(x)[0]
         x = x[dist >= THIN * size(x)]
     return x

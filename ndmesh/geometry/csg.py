@@ -8,13 +8,12 @@ engine's Newton projection ``p -= d ∇d/|∇d|²`` copes with that.
 import itertools
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..errors import GeometryError
 from .base import Geometry
 from .creases import crease_points
 from .features import _h_values, clipped, face_curves, samples
-from .points import on_boundary, spaced
+from .points import kd_tree, on_boundary, spaced
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 # An operand's feature is one of the result only where the result's surface is
@@ -152,7 +151,7 @@ class _Binary(Geometry):
                 curves += [c for c in face_curves(origin, span, other, grad, h) if self._on_bent(c, h)]
         cuts = np.vstack(cuts)
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
-            near = cKDTree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
+            near = kd_tree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
             cuts = cuts[~near]
         return np.vstack([points, cuts]), curves
 

@@ -5,7 +5,6 @@ every part of ndmesh may use them without importing the geometry classes.
 """
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..errors import GeometryError
 
@@ -106,10 +105,18 @@ def spaced(x, radius):
     [0, 2, 4]
     """
     r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(x),))
-    tree = cKDTree(x)
+    tree = kd_tree(x)
     alive = np.ones(len(x), dtype=bool)
     for i in range(len(x)):
         if alive[i]:
             alive[tree.query_ball_point(x[i], r[i])] = False
             alive[i] = True
     return np.flatnonzero(alive)
+
+
+def kd_tree(x):
+    """A ``scipy.spatial.cKDTree`` of ``x``; scipy.spatial loads on first use (it is a
+    third of ``import ndmesh``)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(x)
