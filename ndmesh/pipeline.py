@@ -158,6 +158,7 @@ def generate(
     geps = s.geps * h0
 
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
+    lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
     pfix = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
     p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, a["max_points"])

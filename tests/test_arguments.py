@@ -195,3 +195,29 @@ def test_the_first_bad_argument_in_signature_order_is_reported():
 def test_strict_must_be_a_flag(bad):
     with pytest.raises(ArgumentError, match="strict"):
         arguments.checked(2, 0.1, strict=bad)
+
+
+@pytest.mark.parametrize("shape", [
+    "ndmesh.Box([0, 0, 0], [1, 1, 1])",
+    "ndmesh.Cylinder([0, 0, 0], [0, 0, 1], 0.5, 1.0)",
+    "ndmesh.Box([0, 0, 0], [1, 1, 1]) - ndmesh.Ball([1, 1, 1], 0.5)",
+    "ndmesh.Box([0, 0, 0, 0], [1, 1, 1, 1])",
+])
+def test_a_tiny_h_is_refused_before_the_features_are_sampled(shape):
+    """A Box at h=1e-7 sampled 1e7 points along its edges before the lattice guard
+    (a cylinder's rims at 1e-8 needed 2.3 GB; a 4-D box's 2-face curves 11.9 GB)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import resource, ndmesh\n"
+        "try:\n"
+        f"    ndmesh.generate({shape}, 1e-8)\n"
+        "except ndmesh.SizeError as e:\n"
+        "    print('SizeError', 'max_points' in str(e))\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    first, rss = out.stdout.split("\n")[:2]
+    assert first == "SizeError True"
+    assert int(rss) < 200  # MB

@@ -14,6 +14,36 @@ from ..geometry.points import as_points
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 
 
+def _steps(d, h0):
+    """The lattice's cell steps ``(d,)`` and the shifts of its copies (see :func:`lattice`)."""
+    if d == 2:
+        steps = np.array([h0, h0 * np.sqrt(3) / 2])
+        return steps * [1, 2], [np.zeros(2), np.array([h0 / 2, steps[1]])]
+    a = h0 * 2 ** (1 / d)
+    return np.full(d, a), [np.zeros(d), np.full(d, a / 2)]
+
+
+def checked_size(bbox, h0, max_points):
+    """The lattice's cell counts per axis ``(d,)``, or SizeError when the lattice at
+    ``h0`` would have more than ``max_points`` points.
+
+    The pipeline asks first, before the domain's features are sampled: they
+    grow as ``1/h^(d-1)``, the lattice as ``1/h^d``, so a size that passes
+    here cannot make the features blow up the memory either.
+    """
+    steps, shifts = _steps(bbox.shape[1], h0)
+    counts = np.floor(np.ptp(bbox, axis=0) / steps) + 2
+    estimate = float(np.prod(counts)) * len(shifts)
+    if not estimate <= max_points:
+        raise SizeError(
+            f"h = {h0:.4g} is too small for this bounding box: the starting lattice "
+            f"would have about {estimate:.3g} points, above max_points = {max_points:.3g}. "
+            "Use a larger h, or pass a larger max_points= if the memory allows "
+            "(about 1 kB per point)."
+        )
+    return counts.astype(np.int64)
+
+
 def lattice(bbox, h0, *, rng, max_points, with_levels=False):
     """Staggered starting points filling ``bbox`` at density ``1/h0^d``.
 
@@ -30,23 +60,8 @@ def lattice(bbox, h0, *, rng, max_points, with_levels=False):
         belongs to the same lattice scaled by ``2**L`` (see :func:`levels`).
     """
     d = bbox.shape[1]
-    if d == 2:
-        steps = np.array([h0, h0 * np.sqrt(3) / 2])
-        shifts = [np.zeros(2), np.array([h0 / 2, steps[1]])]
-        steps = steps * [1, 2]
-    else:
-        a = h0 * 2 ** (1 / d)
-        steps = np.full(d, a)
-        shifts = [np.zeros(d), np.full(d, a / 2)]
-    counts = np.floor(np.ptp(bbox, axis=0) / steps).astype(np.int64) + 2
-    estimate = float(np.prod(counts.astype(float))) * len(shifts)
-    if estimate > max_points:
-        raise SizeError(
-            f"h = {h0:.4g} is too small for this bounding box: the starting lattice "
-            f"would have about {estimate:.3g} points, above max_points = {max_points:.3g}. "
-            "Use a larger h, or pass a larger max_points= if the memory allows "
-            "(about 1 kB per point)."
-        )
+    steps, shifts = _steps(d, h0)
+    counts = checked_size(bbox, h0, max_points)
     axes = [np.arange(c) for c in counts]
     index = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
     base = index * steps
