@@ -159,6 +159,7 @@ def generate(
 
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
     lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
+    lattice.contained(domain, geps)
     pfix = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
     p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, a["max_points"])

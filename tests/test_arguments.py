@@ -6,6 +6,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+import ndmesh
 from ndmesh import arguments
 from ndmesh.errors import ArgumentError, GeometryError, NdmeshError, SizeError
 
@@ -210,14 +211,34 @@ def test_a_tiny_h_is_refused_before_the_features_are_sampled(shape):
     import sys
 
     code = (
-        "import resource, ndmesh\n"
+        "import ndmesh\n"
         "try:\n"
         f"    ndmesh.generate({shape}, 1e-8)\n"
         "except ndmesh.SizeError as e:\n"
         "    print('SizeError', 'max_points' in str(e))\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)\n"
+        "peak = [l for l in open('/proc/self/status') if l.startswith('VmHWM')][0]\n"
+        "print(int(peak.split()[1]) // 1024)\n"  # kB -> MB; ru_maxrss would count the parent
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     first, rss = out.stdout.split("\n")[:2]
     assert first == "SizeError True"
     assert int(rss) < 200  # MB
+
+
+@pytest.mark.parametrize("f, match", [
+    (lambda p: np.full(len(p), -np.inf), "finite"),
+    (lambda p: (p**2).sum(axis=1) < 1, "bool"),
+    (lambda p: np.array(["x"] * len(p)), "real numbers"),
+    (lambda p: np.where(np.abs(p[:, 0] - 0.123) < 1e-3, np.nan, (p**2).sum(axis=1) - 1), "finite"),
+])
+def test_a_bad_implicit_is_refused(f, match):
+    """-inf everywhere meshed a region 40,000 units wide; booleans gave no cells; a NaN that
+    the 64-point probe missed passed."""
+    with pytest.raises(GeometryError, match=match):
+        ndmesh.generate(ndmesh.Implicit(f, [[-1.2, -1.2], [1.2, 1.2]]), 0.05)
+
+
+def test_a_bbox_that_cuts_the_domain_is_refused():
+    disk = ndmesh.Implicit(lambda p: (p**2).sum(axis=1) - 1, [[-1, -1], [0.5, 1]])
+    with pytest.raises(GeometryError, match="bounding box"):
+        ndmesh.generate(disk, 0.1)

@@ -132,7 +132,8 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
     graded meshes start locally regular and settle in fewer iterations.
     """
     p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
-    inside = domain.distance(p) < geps
+    dist = finite_distance(domain, p)
+    inside = dist < geps
     p, lev = p[inside], lev[inside]
     if not uniform:
         hp = size(p)
@@ -149,3 +150,41 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
     return np.vstack([pfix, p])
 
 
+def finite_distance(domain, p):
+    """``domain.distance(p)`` ``(n,)``, or GeometryError where it is not a finite number."""
+    d = domain.distance(p)
+    if not np.isfinite(d).all():
+        bad = p[~np.isfinite(d)][0]
+        raise GeometryError(
+            f"the distance function returned {d[~np.isfinite(d)][0]} at {bad.tolist()}: "
+            "it must be finite everywhere in the bounding box"
+        )
+    return d
+
+
+FACE_SAMPLES = 16  # points per axis on each face of the bounding box
+
+
+def contained(domain, geps):
+    """GeometryError when the domain reaches out of its bounding box.
+
+    The box's faces, sampled on a grid, must lie outside the domain or on
+    its surface (distance >= -geps): else the mesh would end at the box
+    instead of the surface, silently.
+    """
+    lo, hi = domain.bbox
+    d = len(lo)
+    axes = [np.linspace(a, b, FACE_SAMPLES) for a, b in zip(lo, hi)]
+    faces = []
+    for k in range(d):
+        grid = np.stack(np.meshgrid(*(axes[:k] + axes[k + 1:]), indexing="ij"), -1).reshape(-1, d - 1)
+        for side in (lo[k], hi[k]):
+            faces.append(np.insert(grid, k, side, axis=1))
+    x = np.vstack(faces)
+    dist = finite_distance(domain, x)
+    if (dist < -geps).any():
+        i = int(np.argmin(dist))
+        raise GeometryError(
+            f"the domain reaches out of its bounding box: at {x[i].tolist()}, on the box, the "
+            f"distance is {dist[i]:.3g} (inside); give a bbox that contains the whole domain"
+        )

@@ -61,11 +61,24 @@ class Implicit(Geometry):
         self._points = np.unique(np.vstack([self._corners, *ends]), axis=0) if ends else self._corners
 
     def _f(self, p):
-        v = np.asarray(self.f(p), dtype=np.float64)
+        raw = np.asarray(self.f(p))
+        if raw.dtype.kind not in "fiu":
+            raise GeometryError(
+                f"the implicit function returned {raw.dtype} values; it must return real numbers, "
+                "negative inside (a boolean inside test is not a distance)"
+            )
+        v = raw.astype(np.float64)
         if v.shape != (len(p),):
             raise GeometryError(
                 f"the implicit function returned shape {v.shape}, expected ({len(p)},): "
                 f"it must map (n, {self.dim}) points to (n,) values"
+            )
+        if not np.isfinite(v).all():
+            i = int(np.flatnonzero(~np.isfinite(v))[0])
+            what = "NaN" if np.isnan(v[i]) else f"{v[i]:+}"
+            raise GeometryError(
+                f"the implicit function returned {what} at {p[i].tolist()}: it must be finite "
+                "everywhere in the bounding box"
             )
         return v
 
