@@ -3,9 +3,9 @@
 ========  ============================================
 suffix    reader
 ========  ============================================
-.stl      meshio (ASCII and binary)
-.ply      meshio
-.obj      meshio
+.stl      own reader for ASCII (every solid), meshio for binary
+.ply      meshio (extra vertex and face properties are ignored)
+.obj      own reader (texture coordinates, normals, groups ignored)
 .off      meshio
 .vtk      meshio, pyvista if meshio fails
 .vtp      pyvista (the ``viz`` extra)
@@ -20,6 +20,7 @@ import numpy as np
 
 from ...errors import MeshIOError, NdmeshError, require
 from ...io import guards
+from .formats import is_ascii_stl, read_ascii_stl, read_obj
 
 MESHIO = {".stl": "stl", ".ply": "ply", ".obj": "obj", ".off": "off", ".vtk": "vtk"}
 PYVISTA = {".vtp", ".vtk"}
@@ -89,7 +90,11 @@ def read_triangles(path):
     guards.check_surface_file(path)  # declared counts against the file size, before any reader
     errors = []
     readers = []
-    if suffix in MESHIO:
+    if suffix == ".obj":
+        readers.append(lambda: read_obj(path))
+    elif suffix == ".stl" and is_ascii_stl(path):
+        readers.append(lambda: read_ascii_stl(path))
+    elif suffix in MESHIO:
         readers.append(lambda: _read_meshio(path, MESHIO[suffix]))
     if suffix in PYVISTA:
         readers.append(lambda: _read_pyvista(path))
