@@ -190,6 +190,8 @@ def generate(
         seed=seed if isinstance(seed, int) else None,
         n_fixed=nfix,
     )
+    if isinstance(getattr(domain, "report", None), dict):  # a Surface: what its checks found
+        info["surface"] = domain.report
 
     # The improvement stages.
     deadline = None if time_limit is None else t_start + time_limit

@@ -145,17 +145,30 @@ def test_input_arrays_are_not_changed():
 # -- bad input ------------------------------------------------------------------------
 def test_open_surface_is_refused_with_count_and_location():
     v, f = icosphere(2)
-    with pytest.raises(GeometryError, match=r"3 open \(boundary\) edges, e\.g\. at \("):
+    with pytest.raises(GeometryError, match=r"open: 3 boundary edges in 1 hole .*around \(.*"
+                       r"repair=True"):
         ndmesh.Surface(v, f[1:])
 
 
-def test_non_manifold_edge_is_refused():
-    # Two tetrahedra sharing one edge: that edge has four faces.
+def test_tetrahedra_sharing_an_edge_bound_their_union():
+    # Two tetrahedra sharing one edge: that edge has four faces, but every
+    # edge is traversed once in each direction, so the two bound a solid.
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0], [0, 0, -1]], float)
     tet = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
     other = np.array([[0, 4, 1], [0, 1, 5], [0, 5, 4], [1, 4, 5]])
-    with pytest.raises(GeometryError, match="1 non-manifold edges"):
-        ndmesh.Surface(v, np.vstack([tet, other]))
+    s = ndmesh.Surface(v, np.vstack([tet, other]))
+    assert s.report["non_manifold_edges"] == 1 and s.report["sign"] == "winding number"
+    d = s(np.array([[0.2, 0.2, 0.2], [0.2, -0.2, -0.2], [0.2, 0.2, -0.2]]))
+    assert d[0] < 0 and d[1] < 0 and d[2] > 0
+    assert np.isclose(s.volume, 2 / 6)
+
+
+def test_a_flap_on_a_closed_surface_is_refused():
+    v, f = icosphere(1)
+    e = f[0, :2]  # one more face on an edge: three faces, not balanced
+    v2 = np.vstack([v, [[2.0, 2.0, 2.0]]])
+    with pytest.raises(GeometryError, match="1 hole|does not close"):
+        ndmesh.Surface(v2, np.vstack([f, [[e[0], e[1], len(v)]]]))
 
 
 def test_nan_coordinates_are_refused(tmp_path):
@@ -169,11 +182,19 @@ def test_nan_coordinates_are_refused(tmp_path):
         ndmesh.Surface.from_file(path)
 
 
-def test_overlapping_shells_are_refused():
+def test_overlapping_shells_bound_their_union():
     v, f = icosphere(2)
     s = ndmesh.Surface(np.vstack([v, v + [0.8, 0, 0]]), np.vstack([f, f + len(v)]))
-    with pytest.raises(GeometryError, match="intersects itself"):
-        ndmesh.generate(s, 0.3)
+    assert s.report["overlapping"] == 1 and s.report["sign"] == "winding number"
+    assert s.report["interior_faces"] > 0  # the faces of each sphere inside the other
+    p = np.array([[0.4, 0, 0], [-0.5, 0, 0], [1.3, 0, 0], [2.5, 0, 0], [0.4, 1.1, 0]])
+    d = s(p)
+    assert np.all(d[:3] < 0) and np.all(d[3:] > 0)
+    single = ndmesh.Surface(v, f).volume
+    assert single < s.volume < 2 * single  # the union, not the sum
+    mesh = ndmesh.generate(s, 0.3)
+    assert mesh.info["valid"] and "overlapping" in mesh.info["surface"]["note"]
+    assert np.isclose(mesh.volumes().sum(), s.volume, rtol=0.2)
 
 
 @pytest.mark.parametrize("suffix", [".stl", ".ply", ".obj", ".off", ".vtp"])
@@ -253,7 +274,7 @@ def test_errors_name_the_file(tmp_path):
     v, f = icosphere(1)
     path = tmp_path / "open.stl"
     meshio.write(path, meshio.Mesh(v, [("triangle", f[1:])]))
-    with pytest.raises(GeometryError, match="open.stl: the surface must be closed"):
+    with pytest.raises(GeometryError, match="open.stl: the surface is open"):
         ndmesh.Surface.from_file(path)
 
 

@@ -2,6 +2,10 @@
 
 The signed distance is sampled once onto a background :class:`Grid` (exact
 unsigned distances near the surface, sign by ray parity) and interpolated;
+when ray parity and the surface normals disagree (self-intersections,
+overlapping shells, non-manifold edges), the solid is the region of winding
+number ≥ 1/2: the faces with that region on neither side or both sides are
+dropped, and the sign comes from the winding number;
 points within a few grid cells of the surface get the exact distance to the
 triangles instead, so the engine's Newton projection lands on the true
 surface and the final boundary vertices lie on the input triangles.
@@ -14,10 +18,10 @@ import numpy as np
 
 from ...errors import GeometryError
 from ..base import Geometry
-from .distance import ClosestPoints, triangle_samples
+from .distance import triangle_samples
 from .features import feature_curves, patches, polylines, resampled, sharp_edges
-from .grid import SurfaceGrid
 from .read import read_triangles
+from .solid import enclosed, note
 from .topology import checked, face_areas, signed_volume
 
 log = logging.getLogger(__name__)
@@ -35,19 +39,27 @@ class Surface(Geometry):
     vertices : (n, 3) float
     faces : (m, 3) int
         Triangles; exactly coincident vertices are merged (STL stores each
-        face's vertices separately). The surface must be closed, manifold
-        and orientable; it is re-oriented outward when needed.
+        face's vertices separately). The surface must be closed (or made
+        closed by ``repair``) and orientable; it is re-oriented outward when
+        needed. Self-intersecting, overlapping or nested shells and
+        non-manifold edges are accepted: the solid is then where the winding
+        number is at least 1/2, and :attr:`report` says what was found.
     feature_angle : float
         Edges whose two faces' normals differ by more than this many degrees
         are sharp features, kept in the mesh.
     repair : bool
-        Also merge vertices closer than ``tol`` and drop degenerate and
-        duplicate faces before checking.
+        Also merge vertices closer than ``tol``, drop degenerate and
+        duplicate faces, and close small holes (each with a fan of triangles
+        round its centroid) before checking.
     tol : float, optional
         Merge distance for ``repair`` (default 1e-6 of the box diagonal).
     resolution : int, optional
         Background grid cells along the longest side of the box; by default
         the box size over two median edge lengths, clipped to 64 to 160.
+    winding : bool, optional
+        True: take inside and outside from the winding number whatever the
+        surface; False: refuse a surface on which ray parity is ambiguous.
+        By default, the winding number is used where ray parity cannot be.
 
     Examples
     --------
@@ -63,9 +75,10 @@ class Surface(Geometry):
     dim = 3
 
     def __init__(self, vertices, faces, *, feature_angle=30.0, repair=False, tol=None,
-                 resolution=None):
+                 resolution=None, winding=None):
         v, f = _arrays(vertices, faces)
-        self.vertices, self.faces, self.n_shells = checked(v, f, repair=repair, tol=tol)
+        self.vertices, self.faces, self._checks = checked(v, f, repair=repair, tol=tol)
+        self.n_shells = self._checks["shells"]
         self.vertices.flags.writeable = False
         self.faces.flags.writeable = False
         self.feature_angle = float(feature_angle)
@@ -85,6 +98,7 @@ class Surface(Geometry):
         t = self.vertices[self.faces]
         n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         self.normals = n / np.linalg.norm(n, axis=1)[:, None]
+        self.winding = None if winding is None else bool(winding)
         self._cache = None
 
     @classmethod
@@ -97,7 +111,7 @@ class Surface(Geometry):
         repair : bool
             See :class:`Surface`.
         **options
-            ``feature_angle``, ``tol``, ``resolution``: see :class:`Surface`.
+            ``feature_angle``, ``tol``, ``resolution``, ``winding``: see :class:`Surface`.
         """
         vertices, faces = read_triangles(path)
         try:
@@ -108,8 +122,8 @@ class Surface(Geometry):
     # -- measures --------------------------------------------------------------
     @property
     def volume(self):
-        """Enclosed volume."""
-        return signed_volume(self.vertices, self.faces)
+        """Enclosed volume (of the solid's boundary faces: see :attr:`report`)."""
+        return signed_volume(self.vertices, self._solid[0])
 
     @property
     def area(self):
@@ -118,15 +132,35 @@ class Surface(Geometry):
 
     # -- distance ---------------------------------------------------------------
     @cached_property
-    def _exact(self):
-        return ClosestPoints(self.vertices, self.faces, self.normals, spacing=self.spacing)
-
-    @cached_property
-    def _grid(self):
+    def _solid(self):
+        """``(faces, normals, closest, grid, report)`` of the boundary of the solid."""
         dx = self.spacing
         lower = self.bbox[0] - _GRID_PAD * dx
         shape = np.ceil(np.ptp(self.bbox, axis=0) / dx).astype(np.int64) + 1 + 2 * _GRID_PAD
-        return SurfaceGrid(self._exact, self.vertices, self.faces, lower, dx, shape)
+        return enclosed(self.vertices, self.faces, self.normals, self._checks,
+                        grid=(lower, dx, shape), winding=self.winding)
+
+    @property
+    def _exact(self):
+        return self._solid[2]
+
+    @property
+    def _grid(self):
+        return self._solid[3]
+
+    @property
+    def report(self):
+        """What was found and done: a dict, with a sentence under ``"note"``.
+
+        Keys: ``shells``, ``overlapping`` (pairs of shells),
+        ``non_manifold_edges``, ``holes_closed``, ``vertices_merged``,
+        ``faces_dropped``, ``sign`` ("ray parity" or "winding number"),
+        ``interior_faces`` (faces inside the solid, dropped), and how many
+        grid nodes made ray parity ambiguous.
+        """
+        r = dict(self._solid[4])
+        r["note"] = note(r)
+        return r
 
     def _near(self, p):
         """Signed distance, and the exact answer for the points near the surface."""
@@ -187,11 +221,10 @@ class Surface(Geometry):
     # -- features and patches ---------------------------------------------------
     @cached_property
     def _features(self):
-        edges, pairs, sharp = sharp_edges(
-            self.vertices, self.faces, self.normals, angle=self.feature_angle
-        )
+        faces, normals = self._solid[:2]
+        edges, pairs, sharp = sharp_edges(self.vertices, faces, normals, angle=self.feature_angle)
         curves, corners = feature_curves(self.vertices, edges[sharp], angle=self.feature_angle)
-        return edges[sharp], curves, corners, patches(self.faces, pairs, sharp)
+        return edges[sharp], curves, corners, patches(faces, pairs, sharp)
 
     @property
     def feature_edges(self):
@@ -240,7 +273,7 @@ class Surface(Geometry):
 
     @property
     def face_patches(self):
-        """Patch id of each face ``(m,)``: connected regions between sharp edges."""
+        """Patch id of each face of the solid's boundary: regions between sharp edges."""
         return self._features[3]
 
     @property
@@ -264,8 +297,9 @@ class Surface(Geometry):
         s = float(spacing)
         if not s > 0:
             raise GeometryError(f"spacing must be positive, got {spacing}")
-        inner = triangle_samples(self.vertices[self.faces], s)[0]
-        e = np.unique(np.sort(self.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+        faces = self._solid[0]
+        inner = triangle_samples(self.vertices[faces], s)[0]
+        e = np.unique(np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
         p0, p1 = self.vertices[e[:, 0]], self.vertices[e[:, 1]]
         n = np.ceil(np.linalg.norm(p1 - p0, axis=1) / s).astype(np.int64)
         k = np.repeat(np.arange(len(e)), n)

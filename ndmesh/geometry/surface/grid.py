@@ -8,6 +8,13 @@ its exact distance from a handful of triangles. Elsewhere the signed distance
 comes from a cubic B-spline :class:`Grid` of node values: exact near the
 surface, ``|x − q|`` with ``q`` the closest point found for the nearest exact
 node further out, and the sign from ray parity.
+
+With a ``winding`` number (:class:`~.winding.WindingNumber`) instead, the
+sign comes from it: ``w ≥ 1/2`` is inside at the nodes near the surface,
+each far node takes the sign of its nearest near node, and the band cells
+where the winding number and the pseudonormals disagree (at intersections
+of shells and at gaps) are flagged, so that query points in them get the
+winding-number sign too.
 """
 
 import logging
@@ -15,7 +22,6 @@ import logging
 import numpy as np
 from scipy import ndimage
 
-from ...errors import GeometryError
 from ..grid import Grid
 from .distance import _CHUNK, best_of_pairs, closest_on_triangles, parity_inside
 
@@ -69,14 +75,39 @@ class SurfaceGrid:
         Grid spacing dx.
     shape : (3,) int
         Nodes per axis.
+    winding : callable, optional
+        ``winding(points (n, 3)) -> (n,)``, the winding number, for the sign.
+        Without it the sign is by ray parity, and ``grid`` is None when ray
+        parity and the pseudonormals disagree (``ambiguous`` then holds the
+        number of disagreeing nodes and of odd rays).
+    subset_of : (SurfaceGrid, (m0,) bool), optional
+        An ambiguous grid of a larger set of faces and which of them these
+        ``faces`` are: its cell-triangle pairs are reused.
+    risky : (m,) bool, optional
+        Faces near which the pseudonormal sign may be wrong: the cells that
+        may be closest to them take the winding-number sign.
+
+    Attributes
+    ----------
+    grid : Grid or None
+    ambiguous : tuple of int
+        ``(disagreeing nodes, odd rays)``; zeros for a clean surface.
     """
 
-    def __init__(self, closest, vertices, faces, lower, spacing, shape):
+    def __init__(self, closest, vertices, faces, lower, spacing, shape, *, winding=None,
+                 subset_of=None, risky=None):
         self.cp, self.lower, self.dx = closest, np.asarray(lower, float), float(spacing)
         self.shape = np.asarray(shape, dtype=np.int64)
         self.cells = self.shape - 1
-        self._band_cells()
+        self.winding, self.ambiguous, self._pairs = winding, (0, 0), None
+        self._band_cells(subset_of)
+        self.unsafe = np.zeros(len(self.band_ijk), dtype=bool)
+        if risky is not None:  # cells that may be closest to a face crossing into the solid
+            cell = np.repeat(np.arange(len(self.count)), self.count)
+            self.unsafe |= np.bincount(cell, risky[self.tris], minlength=len(self.count)) > 0
         self.grid = self._node_grid(vertices, faces)
+        if self.grid is not None:
+            self._pairs = None
 
     # -- construction -------------------------------------------------------------
     def _pairs_near(self, reach):
@@ -120,12 +151,17 @@ class SurfaceGrid:
             start = stop
         return np.concatenate(cells), np.concatenate(tris), np.concatenate(dists)
 
-    def _band_cells(self):
+    def _band_cells(self, subset_of=None):
         dx = self.dx
         rho = 0.5 * np.sqrt(3) * dx
         # A triangle can be closest to a point of a cell only if its distance to
         # the centre is within 2ρ of the nearest one's (ρ: half the cell diagonal).
-        cell, tri, d = self._pairs_near(BAND * dx + 2 * rho)
+        if subset_of is None:
+            cell, tri, d = self._pairs = self._pairs_near(BAND * dx + 2 * rho)
+        else:  # (grid, keep): the pairs of that grid's faces that are kept, renumbered
+            (cell, tri, d), keep = subset_of[0]._pairs, subset_of[1]
+            ok = keep[tri]
+            cell, tri, d = cell[ok], (np.cumsum(keep) - 1)[tri[ok]], d[ok]
         order = np.lexsort((d, cell))
         cell, tri, d = cell[order], tri[order], d[order]
         starts = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]])
@@ -154,6 +190,40 @@ class SurfaceGrid:
         flat, first = np.unique(np.ravel_multi_index(node_ijk.T, shape), return_index=True)
         nodes = self.lower + dx * np.stack(np.unravel_index(flat, shape), axis=1)
         dist, q, _, sign, _ = self.exact(nodes, first // 8)
+        if self.winding is None:
+            inside = self._parity(vertices, faces, flat, dist, sign)
+            if inside is None:
+                return None
+        else:
+            inside_near = self.winding(nodes) >= 0.5
+            clear = dist > 1e-2 * dx
+            wrong = clear & (inside_near != (sign < 0))
+            corner_flat = np.ravel_multi_index(node_ijk.T, shape)
+            self.unsafe |= wrong[np.searchsorted(flat, corner_flat)].reshape(-1, 8).any(axis=1)
+            sign = np.where(inside_near, -1.0, 1.0)
+            log.debug("winding-number sign: %d of %d near cells where the pseudonormals "
+                      "disagree", int(self.unsafe.sum()), len(self.unsafe))
+        known = np.zeros(int(np.prod(shape)), dtype=bool)
+        known[flat] = True
+        near_q = np.zeros((len(known), 3))
+        near_q[flat] = q
+        idx = ndimage.distance_transform_edt(
+            ~known.reshape(shape), return_distances=False, return_indices=True
+        )
+        nearest = np.ravel_multi_index(idx.reshape(3, -1), shape)
+        q_all = near_q[nearest].reshape(*shape, 3)
+        if self.winding is not None:  # far nodes: the side of the nearest near node
+            side = np.zeros(len(known), dtype=bool)
+            side[flat] = inside_near
+            inside = side[nearest]
+        values = _propagated(self.lower, dx, q_all).reshape(-1)
+        values = np.where(inside, -values, values)
+        values[flat] = np.where(dist == 0, 0.0, sign) * dist
+        return Grid(values.reshape(shape), [self.lower, self.lower + dx * (shape - 1)])
+
+    def _parity(self, vertices, faces, flat, dist, sign):
+        """Inside flags of all nodes by ray parity; None where it is ambiguous."""
+        dx, shape = self.dx, self.shape
         inside, odd = None, 1
         for shift in _SHIFTS:
             inside, odd = parity_inside(
@@ -166,23 +236,11 @@ class SurfaceGrid:
         clear = dist > 1e-2 * dx  # away from the rays' sideways shift
         disagree = int((inside[flat][clear] != (sign[clear] < 0)).sum())
         if odd or disagree:
-            raise GeometryError(
-                "inside and outside are ambiguous: ray parity and the surface normals "
-                f"disagree at {disagree} grid nodes ({odd} rays cross the surface an odd "
-                "number of times). The surface probably intersects itself; fix it first."
-            )
-        known = np.zeros(int(np.prod(shape)), dtype=bool)
-        known[flat] = True
-        near_q = np.zeros((len(known), 3))
-        near_q[flat] = q
-        idx = ndimage.distance_transform_edt(
-            ~known.reshape(shape), return_distances=False, return_indices=True
-        )
-        q_all = near_q[np.ravel_multi_index(idx.reshape(3, -1), shape)].reshape(*shape, 3)
-        values = _propagated(self.lower, dx, q_all).reshape(-1)
-        values = np.where(inside, -values, values)
-        values[flat] = np.where(sign == 0, 0.0, sign) * dist
-        return Grid(values.reshape(shape), [self.lower, self.lower + dx * (shape - 1)])
+            self.ambiguous = (disagree, odd)  # the pairs are kept for a winding-number grid
+            log.info("ray parity and the surface normals disagree at %d grid nodes (%d odd "
+                     "rays): the surface intersects itself or its shells overlap", disagree, odd)
+            return None
+        return inside
 
     # -- queries ------------------------------------------------------------------
     def band_of(self, p):
@@ -198,4 +256,8 @@ class SurfaceGrid:
         count = self.count[band]
         owner = np.repeat(np.arange(len(p)), count)
         tri = self.tris[_ranges(self.ptr[band], count)]
-        return self.cp.signed(p, best_of_pairs(p, owner, tri, self.cp.corners))
+        dist, q, face, sign, normal = self.cp.signed(p, best_of_pairs(p, owner, tri, self.cp.corners))
+        risky = self.unsafe[band] & (dist > 0)
+        if risky.any():
+            sign[risky] = np.where(self.winding(p[risky]) >= 0.5, -1.0, 1.0)
+        return dist, q, face, sign, normal

@@ -14,9 +14,13 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial import cKDTree
 
 from ...errors import GeometryError
+from .defects import holes_closed
+from .winding import WindingNumber
 
 log = logging.getLogger(__name__)
 _SHOW = 3  # locations quoted in an error message
+_PROBES = 16  # vertices per shell that test nesting
+_MAX_SHELLS = 200  # shells whose nesting is tested pairwise
 
 
 def _where(points):
@@ -115,16 +119,34 @@ def face_adjacency(faces, n):
     Returns
     -------
     pairs : (e, 2) int
+        In the edge order of :func:`edge_table`. An edge without exactly two
+        faces (open or non-manifold) pairs its first face with itself.
     agree : (e,) bool
         True when the shared edge runs in opposite directions in the two
-        faces (consistent orientation).
+        faces (consistent orientation), and for the self pairs.
     """
-    key, _, _ = edge_table(faces, n)
+    key, _, count = edge_table(faces, n)
     order = np.argsort(key, kind="stable")
-    h = order.reshape(-1, 2)  # two half-edges per edge on a closed manifold
+    starts = np.cumsum(count) - count
+    first = order[starts]
+    second = np.where(count == 2, order[np.minimum(starts + 1, len(order) - 1)], first)
     a = faces.ravel()
-    agree = a[h[:, 0]] != a[h[:, 1]]  # opposite directions start at different vertices
-    return h // 3, agree
+    agree = (a[first] != a[second]) | (count != 2)  # opposite directions start apart
+    return np.stack([first, second], axis=1) // 3, agree
+
+
+def unbalanced_edges(faces, n):
+    """Edges not traversed equally often in each direction, ``(k, 2) int``.
+
+    A surface bounds a solid (its winding number is an integer off the
+    surface) exactly when every edge is balanced, manifold or not.
+    """
+    a, b = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keys, inv = np.unique(lo * n + hi, return_inverse=True)
+    net = np.bincount(inv.reshape(-1), np.where(a < b, 1, -1), minlength=len(keys))
+    bad = keys[net != 0]
+    return np.stack([bad // n, bad % n], axis=1)
 
 
 def oriented_consistently(vertices, faces):
@@ -190,34 +212,57 @@ def winding_numbers(points, vertices, faces):
     return w
 
 
+def _probes(vertices, faces, shells, k=_PROBES):
+    """Up to ``k`` vertices of each shell, spread over it: ``(c, k, 3)``."""
+    out = []
+    for sh in shells:
+        v = np.unique(faces[sh])
+        out.append(vertices[v[np.linspace(0, len(v) - 1, k).astype(np.int64)]])
+    return np.array(out)
+
+
 def oriented_outward(vertices, faces):
     """Orient every connected shell so that the enclosed solid is on the inside.
 
     An outer shell gets a positive volume; a shell nested inside an odd
-    number of others (a cavity) gets a negative one.
+    number of others (a cavity) gets a negative one. A shell is nested in
+    another when all its probe vertices are inside it; when only some are,
+    the two overlap (or intersect), and both keep their positive volume.
+
+    Returns
+    -------
+    faces : (m, 3) int
+    shells : int
+    overlapping : int
+        Pairs of shells that overlap.
     """
     m = len(faces)
-    pairs, _ = face_adjacency(faces, len(vertices))
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    key, _, count = edge_table(faces, len(vertices))  # shells: faces joined by any edge
+    first = np.argsort(key, kind="stable")[np.cumsum(count) - count]
+    graph = coo_matrix((np.ones(3 * m), (np.arange(3 * m) // 3, first[key] // 3)), shape=(m, m))
     ncomp, label = connected_components(graph, directed=False)
     out = faces.copy()
-    shells = [np.flatnonzero(label == c) for c in range(ncomp)]
+    order = np.argsort(label, kind="stable")
+    shells = np.split(order, np.cumsum(np.bincount(label, minlength=ncomp))[:-1])
     for s in shells:
         if signed_volume(vertices, out[s]) < 0:
             out[s] = out[s][:, ::-1]
-    if ncomp > 1:  # nesting depth of each shell, from a vertex of it
-        probe = vertices[[out[s[0], 0] for s in shells]]
+    overlapping = 0
+    if 1 < ncomp <= _MAX_SHELLS:  # nesting depth of each shell, from probe vertices
+        probe = _probes(vertices, out, shells)
         depth = np.zeros(ncomp, dtype=int)
         for c, s in enumerate(shells):
-            w = winding_numbers(probe, vertices, out[s])
-            w[c] = 0.0
-            depth += np.abs(w) > 0.5
+            w = WindingNumber(vertices, out[s])(probe.reshape(-1, 3)).reshape(ncomp, -1)
+            inside = (np.abs(w) > 0.5).mean(axis=1)
+            inside[c] = 0.0
+            depth += inside == 1
+            overlapping += int(((inside > 0) & (inside < 1)).sum())
         for c, s in enumerate(shells):
             if depth[c] % 2:
                 out[s] = out[s][:, ::-1]
     if (out != faces).any():
         log.info("oriented the surface outward (it was inside-out)")
-    return out, ncomp
+    return out, ncomp, overlapping // 2 + overlapping % 2
 
 
 def _unused_dropped(v, f):
@@ -228,31 +273,45 @@ def _unused_dropped(v, f):
 
 
 def checked(vertices, faces, *, repair=False, tol=None):
-    """Clean and check a triangle surface; return ``(vertices, faces, shells)``.
+    """Clean and check a triangle surface; return ``(vertices, faces, report)``.
 
     Exactly coincident vertices are always merged and unused ones dropped.
+    Shells that overlap or nest, and non-manifold edges, are kept: the
+    winding number decides what they enclose. Holes are closed with
+    ``repair``; without it an open surface is refused.
 
     Parameters
     ----------
     vertices : (n, 3) float
     faces : (m, 3) int
     repair : bool
-        Also merge vertices closer than ``tol`` and drop degenerate and
-        duplicate faces.
+        Also merge vertices closer than ``tol``, drop degenerate and
+        duplicate faces, and close small holes.
     tol : float, optional
         Merge distance for ``repair``; default 1e-6 of the box diagonal.
+
+    Returns
+    -------
+    vertices : (k, 3) float
+    faces : (j, 3) int
+    report : dict
+        ``shells``, ``overlapping`` (pairs of shells), ``non_manifold_edges``,
+        ``holes_closed``, ``vertices_merged``, ``faces_dropped``.
     """
     diag = float(np.linalg.norm(np.ptp(vertices[faces].reshape(-1, 3), axis=0)))
     if not diag > 0:
         raise GeometryError("the surface is flat or a single point: all vertices coincide")
     v, f = merged_vertices(vertices, faces)
     area_tol = (1e-12 * diag) ** 2
+    n_v, n_f = len(np.unique(f)), len(f)
+    tol = 1e-6 * diag if tol is None else float(tol)
     if repair:
-        v, f = merged_vertices(v, f, tol=1e-6 * diag if tol is None else float(tol))
+        v, f = merged_vertices(v, f, tol=tol)
         f = dropped_degenerate(v, f, area_tol=area_tol)
         if len(f) == 0:
             raise GeometryError("no faces are left after dropping degenerate ones")
     v, f = _unused_dropped(v, f)
+    report = {"vertices_merged": n_v - len(v), "faces_dropped": n_f - len(f)}
     bad = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
     bad |= face_areas(v, f) <= area_tol
     if bad.any():
@@ -260,7 +319,20 @@ def checked(vertices, faces, *, repair=False, tol=None):
             f"the surface has {int(bad.sum())} degenerate (zero-area) faces, e.g. at "
             f"{_where(v[f[bad]].mean(axis=1))}; pass repair=True to drop them"
         )
-    check_closed_manifold(v, f)
     f = oriented_consistently(v, f)
-    f, shells = oriented_outward(v, f)
-    return v, f, shells
+    v, f, report["holes_closed"] = holes_closed(v, f, repair=repair, tol=tol)
+    if report["holes_closed"]:
+        log.info("closed %d holes of the surface", report["holes_closed"])
+        f = oriented_consistently(v, f)
+    count = edge_table(f, len(v))[2]
+    report["non_manifold_edges"] = int((count > 2).sum())
+    f, report["shells"], report["overlapping"] = oriented_outward(v, f)
+    loose = unbalanced_edges(f, len(v))
+    if len(loose):
+        raise GeometryError(
+            f"the surface does not close: {len(loose)} edges are shared by faces that do not "
+            f"pair up in opposite directions (non-manifold fins or flaps), e.g. at "
+            f"{_where(v[loose].mean(axis=1))}. Remove the extra faces (e.g. in MeshLab, or with "
+            "pyvista's clean)."
+        )
+    return v, f, report
