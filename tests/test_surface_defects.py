@@ -133,3 +133,17 @@ def test_a_doubled_surface_is_one_solid():
     d = s(np.array([[0, 0, 0], [0, 0, 1.5]]))
     assert d[0] < 0 < d[1]
     assert np.isclose(s.volume, ndmesh.Surface(v, f).volume, rtol=1e-6)
+
+
+def test_a_plate_thinner_than_the_default_grid_is_not_empty():
+    from surface_shapes import cube
+
+    v, f = cube(2)
+    v = v * [1.0, 1.0, 0.004]  # 1 x 1 x 0.004: thinner than 1/160 of its size
+    s = ndmesh.Surface(v, f)
+    assert s.spacing < 0.004 / 1.5
+    d = s(np.array([[0.5, 0.5, 0.002], [0.3, 0.7, 0.001], [0.5, 0.5, 0.01]]))
+    assert d[0] < 0 and d[1] < 0 and d[2] > 0
+    coarse = ndmesh.Surface(v, f, resolution=64)  # the old default: no node inside
+    with pytest.raises(GeometryError, match="no negative sample"):
+        coarse(np.array([[0.5, 0.5, 0.002]]))

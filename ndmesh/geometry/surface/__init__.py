@@ -29,6 +29,7 @@ log = logging.getLogger(__name__)
 _PAD = 0.02  # bbox margin, times the box size
 _GRID_PAD = 4  # grid cells beyond the bbox on each side
 _RESOLUTION = (64, 160)  # default range of grid cells along the longest side
+_THIN = (400, 2e7)  # a thin part's grid: cells along the longest side, nodes in all
 
 
 class Surface(Geometry):
@@ -55,7 +56,10 @@ class Surface(Geometry):
         Merge distance for ``repair`` (default 1e-6 of the box diagonal).
     resolution : int, optional
         Background grid cells along the longest side of the box; by default
-        the box size over two median edge lengths, clipped to 64 to 160.
+        the box size over two median edge lengths, clipped to 64 to 160,
+        and finer for a thin part: two cells across its thickness
+        (estimated as ``2 · volume / area``, a plate's), up to 400 cells and
+        2·10⁷ nodes.
     winding : bool, optional
         True: take inside and outside from the winding number whatever the
         surface; False: refuse a surface on which ray parity is ambiguous.
@@ -89,6 +93,7 @@ class Surface(Geometry):
             corner = self.vertices[self.faces]
             e = np.linalg.norm(corner[:, 1] - corner[:, 0], axis=1)
             resolution = np.clip(float((hi - lo).max()) / (2 * np.median(e)), *_RESOLUTION)
+            resolution = max(resolution, _thin_resolution(self.vertices, self.faces))
         if not 8 <= int(resolution) <= 1024:
             raise GeometryError(f"resolution must be 8 to 1024 grid cells, got {resolution}")
         self.resolution = int(resolution)
@@ -309,6 +314,22 @@ class Surface(Geometry):
 
     def __repr__(self):
         return f"Surface(vertices={len(self.vertices)}, faces={len(self.faces)})"
+
+
+def _thin_resolution(vertices, faces):
+    """Cells along the longest side that put two across a thin part, within ``_THIN``."""
+    ext = np.ptp(vertices, axis=0)
+    thick = 2 * abs(signed_volume(vertices, faces)) / face_areas(vertices, faces).sum()
+    if not thick > 0:
+        return 0
+    res = min(float(ext.max()) / (thick / 2), _THIN[0])
+    nodes = np.prod(ext / ext.max() * res + 1)
+    if nodes > _THIN[1]:
+        res *= (_THIN[1] / nodes) ** (1 / 3)
+    if res > _RESOLUTION[1]:
+        log.info("thin part (about %.3g thick): %d grid cells along the longest side",
+                 thick, int(res))
+    return res
 
 
 def _arrays(vertices, faces):
