@@ -164,7 +164,8 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         big = np.abs(signed_volumes(points, t)) > vol_tol * h**d / factorial(d)
         removable = np.zeros(len(t), dtype=bool)
         removable[ends] = True
-        keep = mended(t, keep, removable=removable, addable=big & (dc < 0) & (volume_length(points, t) > FLAT))
+        keep = mended(t, keep, removable=removable, addable=big & (dc < 0),
+                      preferred=volume_length(points, t) > FLAT)
     t = t[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)

@@ -44,7 +44,7 @@ def _touching(cells, ridges):
     return hit.any(axis=0)
 
 
-def mended(cells, keep, *, removable, addable, rounds=ROUNDS):
+def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
     """The kept mask ``keep (m,) bool`` of ``cells (m, d + 1)`` with pinched ridges repaired.
 
     Parameters
@@ -56,6 +56,9 @@ def mended(cells, keep, *, removable, addable, rounds=ROUNDS):
     removable, addable : (m,) bool
         Cells that the repair may drop (flat all-boundary cells) and add
         (dropped cells inside the domain with non-negligible volume).
+    preferred : (m,) bool, optional
+        Addable cells to try first (well-shaped ones): the others are added
+        only where these leave more open ridges.
 
     Returns
     -------
@@ -69,12 +72,14 @@ def mended(cells, keep, *, removable, addable, rounds=ROUNDS):
             break
         near = _touching(cells, bad)
         best = None
-        for change in (near & keep & removable, near & ~keep & addable):
+        add = near & ~keep & addable
+        good = add if preferred is None else add & preferred
+        for change in (near & keep & removable, good, add):
             if not change.any():
                 continue
             trial = keep ^ change
             left = open_ridges(cells[trial])
-            if len(left) < len(bad) and (best is None or len(left) < len(best[1])):
+            if len(left) < len(bad) and (best is None or len(left) < len(best[1])):  # ties: the first
                 best = (trial, left)
         if best is None:
             break
