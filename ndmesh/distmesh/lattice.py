@@ -132,7 +132,7 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
     graded meshes start locally regular and settle in fewer iterations.
     """
     p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
-    dist = finite_distance(domain, p)
+    dist = domain(p)  # the checked call: finite values of the right shape
     inside = dist < geps
     p, lev = p[inside], lev[inside]
     if not uniform:
@@ -148,18 +148,6 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
             "(negative inside) and the bbox, or use a smaller h."
         )
     return np.vstack([pfix, p])
-
-
-def finite_distance(domain, p):
-    """``domain.distance(p)`` ``(n,)``, or GeometryError where it is not a finite number."""
-    d = domain.distance(p)
-    if not np.isfinite(d).all():
-        bad = p[~np.isfinite(d)][0]
-        raise GeometryError(
-            f"the distance function returned {d[~np.isfinite(d)][0]} at {bad.tolist()}: "
-            "it must be finite everywhere in the bounding box"
-        )
-    return d
 
 
 FACE_SAMPLES = 16  # points per axis on each face of the bounding box
@@ -181,7 +169,7 @@ def contained(domain, geps):
         for side in (lo[k], hi[k]):
             faces.append(np.insert(grid, k, side, axis=1))
     x = np.vstack(faces)
-    dist = finite_distance(domain, x)
+    dist = domain(x)
     if (dist < -geps).any():
         i = int(np.argmin(dist))
         raise GeometryError(

@@ -15,7 +15,6 @@ import numpy as np
 from ..simplices import edges, regular_volume, signed_volumes
 from . import delaunay, flips2d
 from .final import project
-from .lattice import finite_distance
 
 
 @dataclass(frozen=True)
@@ -128,7 +127,7 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
 
         # 7. Project the points that left the domain back onto its boundary.
         tic = time.perf_counter()
-        dist = finite_distance(domain, p)
+        dist = domain(p)  # the checked call: a NaN anywhere is an error
         out = dist > 0
         if out.any():
             p = project(domain, p, out)
