@@ -197,7 +197,7 @@ def generate(
     # The improvement stages.
     deadline = None if time_limit is None else t_start + time_limit
     stage_seed = seed if isinstance(seed, (int, np.integer)) else int(rng.integers(2**32))
-    state = State(points, cells, fixed, None, info, seed=stage_seed, deadline=deadline)
+    state = State(points, cells, fixed, None, info, seed=stage_seed, deadline=deadline, size=size, h0=h0)
     for name in s.stages:
         state = STAGES[name](state, domain, h, s)
     if state.out_of_time():

@@ -154,7 +154,9 @@ def stage(state, domain, h, settings):
     tic = time.perf_counter()
     p, t = state.points, state.cells
     volume = float(signed_volumes(p, t).sum()) if state.volume is None else state.volume
-    size, h0, _ = as_size_function(h, domain, geps=settings.geps)
+    size, h0 = state.size, state.h0
+    if size is None:
+        size, h0, _ = as_size_function(h, domain, geps=settings.geps)
     p, t, fixed, done = rounds(
         domain, p, t, state.fixed, size, settings.geps * h0, h0, settings, deadline=state.deadline
     )

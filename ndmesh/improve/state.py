@@ -28,6 +28,11 @@ class State:
     deadline : float or None
         ``time.perf_counter()`` value by which the stages stop (the user's
         ``time_limit``); a stage cut short says so in its entry of ``info``.
+    size : callable or None
+        The size function the pipeline made of ``h``
+        (:func:`ndmesh.sizing.as_size_function`), and ``h0`` its smallest
+        value, so that a stage need not make (and search) it again.
+    h0 : float or None
     """
 
     points: np.ndarray
@@ -37,6 +42,8 @@ class State:
     info: dict
     seed: int = 0
     deadline: float = None
+    size: object = None
+    h0: float = None
 
     def out_of_time(self):
         """True when the deadline has passed."""
