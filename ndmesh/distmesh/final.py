@@ -41,16 +41,14 @@ LATE = 40  # more Newton steps for boundary points still off the surface (see on
 
 
 def project(domain, p, mask, steps=1):
-    """Step 7: Newton projection ``p -= d ∇d / |∇d|²`` of the rows in ``mask``."""
+    """Step 7: the rows in ``mask`` onto the boundary by ``domain.project`` (in place).
+
+    :meth:`ndmesh.geometry.base.Geometry.project` is the one projection: Newton's
+    ``p -= d ∇d / |∇d|²`` (a :class:`~ndmesh.geometry.surface.Surface` projects exactly).
+    """
     idx = np.flatnonzero(mask)
-    for _ in range(steps):
-        q = p[idx]
-        dq = domain.distance(q)
-        g = domain.gradient(q)
-        g2 = np.einsum("ij,ij->i", g, g)
-        ok = g2 > 1e-12  # guard a vanishing gradient (medial axis, flat regions)
-        q[ok] -= (dq[ok] / g2[ok])[:, None] * g[ok]
-        p[idx] = q
+    if len(idx):
+        p[idx] = domain.project(p[idx], steps=steps)
     return p
 
 

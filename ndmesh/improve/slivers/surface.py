@@ -259,15 +259,8 @@ def _flat_faces(normal, start, count, d):
 
 
 def project(domain, x):
-    """Newton-project points ``(s, d)`` onto the zero level set; returns a copy."""
-    x = np.array(x, dtype=np.float64)
-    for _ in range(PROJECTION_STEPS):
-        dist = domain.distance(x)
-        g = domain.gradient(x)
-        g2 = (g**2).sum(axis=1)
-        ok = g2 > 1e-12
-        x[ok] -= (dist[ok] / g2[ok])[:, None] * g[ok]
-    return x
+    """``x (s, d)`` onto the zero level set by ``domain.project`` with PROJECTION_STEPS; a copy."""
+    return domain.project(x, steps=PROJECTION_STEPS)
 
 
 def tangent_frames(normals):
