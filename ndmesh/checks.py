@@ -39,7 +39,7 @@ VOLUME_TOL = 1e-12
 # graded, 3 iterations, no sliver stage), seeds 0-2, the largest vertex distance
 # and the largest |distance| of a boundary vertex are both 3.1e-15 h: the final
 # Newton steps are exact. An Implicit with a wrong user gradient (1.5x, or tilted
-# by 0.3) leaves 1.0e-6 h. 1e-3 h is 1000x that and 50x below finish.SNAP = 0.05
+# by 0.3) leaves 1.0e-6 h. 1e-3 h is 1000x that and 50x below constraints.SNAP = 0.05
 # h, the depth under which points are snapped onto the boundary, so a boundary
 # vertex off the surface by more is one the finish never put there.
 INSIDE_TOL = 1e-3

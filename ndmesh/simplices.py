@@ -168,3 +168,16 @@ def compacted(points, cells):
     used[np.asarray(cells).ravel()] = True
     new = np.cumsum(used) - 1
     return np.asarray(points)[used], new[cells]
+
+
+def facet_normals(points, facets):
+    """Unit normals ``(b, d)`` of facets ``(b, d) int`` (generalised cross product)."""
+    X = points[facets]
+    E = X[:, 1:] - X[:, :1]  # (b, d - 1, d)
+    d = points.shape[1]
+    n = np.empty((len(facets), d))
+    for k in range(d):
+        minor = np.delete(E, k, axis=2)
+        n[:, k] = (-1) ** k * det(minor)
+    norm = np.sqrt((n**2).sum(axis=1))
+    return n / np.where(norm > 0, norm, 1.0)[:, None]

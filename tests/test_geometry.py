@@ -744,8 +744,8 @@ def test_csg_features_are_kept_per_constant_size():
 def test_a_transformed_csg_slides_its_crease_samples_as_the_original(move):
     import warnings
 
+    from ndmesh.constraints import crease_sliders
     from ndmesh.errors import ConvergenceWarning
-    from ndmesh.improve.slivers.surface import crease_sliders
     from ndmesh.sizing import as_size_function
 
     base = ndmesh.Box([0, 0, 0], [1, 1, 1]) - ndmesh.Ball([1, 1, 1], 0.5)

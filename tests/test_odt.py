@@ -8,6 +8,7 @@ from scipy.spatial import Delaunay
 
 import ndmesh
 from ndmesh import quality
+from ndmesh.constraints import FIXED, FREE, SLIDE, classified
 from ndmesh.improve import odt
 from ndmesh.simplices import boundary_facets, oriented, signed_volumes
 
@@ -37,11 +38,11 @@ def test_sweep_moves_a_displaced_centre_back_and_keeps_the_rest():
     corners = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
     p = np.vstack([[0.2, -0.1, 0.15], corners])
     t = oriented(p, Delaunay(p).simplices)
-    interior = np.zeros(len(p), dtype=bool)
-    interior[0] = True
+    box = ndmesh.Box([-1] * 3, [1] * 3)
+    c = classified(p, t, box, np.arange(len(p)) > 0, lambda x: np.full(len(x), 1.0))
+    assert (c.kind[1:] == FIXED).all() and c.kind[0] == FREE
     before = p.copy()
-    q = odt.sweep(p, t, ndmesh.Box([-1] * 3, [1] * 3), interior=interior,
-                  sliding=np.zeros(len(p), dtype=bool), project=lambda x: x, omega=0.7)
+    q = odt.sweep(p, t, box, c, omega=0.7)
     assert np.array_equal(p, before)  # the input is not changed
     assert np.array_equal(q[1:], p[1:])  # only the interior vertex moved
     assert np.linalg.norm(q[0]) < np.linalg.norm(p[0])
@@ -53,7 +54,9 @@ def test_sliding_vertices_stay_on_the_surface():
     p, t = mesh.points, mesh.cells
     on = np.zeros(len(p), dtype=bool)
     on[boundary_facets(t)] = True
-    q = odt.sweep(p, t, ball, interior=~on, sliding=on, project=ball.project, omega=0.7)
+    c = classified(p, t, ball, np.zeros(len(p), dtype=bool), lambda x: np.full(len(x), 0.35))
+    assert (c.kind[on] == SLIDE).all() and c.untilted[on].mean() > 0.9
+    q = odt.sweep(p, t, ball, c, omega=0.7)
     assert np.abs(ball(q[on])).max() < 1e-9
     assert not np.array_equal(q[on], p[on])  # they did slide
 

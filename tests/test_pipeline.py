@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import ndmesh
-from ndmesh.distmesh import delaunay
+from ndmesh.constraints import NOTCH
 from ndmesh.distmesh import final as finish
 from ndmesh.distmesh.loop import l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
@@ -296,7 +296,7 @@ def test_4d_union_boundary_closed_across_its_concave_crease(slivers):
     assert closed_manifold(mesh.cells)
     assert (mesh.volumes() > 0).all()
     if not slivers:
-        assert union(mesh.points[mesh.cells].mean(axis=1)).max() < delaunay.NOTCH * 0.25
+        assert union(mesh.points[mesh.cells].mean(axis=1)).max() < NOTCH * 0.25
 
 
 def _inverting_stage(state, domain, h, settings):

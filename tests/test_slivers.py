@@ -12,11 +12,12 @@ from surface_shapes import cube
 
 import ndmesh
 from ndmesh import quality
+from ndmesh.constraints import flat_frames
 from ndmesh.errors import ConvergenceWarning, NdmeshError
 from ndmesh.improve.slivers import RATIO, remove
 from ndmesh.improve.slivers.flips import flipped, polygon_triangulations
 from ndmesh.improve.slivers.stars import scores
-from ndmesh.improve.slivers.surface import flat_frames, peeled
+from ndmesh.improve.slivers.surface import peeled
 from ndmesh.mesh import Mesh
 from ndmesh.settings import Settings
 from ndmesh.simplices import boundary_facets, cell_neighbors, facets, signed_volumes
@@ -494,7 +495,7 @@ def test_csg_corner_where_an_edge_leaves_a_sphere():
 
 def test_vertices_hugging_a_crease_may_slide():
     """Boundary vertices a hair off a CSG crease are freed; on it or far from it they are not."""
-    from ndmesh.improve.slivers.surface import hugging
+    from ndmesh.constraints import hugging
 
     h = 0.2
     cut = ndmesh.Ball([0, 0, 0, 0], 1.0) & ndmesh.HalfSpace([0, 0, 0, 1], 0.3)
@@ -512,8 +513,8 @@ def test_vertices_hugging_a_crease_may_slide():
 
 def test_crease_frames_point_along_the_rim():
     """A vertex on a CSG crease may move only along it, and Newton puts it back on it."""
+    from ndmesh.constraints import crease_frames
     from ndmesh.geometry.creases import onto
-    from ndmesh.improve.slivers.surface import crease_frames
 
     a = np.linspace(0, 2 * np.pi, 7)[:-1]
     rim = np.c_[0.5 * np.cos(a), 0.5 * np.sin(a), np.zeros(6)]

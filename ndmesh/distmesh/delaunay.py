@@ -11,6 +11,7 @@ from math import factorial
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
+from ..constraints import NOTCH
 from ..errors import GeometryError
 from ..geometry.points import normals_inside
 from ..simplices import regular_volume, signed_volumes
@@ -20,7 +21,6 @@ FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as fla
 # ... and it lies on one smooth part of the surface if its vertices' normals are
 # all within this angle of their mean (a cell spanning a sharp edge fills it).
 SAME_SIDE_COS = np.cos(np.radians(40.0))
-NOTCH = 0.01  # times h: how far outside a well-shaped cell across a crease may have its centroid
 GOLDEN = (5**0.5 - 1) / 2  # spreads the far corners' distances (see _far_corners)
 JOGGLED = "Qbb Qc Q12 QJ"  # the fallback of delaunay_cells (with Qz the point at infinity leaks)
 

@@ -11,6 +11,7 @@ import logging
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..constraints import NOTCH, REACH, SNAP
 from ..geometry.points import spaced, unit_gradient
 from ..simplices import boundary_facets, compacted, signed_volumes
 from . import delaunay, flips2d
@@ -23,7 +24,6 @@ log = logging.getLogger(__name__)
 # boundary still need the loop's geps, which drops flat cells of co-planar
 # boundary points.
 GEPS_FINAL = 1e-3
-SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto it
 # A final boundary vertex this deep (times h) whose projection still inverts
 # cells after PLAIN triangulations sits where cells across a feature too small
 # for the loop's points (a hole of radius 0.6 h) were dropped: surface points
@@ -31,12 +31,6 @@ SNAP = 0.05  # at the end, points this close to the boundary (times h) go onto i
 # again.
 DEEP, SPACING = 0.25, 0.25
 PLAIN, TRIES = 3, 10  # final triangulations without surface points added, and in all
-# A boundary point this close (times h) to another flat face goes onto the
-# feature where the two meet: a hair off it (4-D box minus ball at h=0.3: a
-# point on a face 0.03·h off a 2-face), the final Delaunay's flat cells there
-# were dropped and pinched the boundary (4 facets on one ridge), and the
-# cells beside the gap stayed at 7° through sliver removal.
-REACH = 0.1
 LATE = 40  # more Newton steps for boundary points still off the surface (see onto_surface)
 
 
@@ -155,8 +149,8 @@ def finished(domain, p, t, nfix, geps, h0):
         v = signed_volumes(p, t)
         # A cell whose last free vertex went onto a concave part of the surface
         # can end up outside the domain (in 4-D, 12 cells on a ball minus ball);
-        # one across a concave crease may be a hair out (delaunay.NOTCH).
-        out = domain.distance(p[t].mean(axis=1)) >= delaunay.NOTCH * h0
+        # one across a concave crease may be a hair out (NOTCH).
+        out = domain.distance(p[t].mean(axis=1)) >= NOTCH * h0
         if (v > 0).all() and not out.any():
             break
         log.debug(

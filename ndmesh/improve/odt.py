@@ -4,9 +4,11 @@ Chen and Xu's ODT update moves a vertex to the volume-weighted mean of the
 circumcentres of its cells, ``x* = Σ|τ| c_τ / Σ|τ|``, the minimiser over
 ``x`` of the interpolation error of ``|x|²`` on its star. With a Delaunay
 retriangulation after each sweep (the caller's) the iteration lifts the mean
-cell quality. Interior vertices relax toward ``x*``; boundary vertices on a
-smooth part of the surface move by the tangential part of the same update
-and are projected back; fixed and sharp-feature vertices stay.
+cell quality. Each vertex moves as its :class:`~ndmesh.constraints.Constraint`
+allows: interior vertices relax toward ``x*``; boundary vertices on a smooth
+part of the surface move by the tangential part of the same update and are
+projected back, those beside flat features within their faces; crease and
+fixed vertices stay.
 :func:`rounds` is what ``generate`` runs after the loop: rounds of sweeps,
 each round ending with the final triangulation again (4-D) or not (3-D).
 """
@@ -16,6 +18,7 @@ import time
 import numpy as np
 
 from .. import linalg
+from ..constraints import FRAME, FREE, SLIDE, classified, moved
 from ..distmesh import final as finish
 from ..simplices import signed_volumes
 from ..sizing import as_size_function
@@ -51,7 +54,7 @@ def targets(points, cells):
         return sums / weight[:, None]
 
 
-def sweep(points, cells, domain, *, interior, sliding, project, omega, flat=None):
+def sweep(points, cells, domain, constraint, *, omega):
     """One ODT sweep; returns new points ``(n, d)`` (the input is not changed).
 
     Parameters
@@ -60,39 +63,23 @@ def sweep(points, cells, domain, *, interior, sliding, project, omega, flat=None
     cells : (m, d + 1) int
         Positively oriented, non-degenerate cells.
     domain : Geometry
-        Gives the surface normals of the sliding vertices.
-    interior, sliding : (n,) bool
-        Vertices that move freely, and boundary vertices that slide.
-    project : callable
-        ``project(x (s, d)) -> (s, d)`` onto the boundary.
+    constraint : ndmesh.constraints.Constraint
+        What each vertex may do. The sweep moves the free vertices, slides
+        the ``SLIDE`` ones whose facets are not tilted (``untilted``: a whole
+        star moves at once here) and moves the ``FRAME`` ones, and the tilted
+        ``SLIDE`` ones that have a frame, within their flat faces
+        (:func:`ndmesh.constraints.moved`); crease and fixed vertices stay.
     omega : float
         Relaxation factor in (0, 1].
-    flat : tuple, optional
-        ``(mask (n,), frames (n, d, d))`` as from
-        :func:`ndmesh.slivers.surface.flat_frames`: boundary vertices that move
-        by the part of the update within their flat faces, where it keeps them
-        on the surface.
     """
-    p = np.array(points, dtype=np.float64, copy=True)
-    goal = targets(p, cells)
-    step = omega * (goal - p)
-    ok = np.isfinite(step).all(axis=1)
-    free = interior & ok
-    p[free] += step[free]
-    slide = np.flatnonzero(sliding & ok)
-    if len(slide):
-        g = domain.gradient(p[slide])
-        g /= np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
-        tangential = step[slide] - (step[slide] * g).sum(axis=1)[:, None] * g
-        p[slide] = project(p[slide] + tangential)
-    if flat is not None and (flat[0] & ok).any():
-        f = np.flatnonzero(flat[0] & ok)
-        U = flat[1][f]
-        x = p[f] + np.einsum("sjd,sj->sd", U, np.einsum("sjd,sd->sj", U, step[f]))
-        # A move out of the face's extent leaves the surface: such vertices stay.
-        stay = np.abs(domain.distance(x)) <= 1e-6 * np.sqrt((step[f] ** 2).sum(axis=1))
-        p[f[stay]] = x[stay]
-    return p
+    goal = targets(points, cells)
+    step = omega * (goal - points)
+    c = constraint
+    tilted = c.of(SLIDE) & ~c.untilted  # they move within their flat faces, or stay
+    c = c.replace(kind=np.where(tilted & c.framed, np.int8(FRAME), c.kind))
+    movers = c.of(FREE) | (c.of(SLIDE) & c.untilted) | c.of(FRAME)
+    verts = np.flatnonzero(movers & np.isfinite(step).all(axis=1))
+    return moved(points, verts, step[verts], c, domain)
 
 
 def without_inversions(old, new, cells):
@@ -126,9 +113,6 @@ def rounds(domain, p, t, fixed, size, geps, h0, settings, deadline=None):
     ``deadline`` (a ``time.perf_counter()`` value). Returns ``(p, t, fixed,
     rounds done)``.
     """
-    from .slivers import surface
-
-    project = finish.onto(domain)
     count, sweeps, again = settings.odt_rounds, settings.odt_sweeps, settings.odt_retriangulate
     done = 0
     for _ in range(count):
@@ -136,13 +120,9 @@ def rounds(domain, p, t, fixed, size, geps, h0, settings, deadline=None):
             break
         done += 1
         nfix = int(fixed.sum())
-        boundary, sliding = surface.classify(p, t, domain, nfix, size)
-        flat = surface.flat_frames(p, t, np.flatnonzero(boundary & ~sliding & ~fixed))
+        c = classified(p, t, domain, fixed, size)
         for _ in range(sweeps):
-            new = sweep(
-                p, t, domain, interior=~boundary & ~fixed, sliding=sliding & ~fixed,
-                project=project, flat=flat, omega=settings.odt_omega,
-            )
+            new = sweep(p, t, domain, c, omega=settings.odt_omega)
             p = new if again else without_inversions(p, new, t)
         if again:
             p, t, fixed = finish.finished(domain, p, t, nfix, geps, h0)

@@ -11,9 +11,11 @@ import time
 
 import numpy as np
 
+from ..constraints import FRAME, FREE, SLIDE, classified
 from ..distmesh.final import onto
 from ..distmesh.flips2d import around, flipped
 from ..simplices import boundary_facets, edges
+from ..sizing import as_size_function
 from .odt import targets, without_inversions
 
 # Candidate positions of the polish: RINGS circles of DIRECTIONS points, radii
@@ -219,11 +221,17 @@ def angle_polish(points, cells, movable, *, slide=None, project=None, sweeps=1, 
 
 
 def stage(state, domain, h, settings):
-    """The improvement stage: :func:`angle_polish`, boundary vertices sliding, fixed ones still."""
+    """The improvement stage: :func:`angle_polish`, each vertex as its constraint allows.
+
+    Interior vertices move; boundary vertices that slide or lie on straight
+    edges (``SLIDE``, ``FRAME``) slide along the boundary and are projected
+    back; fixed vertices and those at sharp spots stay.
+    """
     tic = time.perf_counter()
-    on = boundary_vertices(len(state.points), state.cells)
+    size = state.size if state.size is not None else as_size_function(h, domain, geps=settings.geps)[0]
+    c = classified(state.points, state.cells, domain, state.fixed, size)
     points, cells, report = angle_polish(
-        state.points, state.cells, ~(state.fixed | on), slide=on & ~state.fixed,
+        state.points, state.cells, c.of(FREE), slide=c.of(SLIDE) | c.of(FRAME),
         project=onto(domain),
     )
     report["seconds"] = time.perf_counter() - tic

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from ... import quality
+from ... import constraints, quality
 from ...errors import NdmeshError
 from ...geometry.base import Geometry
 from ...mesh import Mesh
@@ -152,21 +152,19 @@ def remove(
     n_fixed = int(mesh.info.get("n_fixed", 0))
     pinned = np.zeros(len(p), dtype=bool)  # the loop's fixed points: features for peeling
     pinned[:n_fixed] = True
-    # Samples of a CSG crease, fixed in the loop, slide along it here.
-    fixed = pinned & ~surface.crease_sliders(p, n_fixed, domain, h, size)
     lo, hi = quality.min_max_dihedral(p, t)
     before = float(lo.min()), float(hi.max())
     s = np.minimum(lo, RATIO * (180.0 - hi))  # == scores(p, t, RATIO)
     volume0 = float(signed_volumes(p, t).sum()) if volume is None else float(volume)
-    # Every smooth-spot vertex slides, also where classify's facet test would
-    # keep it still (a boundary facet tilted far from its normal): here every
-    # trial must stay on the surface with its normal and within the volume
-    # budget, and the tilted facet is often the sliver itself (4-D box minus
-    # ball, h=0.25: 2.3° -> 15.0°). So do vertices a hair off a CSG crease.
-    boundary, _, smooth = surface.classify(p, t, domain, fixed, size, with_smooth=True)
-    interior = ~boundary & ~fixed
-    slide = smooth | surface.hugging(p, boundary & ~smooth & ~fixed, domain, size)
-    flat = surface.constrained(p, t, boundary & ~slide & ~fixed, domain, size)
+    # What each vertex may do. Samples of a CSG crease, fixed in the loop, slide
+    # along it here. Every smooth-spot vertex slides, also where the facet test
+    # (``untilted``) would keep it still: here every trial must stay on the
+    # surface with its normal and within the volume budget, and the tilted facet
+    # is often the sliver itself (4-D box minus ball, h=0.25: 2.3° -> 15.0°).
+    sliders = constraints.crease_sliders(p, n_fixed, domain, h, size)
+    c = constraints.classified(p, t, domain, pinned, size, sliders=sliders)
+    boundary, smooth, flat = c.boundary, c.smooth, c.flat
+    interior, slide = c.of(constraints.FREE), c.of(constraints.SLIDE)
     ctx = {
         "domain": domain,
         "size": size,

@@ -19,8 +19,8 @@ boundary collapses spend the volume budget like boundary moves do.
 
 import numpy as np
 
-from ...simplices import cell_neighbors, facets, signed_volumes
-from . import surface
+from ... import constraints
+from ...simplices import cell_neighbors, facet_normals, facets, signed_volumes
 from .smoothing import VOLUME_TOL, volume_cost
 from .stars import GAIN, Stars, simplex_scores
 
@@ -92,10 +92,10 @@ def _on_surface(points, exposed, was, domain):
     have its centre no deeper inside than the deepest of them.
     """
     centre = points[exposed].mean(axis=1)
-    normal = surface.facet_normals(points, exposed)
-    cos = np.abs((normal * surface.unit_gradient(domain, centre)).sum(axis=1))
+    normal = facet_normals(points, exposed)
+    cos = np.abs((normal * constraints.unit_gradient(domain, centre)).sum(axis=1))
     deepest = np.abs(domain.distance(points[was].mean(axis=1))).max(initial=0.0)
-    return bool(((cos >= surface.KEEP_NORMAL_COS) | (np.abs(domain.distance(centre)) <= deepest)).all())
+    return bool(((cos >= constraints.KEEP_NORMAL_COS) | (np.abs(domain.distance(centre)) <= deepest)).all())
 
 
 def collapsed(points, cells, score, bad, *, movable, boundary, domain, size, ratio, error,

@@ -14,9 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ... import linalg
+from ... import constraints, linalg
 from ...simplices import boundary_facets, signed_volumes
-from . import surface
 from .smoothing import (
     VOLUME_TOL,
     admissible,
@@ -97,7 +96,7 @@ def uniformized(points, cells, verts, *, domain, size, ratio, floor, rng, error,
         mean /= count[sel][:, None]
         h = size(x)
         everywhere = np.ones(len(sel), dtype=bool)
-        normal = surface.unit_gradient(domain, x)
+        normal = constraints.unit_gradient(domain, x)
         trial = on_surface(
             domain,
             x[:, None] + steps[None, :, None] * (mean - x)[:, None],
@@ -216,8 +215,8 @@ def restored(points, cells, verts, *, domain, size, ratio, floor, rng, error, de
             break
         x, h = p[sel], size(p[sel])
         everywhere = np.ones(len(sel), dtype=bool)
-        normal = surface.unit_gradient(domain, x)
-        U = surface.tangent_frames(normal)  # (s, d - 1, d)
+        normal = constraints.unit_gradient(domain, x)
+        U = constraints.tangent_frames(normal)  # (s, d - 1, d)
         err = spent_error(error, spent)
         probes = on_surface(
             domain, np.concatenate([x[:, None], x[:, None] + RESTORE_PROBE * h[:, None, None] * U], 1),

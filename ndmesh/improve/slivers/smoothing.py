@@ -20,9 +20,8 @@ from math import factorial
 
 import numpy as np
 
-from ... import linalg, quality
+from ... import constraints, linalg, quality
 from ...geometry import creases
-from . import surface
 from .stars import GAIN, Stars, independent, simplex_scores
 
 ALPHAS = (0.3, 0.15, 0.075, 0.0375, 0.019, 0.0095)  # line-search steps, times h
@@ -103,7 +102,7 @@ def on_surface(domain, x, boundary, normal):
     out = x.copy()
     if boundary.any():
         flat = out[boundary].reshape(-1, x.shape[-1])
-        out[boundary] = surface.project(domain, flat).reshape(out[boundary].shape)
+        out[boundary] = domain.project(flat, steps=constraints.PROJECTION_STEPS).reshape(out[boundary].shape)
     return out
 
 
@@ -118,9 +117,9 @@ def admissible(domain, trial, boundary, normal, h, flat=None):
     ok = np.where(boundary[:, None], np.abs(dist) <= 1e-6 * h[:, None], dist < 0)
     turns = boundary if flat is None else boundary & ~flat
     if turns.any():
-        nb = surface.unit_gradient(domain, trial[turns].reshape(-1, d))
+        nb = constraints.unit_gradient(domain, trial[turns].reshape(-1, d))
         turn = (nb.reshape(-1, K, d) * normal[turns][:, None, :]).sum(axis=2)
-        ok[turns] &= turn > surface.KEEP_NORMAL_COS
+        ok[turns] &= turn > constraints.KEEP_NORMAL_COS
     return ok
 
 
@@ -147,8 +146,8 @@ def _search(
     normal = np.zeros_like(x)
     U = np.broadcast_to(np.eye(d), (s, d, d)).copy()
     if bnd.any():
-        normal[bnd] = surface.unit_gradient(domain, x[bnd])
-        U[bnd, : d - 1] = surface.tangent_frames(normal[bnd])
+        normal[bnd] = constraints.unit_gradient(domain, x[bnd])
+        U[bnd, : d - 1] = constraints.tangent_frames(normal[bnd])
         U[bnd, d - 1] = 0.0
     if fl.any():
         U[fl] = flat.frames[verts[fl]]
