@@ -190,17 +190,22 @@ def crease_frames(points, verts, domain, size):
     return mask, frames
 
 
-def crease_sliders(points, n_fixed, domain, h, size):
-    """``(n,)`` bool: those of the first ``n_fixed`` points that sample the
-    domain's CSG crease (:meth:`~ndmesh.geometry.base.Geometry.crease_samples`)
-    and lie on it, so that they may slide along it (:func:`crease_frames`)."""
+def crease_sliders(points, n_fixed, domain, h, size, *, candidates=None):
+    """``(n,)`` bool: those of the first ``n_fixed`` points on the domain's CSG
+    crease, so that they may slide along it (:func:`crease_frames`).
+
+    ``candidates (n,) bool`` are the fixed points that sample a feature with a
+    projection (:meth:`ndmesh.improve.state.State.sliders`); without them, the
+    fixed points equal to samples of such a feature of ``domain.features(h)``.
+    """
     n = len(points)
-    samples = domain.crease_samples(h) if n_fixed else np.zeros((0, points.shape[1]))
-    if len(samples) == 0:
-        return np.zeros(n, dtype=bool)
-    x = points[:n_fixed]
-    near = cKDTree(samples).query(x)[0] <= 1e-9 * size(x)
-    return crease_frames(points, np.flatnonzero(near), domain, size)[0]
+    if candidates is None:
+        candidates = np.zeros(n, dtype=bool)
+        f = [f.points for f in domain.features(h) if f.project is not None] if n_fixed else []
+        if len(f) and sum(map(len, f)):
+            x = points[:n_fixed]
+            candidates[:n_fixed] = cKDTree(np.vstack(f)).query(x)[0] <= 1e-9 * size(x)
+    return crease_frames(points, np.flatnonzero(candidates), domain, size)[0]
 
 
 def constrained(p, t, stuck, domain, size):
@@ -340,8 +345,9 @@ def classified(points, cells, domain, pinned, size, *, sliders=None):
     n, d = points.shape
     sliders = np.zeros(n, dtype=bool) if sliders is None else sliders
     fixed = pinned & ~sliders
-    boundary, untilted, smooth = classify(points, cells, domain, fixed, size)
-    slide = smooth | hugging(points, boundary & ~smooth & ~fixed, domain, size)
+    # A crease sample is on the crease from birth: it never slides on one surface.
+    boundary, untilted, smooth = classify(points, cells, domain, pinned, size)
+    slide = smooth | hugging(points, boundary & ~smooth & ~pinned, domain, size)
     # Frames also for sliding vertices with tilted facets (where the surface is
     # flat), which a stage that moves whole stars moves only within them.
     flat = constrained(points, cells, boundary & ~untilted & ~fixed, domain, size)

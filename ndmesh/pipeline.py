@@ -128,7 +128,9 @@ def generate(
         corners and feature samples, then ``fixed_points``. Of these, only the
         samples of a CSG crease move, sliding along it in sliver removal.
         ``info["valid"]`` and ``info["checks"]`` (per check: ok, count and
-        the first offenders) are always present.
+        the first offenders) are always present; ``info["features"]`` counts
+        the domain's features, their fixed points and those ``lost`` (not
+        mesh vertices: the mesh misses those corners or edge samples).
 
     Raises
     ------
@@ -160,7 +162,7 @@ def generate(
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
     lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
     lattice.contained(domain, geps)
-    pfix = lattice.fixed_points(domain, size, fixed_points, geps)
+    pfix, labels, features = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
     p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, a["max_points"])
     timings["lattice"] = time.perf_counter() - t_start
@@ -177,7 +179,7 @@ def generate(
 
     # The final triangulation.
     tic = time.perf_counter()
-    points, cells, fixed = final.finished(domain, run.points, run.cells, nfix, geps, h0)
+    points, cells, labels = final.finished(domain, run.points, run.cells, labels, geps, h0)
     timings["finish"] = time.perf_counter() - tic
     info = dict(
         converged=run.converged,
@@ -189,7 +191,7 @@ def generate(
         timings=timings,
         h=h0 if uniform else "callable",
         seed=seed if isinstance(seed, int) else None,
-        n_fixed=nfix,
+        n_fixed=len(labels),
     )
     if isinstance(getattr(domain, "report", None), dict):  # a Surface: what its checks found
         info["surface"] = domain.report
@@ -197,7 +199,8 @@ def generate(
     # The improvement stages.
     deadline = None if time_limit is None else t_start + time_limit
     stage_seed = seed if isinstance(seed, (int, np.integer)) else int(rng.integers(2**32))
-    state = State(points, cells, fixed, None, info, seed=stage_seed, deadline=deadline, size=size, h0=h0)
+    state = State(points, cells, labels, features, None, info, seed=stage_seed, deadline=deadline,
+                  size=size, h0=h0)
     for name in s.stages:
         state = STAGES[name](state, domain, h, s)
     if state.out_of_time():
@@ -209,6 +212,17 @@ def generate(
             f"the mesh has no cells: no simplex of the points lies inside the domain at h={h0:g}; "
             "check that the distance is negative inside, or use a smaller h"
         )
+
+    # Feature points no cell uses any more (dropped by the final triangulation or
+    # freed by peeling): the mesh misses those corners and edge samples.
+    lost = nfix - len(state.labels)
+    state.info["features"] = {
+        "count": len(features), "fixed_points": nfix, "lost": lost,
+        "by_dim": {int(f.dim): int(sum(len(g.points) for g in features if g.dim == f.dim)) for f in features},
+    }
+    if lost:
+        log.warning("%d of %d feature points are not mesh vertices (dropped by the final "
+                    "triangulation or sliver removal)", lost, nfix)
 
     # The validity gate.
     tic = time.perf_counter()

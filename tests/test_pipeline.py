@@ -213,7 +213,7 @@ def test_final_projection_never_leaves_a_cell_outside():
     p = np.vstack([cap, [0, 0, 0.56]])
     assert shell(p.mean(axis=0, keepdims=True))[0] < 0  # inside before projection
     h = 0.1
-    points, cells, _ = finish.finished(shell, p, np.zeros((0, 4), int), 0, 1e-3 * h, h)
+    points, cells, _ = finish.finished(shell, p, np.zeros((0, 4), int), np.zeros(0, int), 1e-3 * h, h)
     assert len(cells) == 0 or (shell(points[cells].mean(axis=1)) < 0).all()
 
 
@@ -225,11 +225,12 @@ def test_final_triangulation_gives_an_unresolved_hole_surface_points():
     data = np.load(Path(__file__).parent / "data" / "unresolved_hole_4d.npz")
     domain = ndmesh.Box([-1] * 4, [1] * 4) - ndmesh.Ball([0] * 4, 0.3)
     nfix, h = int(data["nfix"]), float(data["h0"])
-    p, t, fixed = finish.finished(domain, data["points"], data["cells"], nfix, float(data["geps"]), h)
+    labels = np.zeros(nfix, dtype=np.int64)
+    p, t, kept = finish.finished(domain, data["points"], data["cells"], labels, float(data["geps"]), h)
     assert (signed_volumes(p, t) > 0).all()
     assert (domain(p[t].mean(axis=1)) < 0).all()
     assert np.abs(domain(p[np.unique(boundary_facets(t))])).max() <= 1e-9 * h
-    assert np.array_equal(p[:nfix], data["points"][:nfix]) and fixed[:nfix].all()
+    assert np.array_equal(p[:nfix], data["points"][:nfix]) and len(kept) == nfix
     hole = np.abs(np.linalg.norm(p, axis=1) - 0.3) < 1e-9
     assert hole.sum() > (np.abs(np.linalg.norm(data["points"], axis=1) - 0.3) < 1e-9).sum()
 

@@ -110,8 +110,12 @@ def _surface_points(domain, p, t, deep, h0):
     return x[spaced(x, SPACING * h0)]
 
 
-def finished(domain, p, t, nfix, geps, h0):
+def finished(domain, p, t, labels, geps, h0):
     """Final triangulation, exact boundary projection, orientation, compaction.
+
+    ``p`` starts with the ``len(labels)`` fixed points, ``labels (k,) int`` the
+    feature each samples; returns ``(points, cells, labels)``, the fixed points
+    (and their labels) still first, minus any no cell uses.
 
     Points within SNAP·h of the boundary and the boundary vertices of the
     loop's last triangulation ``t`` are projected first, so the final Delaunay
@@ -121,6 +125,8 @@ def finished(domain, p, t, nfix, geps, h0):
     retriangulated once more (PLAIN times), then with surface points added
     where the inverting vertices lie deeper than DEEP·h (see there).
     """
+    labels = np.asarray(labels, dtype=np.int64)
+    nfix = len(labels)
     move = np.zeros(len(p), dtype=bool)
     move[boundary_facets(t)] = True
     move |= domain.distance(p) > -SNAP * h0
@@ -167,7 +173,6 @@ def finished(domain, p, t, nfix, geps, h0):
             p[deep] = before[deep]
             p, grown = np.vstack([p, new]), True
             move = np.concatenate([move & ~deep, np.ones(len(new), dtype=bool)])
-    fixed = np.arange(len(p)) < nfix
     used = np.zeros(len(p), dtype=bool)
     used[t.ravel()] = True
-    return (*compacted(p, t), fixed[used])
+    return (*compacted(p, t), labels[used[:nfix]])

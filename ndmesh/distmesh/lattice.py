@@ -9,6 +9,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import GeometryError, SizeError
+from ..geometry.features import Feature
 from ..geometry.points import as_points
 
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
@@ -102,9 +103,15 @@ def thinned(hp, h0, lev, d, rng):
 
 
 def fixed_points(domain, h, fixed_points, geps):
-    """Feature points of the domain plus the user's, checked to lie inside."""
+    """The domain's features plus the user's points, checked to lie inside.
+
+    Returns ``(points (k, d), labels (k,) int, features)``: the fixed points,
+    the id of the :class:`~ndmesh.geometry.features.Feature` each samples, and
+    the list of features (``domain.features(h)``, the user's points appended
+    as one more of dimension 0).
+    """
     d = domain.dim
-    pf = [domain.feature_points(h)]
+    features = list(domain.features(h))
     if fixed_points is not None:
         user = as_points(fixed_points, d, "fixed_points")
         dist = domain(user)
@@ -114,14 +121,16 @@ def fixed_points(domain, h, fixed_points, geps):
                 f"fixed point {bad.tolist()} lies outside the domain (d = {dist.max():.3g}); "
                 "fixed points must be inside or on the boundary"
             )
-        pf.append(user)
-    pf = np.vstack(pf).reshape(-1, d)
+        features.append(Feature(len(features), 0, user))
+    pf = np.vstack([np.empty((0, d))] + [f.points for f in features])
+    labels = np.concatenate([np.zeros(0, dtype=np.int64)] + [np.full(len(f.points), f.id) for f in features])
     if len(pf) == 0:
-        return pf
+        return pf, labels, features
     # Merge duplicates (e.g. a user point equal to a corner).
     scale = float(np.ptp(domain.bbox, axis=0).max())
     keys = np.round(pf / (1e-9 * scale)).astype(np.int64)
-    return pf[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
+    keep = np.sort(np.unique(keys, axis=0, return_index=True)[1])
+    return pf[keep], labels[keep], features
 
 
 def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):

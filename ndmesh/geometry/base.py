@@ -44,6 +44,24 @@ class Geometry:
             g[:, k] = (self.distance(p + e) - self.distance(p - e)) / (2 * step)
         return g
 
+    def features(self, h):
+        """The sharp features at spacing ``h``: a list of :class:`~ndmesh.geometry.features.Feature`.
+
+        Corners (0-D), the samples of sharp curves (1-D) and the crease where
+        a CSG's operand surfaces cross (``d - 2``), each with its id, its
+        samples (the mesh's fixed points) and, for the crease, the projection
+        its samples slide with. The methods below are the hooks a geometry
+        implements; this is the one question the pipeline asks.
+
+        Parameters
+        ----------
+        h : float or callable
+            Target edge length (absolute), or ``h(points) -> (n,)``.
+        """
+        from .features import grouped
+
+        return grouped(self, h)
+
     def corners(self):
         """Feature points that must stay fixed in the mesh, ``(k, d)``."""
         return np.empty((0, self.dim))

@@ -272,3 +272,57 @@ def _level_chains(positive):
         closed = len(links[start]) == 2 and start in links[cur] and len(chain) > 2
         chains.append((np.array(chain), closed))
     return chains
+
+
+class Feature(NamedTuple):
+    """One sharp feature of a geometry, sampled at the mesh size (:meth:`Geometry.features`).
+
+    Attributes
+    ----------
+    id : int
+        Its index in the list ``features(h)`` returns.
+    dim : int
+        0 for corners (and other points that must be mesh vertices), 1 for
+        sharp curves, ``d - 2`` for the crease where a CSG's two operand
+        surfaces cross (a curve in 3-D, a surface in 4-D).
+    points : (k, d) float
+        Its samples: the mesh's fixed points on it.
+    project : callable or None
+        ``project(x (s, d)) -> (s, d)``: points near the feature onto it, for
+        the samples that slide along it (the crease's); None where they stay.
+    """
+
+    id: int
+    dim: int
+    points: np.ndarray
+    project: Callable | None = None
+
+
+def grouped(geometry, h):
+    """``geometry``'s :class:`Feature` list at spacing ``h``, from its point hooks.
+
+    The rows of ``feature_points(h)`` fall into the corners (rows of
+    ``point_features(h)``), the crease samples (``crease_samples(h)``, which
+    project onto the crease) and the samples of sharp curves (the rest);
+    each non-empty group is one feature, in that order.
+    """
+    from .creases import onto
+
+    d = geometry.dim
+    pts = np.asarray(geometry.feature_points(h), dtype=np.float64).reshape(-1, d)
+    crease = np.asarray(geometry.crease_samples(h), dtype=np.float64).reshape(-1, d)
+    corner = np.asarray(geometry.point_features(h), dtype=np.float64).reshape(-1, d)
+    rows = {r.tobytes() for r in np.ascontiguousarray(crease)}
+    in_crease = np.array([r.tobytes() in rows for r in np.ascontiguousarray(pts)], dtype=bool)
+    rows = {r.tobytes() for r in np.ascontiguousarray(corner)}
+    in_corner = ~in_crease & np.array([r.tobytes() in rows for r in np.ascontiguousarray(pts)], dtype=bool)
+    parts = getattr(geometry, "crease_parts", None)
+    tol = 1e-9 * float(np.ptp(geometry.bbox, axis=0).max())
+    slide = None if parts is None else (lambda x: onto(x, parts, tol)[0])
+    groups = [(0, pts[in_corner], None), (1, pts[~in_corner & ~in_crease], None),
+              (max(d - 2, 0), pts[in_crease], slide)]
+    out = []
+    for dim, x, proj in groups:
+        if len(x):
+            out.append(Feature(len(out), dim, x, proj))
+    return out

@@ -100,7 +100,7 @@ def without_inversions(old, new, cells):
         p[back] = old[back]
 
 
-def rounds(domain, p, t, fixed, size, geps, h0, settings, deadline=None):
+def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None):
     """ODT smoothing after the loop: ``settings.odt_rounds`` rounds of :func:`sweep`.
 
     Within a round the triangulation stays fixed; after it the points are
@@ -110,8 +110,8 @@ def rounds(domain, p, t, fixed, size, geps, h0, settings, deadline=None):
     and sharp-feature vertices stay; the fixed points remain the first ones.
     The sliding changes the volume error a little; sliver removal, told the
     volume from before, wins it back first. No round starts after
-    ``deadline`` (a ``time.perf_counter()`` value). Returns ``(p, t, fixed,
-    rounds done)``.
+    ``deadline`` (a ``time.perf_counter()`` value). ``p`` starts with the
+    ``len(labels)`` fixed points; returns ``(p, t, labels, rounds done)``.
     """
     count, sweeps, again = settings.odt_rounds, settings.odt_sweeps, settings.odt_retriangulate
     done = 0
@@ -119,14 +119,13 @@ def rounds(domain, p, t, fixed, size, geps, h0, settings, deadline=None):
         if deadline is not None and time.perf_counter() > deadline:
             break
         done += 1
-        nfix = int(fixed.sum())
-        c = classified(p, t, domain, fixed, size)
+        c = classified(p, t, domain, np.arange(len(p)) < len(labels), size)
         for _ in range(sweeps):
             new = sweep(p, t, domain, c, omega=settings.odt_omega)
             p = new if again else without_inversions(p, new, t)
         if again:
-            p, t, fixed = finish.finished(domain, p, t, nfix, geps, h0)
-    return p, t, fixed, done
+            p, t, labels = finish.finished(domain, p, t, labels, geps, h0)
+    return p, t, labels, done
 
 
 def stage(state, domain, h, settings):
@@ -137,15 +136,15 @@ def stage(state, domain, h, settings):
     size, h0 = state.size, state.h0
     if size is None:
         size, h0, _ = as_size_function(h, domain, geps=settings.geps)
-    p, t, fixed, done = rounds(
-        domain, p, t, state.fixed, size, settings.geps * h0, h0, settings, deadline=state.deadline
+    p, t, labels, done = rounds(
+        domain, p, t, state.labels, size, settings.geps * h0, h0, settings, deadline=state.deadline
     )
     seconds = time.perf_counter() - tic
-    info = {**state.info, "n_fixed": int(fixed.sum())}
+    info = {**state.info, "n_fixed": len(labels)}
     info["timings"]["odt"] = seconds
     info["odt"] = {
         "rounds": settings.odt_rounds, "sweeps": settings.odt_rounds * settings.odt_sweeps,
         "retriangulated": settings.odt_retriangulate, "omega": settings.odt_omega, "seconds": seconds,
         "rounds_done": done,
     }
-    return state.replace(points=p, cells=t, fixed=fixed, volume=volume, info=info)
+    return state.replace(points=p, cells=t, labels=labels, volume=volume, info=info)

@@ -15,9 +15,12 @@ class State:
     points : (n, d) float
     cells : (m, d + 1) int
         Positively oriented.
-    fixed : (n,) bool
-        The fixed points (the domain's features and the user's points); they
-        are the first ones.
+    labels : (k,) int
+        The first ``k`` points are the fixed ones (the domain's features and
+        the user's points); ``labels[i]`` is the id of the feature point ``i``
+        samples, in ``features``.
+    features : list of ndmesh.geometry.features.Feature
+        The domain's features (``domain.features(h)``) and the user's points.
     volume : float or None
         The mesh volume whose volume error the stages must not exceed (set by
         the first stage that moves the boundary; None before).
@@ -37,13 +40,26 @@ class State:
 
     points: np.ndarray
     cells: np.ndarray
-    fixed: np.ndarray
+    labels: np.ndarray
+    features: list
     volume: float
     info: dict
     seed: int = 0
     deadline: float = None
     size: object = None
     h0: float = None
+
+    @property
+    def fixed(self):
+        """``(n,) bool``: the fixed points."""
+        return np.arange(len(self.points)) < len(self.labels)
+
+    def sliders(self):
+        """``(n,) bool``: the fixed points on a feature they may slide along (a CSG crease)."""
+        slides = np.array([f.project is not None for f in self.features] + [False], dtype=bool)
+        out = np.zeros(len(self.points), dtype=bool)
+        out[: len(self.labels)] = slides[self.labels]
+        return out
 
     def out_of_time(self):
         """True when the deadline has passed."""

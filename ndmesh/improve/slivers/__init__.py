@@ -85,6 +85,7 @@ def remove(
     volume=None,
     settings=None,
     deadline=None,
+    sliders=None,
 ):
     """Raise the worst dihedral angles of ``mesh``; returns a new Mesh.
 
@@ -123,6 +124,10 @@ def remove(
         A ``time.perf_counter()`` value: no fix pass or polish sweep starts
         after it (``info["slivers"]["out_of_time"]`` says whether it cut the
         stage short).
+    sliders : (n,) bool, optional
+        The fixed points that sample a CSG crease (``generate`` knows them
+        from the lattice); by default those equal to the crease samples of
+        ``domain.features(h)``.
 
     Returns
     -------
@@ -143,6 +148,12 @@ def remove(
     >>> mesh.info["slivers"]["min_dihedral_after"] >= 30
     True
     """
+    return _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, settings,
+                    deadline, sliders)[0]
+
+
+def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders):
+    """:func:`remove`, and ``(n_fixed,) bool``: the fixed points still in the mesh."""
     tic = time.perf_counter()
     target, cfg = _checked(mesh, domain, min_dihedral, settings)
     max_passes = cfg.max_passes if max_passes is None else max_passes
@@ -161,7 +172,7 @@ def remove(
     # (``untilted``) would keep it still: here every trial must stay on the
     # surface with its normal and within the volume budget, and the tilted facet
     # is often the sliver itself (4-D box minus ball, h=0.25: 2.3° -> 15.0°).
-    sliders = constraints.crease_sliders(p, n_fixed, domain, h, size)
+    sliders = constraints.crease_sliders(p, n_fixed, domain, h, size, candidates=sliders)
     c = constraints.classified(p, t, domain, pinned, size, sliders=sliders)
     boundary, smooth, flat = c.boundary, c.smooth, c.flat
     interior, slide = c.of(constraints.FREE), c.of(constraints.SLIDE)
@@ -204,6 +215,7 @@ def remove(
     p, s = _repaid(p, t, s, target, slide, vol, ctx, stats)
 
     stats["volume_change"] = float(signed_volumes(p, t).sum()) - volume0
+    kept = (np.bincount(t.ravel(), minlength=len(p)) > 0)[:n_fixed]  # peeling can free a fixed point
     p, t = compacted(p, t)
     lo, hi = quality.min_max_dihedral(p, t)
     report = {
@@ -217,9 +229,10 @@ def remove(
         **stats,
         "seconds": time.perf_counter() - tic,
         "phase_seconds": clock,
+        "fixed_dropped": int((~kept).sum()),
     }
     log.info("slivers: %s", report)
-    return Mesh(p, t, {**mesh.info, "slivers": report})
+    return Mesh(p, t, {**mesh.info, "n_fixed": int(kept.sum()), "slivers": report}), kept
 
 
 def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
@@ -377,10 +390,7 @@ def stage(state, domain, h, settings):
     """The improvement stage: :func:`remove`, keeping the volume error of ``state.volume``."""
     tic = time.perf_counter()
     mesh = Mesh(state.points, state.cells, state.info)
-    mesh = remove(
-        mesh, domain, h=h, volume=state.volume, settings=settings, seed=state.seed,
-        deadline=state.deadline,
-    )
+    mesh, kept = _removed(mesh, domain, h, None, None, None, state.seed, state.volume, settings,
+                          state.deadline, state.sliders())
     mesh.info["timings"]["slivers"] = time.perf_counter() - tic
-    fixed = np.arange(len(mesh.points)) < int(mesh.info.get("n_fixed", 0))
-    return state.replace(points=mesh.points, cells=mesh.cells, fixed=fixed, info=mesh.info)
+    return state.replace(points=mesh.points, cells=mesh.cells, labels=state.labels[kept], info=mesh.info)

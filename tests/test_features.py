@@ -1,0 +1,91 @@
+"""Geometry.features(h): the one list of sharp features, with ids and projections."""
+
+import numpy as np
+import pytest
+
+import ndmesh
+from ndmesh.distmesh import lattice
+
+BOX3 = ndmesh.Box([-1, -1, -1], [1, 1, 1])
+CUT = BOX3 - ndmesh.Ball([1, 1, 1], 0.8)
+SHAPES = {
+    "box-3d": BOX3,
+    "box-4d": ndmesh.Box([0] * 4, [1] * 4),
+    "box-minus-ball": CUT,
+    "moved-cut": CUT.translated([0.3, -0.2, 0.1]),
+    "cylinder": ndmesh.Cylinder([0, 0, 0], [0, 0, 1], 0.5, 1.0),
+    "ball-and-box": ndmesh.Ball([0, 0, 0], 1.0) & ndmesh.Box([-2, -2, -0.5], [2, 2, 0.5]),
+    "polygon": ndmesh.Polygon([[0, 0], [1, 0], [1, 1], [0.5, 0.4], [0, 1]]),
+    "ball": ndmesh.Ball([0, 0, 0], 1.0),
+}
+
+
+def rows(x):
+    return {tuple(r) for r in np.round(np.asarray(x), 12)}
+
+
+@pytest.mark.parametrize("name", sorted(SHAPES))
+def test_features_partition_the_fixed_points_and_lie_on_the_boundary(name):
+    g = SHAPES[name]
+    feats = g.features(0.3)
+    assert [f.id for f in feats] == list(range(len(feats)))
+    assert all(0 <= f.dim <= max(g.dim - 2, 0) for f in feats)
+    every = [f.points for f in feats]
+    assert rows(np.vstack(every) if every else np.zeros((0, g.dim))) == rows(g.feature_points(0.3))
+    assert sum(map(len, every)) == len(rows(np.vstack(every))) if every else True  # disjoint
+    scale = float(np.ptp(g.bbox, axis=0).max())
+    for f in feats:
+        assert np.abs(g(f.points)).max() <= 1e-9 * scale
+
+
+def test_a_smooth_shape_has_no_features():
+    assert SHAPES["ball"].features(0.2) == []
+
+
+@pytest.mark.parametrize("name", ["box-minus-ball", "moved-cut", "ball-and-box"])
+def test_the_crease_projects_onto_both_operand_surfaces(name):
+    g = SHAPES[name]
+    crease = [f for f in g.features(0.25) if f.project is not None]
+    assert len(crease) == 1 and crease[0].dim == 1
+    x = crease[0].points
+    rng = np.random.default_rng(0)
+    y = crease[0].project(x + 0.02 * rng.standard_normal(x.shape))
+    da, db, _, _ = g.crease_parts(y)
+    assert np.abs(da).max() < 1e-8 and np.abs(db).max() < 1e-8
+    assert np.abs(g(y)).max() < 1e-8
+
+
+def test_a_transform_maps_every_feature():
+    v = np.array([0.3, -0.2, 0.1])
+    base, moved = CUT.features(0.25), SHAPES["moved-cut"].features(0.25)
+    assert [(f.dim, len(f.points), f.project is None) for f in base] == [
+        (f.dim, len(f.points), f.project is None) for f in moved
+    ]
+    for a, b in zip(base, moved):
+        assert rows(a.points + v) == rows(b.points)
+
+
+def test_the_lattice_labels_each_fixed_point_with_its_feature():
+    user = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, -1.0]])  # the second is a corner of the box
+    pts, labels, feats = lattice.fixed_points(CUT, 0.25, user, 1e-3 * 0.25)
+    assert len(pts) == len(labels) == len(rows(pts))  # the duplicate corner is merged
+    assert feats[-1].dim == 0 and rows(feats[-1].points) == rows(user)
+    for f in feats[:-1]:
+        assert rows(pts[labels == f.id]) == rows(f.points)
+    assert rows(pts[labels == feats[-1].id]) == {(0.0, 0.0, 0.0)}
+
+
+def test_generate_slides_only_the_crease_samples():
+    """Each fixed point of the mesh is where the lattice put it, or on the crease (slid)."""
+    from scipy.spatial import cKDTree
+
+    mesh = ndmesh.generate(CUT, 0.3)
+    nf = mesh.info["n_fixed"]
+    pts, labels, feats = lattice.fixed_points(CUT, 0.3, None, 1e-3 * 0.3)
+    dist, near = cKDTree(pts).query(mesh.points[:nf])
+    moved = dist > 1e-12
+    assert moved.any() and not moved.all()
+    da, db, _, _ = CUT.crease_parts(mesh.points[:nf][moved])
+    assert np.abs(da).max() < 1e-8 and np.abs(db).max() < 1e-8
+    crease = np.array([feats[k].project is not None for k in labels])
+    assert crease.sum() >= moved.sum()
