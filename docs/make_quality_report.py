@@ -1,4 +1,4 @@
-"""Make the README's "Quality" assets: the 3-D ball report, histograms and picture.
+"""Make the assets of docs/quality.md: the 3-D ball report, histograms and picture.
 
 Run from the repository root::
 

@@ -282,6 +282,8 @@ class Cylinder(Geometry):
     radius, height : float
         Radius and full length along the axis.
 
+    Notes
+    -----
     The distance is the 2-D box distance in (radial, axial) coordinates. The
     two rim circles are sharp features sampled by :meth:`feature_points`.
     """

@@ -6,7 +6,7 @@ from which the inradius ``r = 1 / Σ|∇λ_i|`` and all dihedral angles
 ``cos θ_ij = -∇λ_i·∇λ_j / (|∇λ_i||∇λ_j|)`` follow; the same inverse solves
 ``E x = ½|e_k|²`` for the circumcentre offset ``x`` (``R = |x|``).
 
-Conventions (see the README, "Quality"):
+Conventions (see docs/quality.md):
 
 * ``radius_ratio`` is ``q = d·r/R`` in [0, 1], 1 for the regular simplex.
   VTK's ``radius_ratio`` is the inverse, ``1/q``.
