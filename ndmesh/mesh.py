@@ -14,6 +14,64 @@ def _frozen(a, dtype):
     return a
 
 
+def grouped(ids, names):
+    """Boundary groups from an id per facet and a name per id.
+
+    Parameters
+    ----------
+    ids : (b,) int
+        Per boundary facet, an index into ``names`` (or -1: in no group).
+    names : sequence of str
+        Ids whose names are equal make one group.
+
+    Returns
+    -------
+    dict of str to (k,) int64
+        Name to the sorted indices of its facets, in the order the names first
+        appear in ``names``; names without a facet are left out.
+
+    Examples
+    --------
+    >>> grouped([0, 2, 1, 2], ["wall", "inlet", "wall"])
+    {'wall': array([0, 1, 3]), 'inlet': array([2])}
+    """
+    unique = list(dict.fromkeys(names))
+    position = {name: k for k, name in enumerate(unique)}
+    of_id = np.array([position[n] for n in names] + [-1], dtype=np.int64)  # id -1: no group
+    group = of_id[np.asarray(ids, dtype=np.int64)]
+    out = {}
+    for k, name in enumerate(unique):
+        idx = np.flatnonzero(group == k)
+        if len(idx):
+            out[name] = idx
+    return out
+
+
+def _checked_groups(groups, n_facets):
+    """``groups`` as a new dict of read-only sorted int64 index arrays, or an error."""
+    if not isinstance(groups, dict):
+        raise NdmeshError(
+            f"boundary_groups must be a dict of name to indices, got {type(groups).__name__}"
+        )
+    out = {}
+    for name, idx in groups.items():
+        a = np.asarray(idx)
+        integers = a.size == 0 or np.issubdtype(a.dtype, np.integer)
+        if not isinstance(name, str) or a.ndim != 1 or not integers:
+            raise NdmeshError(
+                f"boundary_groups[{name!r}] must be a string key with a 1-D integer array of "
+                f"indices into boundary_facets(), got {a.dtype} of shape {a.shape}"
+            )
+        a = np.unique(a.astype(np.int64))
+        if len(a) and (a[0] < 0 or a[-1] >= n_facets):
+            raise NdmeshError(
+                f"boundary_groups[{name!r}] refers to boundary facets that do not exist "
+                f"(the mesh has {n_facets})"
+            )
+        out[name] = _frozen(a, np.int64)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """A simplex mesh in d dimensions.
@@ -25,6 +83,13 @@ class Mesh:
     info : dict
         What the run did: ``converged``, ``iterations``, ``retriangulations``,
         ``max_move``, ``history``, ``timings`` and, later stages, their reports.
+    boundary_groups : dict of str to (k,) int64, read-only arrays
+        Named sets of boundary facets: each name maps to sorted indices into
+        the rows of :meth:`boundary_facets` (as scikit-fem's
+        ``mesh.boundaries`` index its facets). ``generate`` fills it from the
+        domain (see :mod:`ndmesh.tags` and ``Geometry.named``); files keep it
+        (see :func:`ndmesh.io.write`). The facets of a group are
+        ``mesh.boundary_facets()[mesh.boundary_groups[name]]``.
 
     Examples
     --------
@@ -36,6 +101,7 @@ class Mesh:
     points: np.ndarray
     cells: np.ndarray
     info: dict = field(default_factory=dict)
+    boundary_groups: dict = field(default_factory=dict)
 
     def __post_init__(self):
         p = _frozen(self.points, np.float64)
@@ -49,6 +115,19 @@ class Mesh:
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "cells", c)
         object.__setattr__(self, "info", dict(self.info))
+        groups = self.boundary_groups
+        if groups:
+            groups = _checked_groups(groups, len(self._facets()))
+        object.__setattr__(self, "boundary_groups", dict(groups))
+
+    def _facets(self):
+        """The boundary facets, computed once (points and cells never change)."""
+        cached = self.__dict__.get("_boundary_facets")
+        if cached is None:
+            cached = simplices.boundary_facets(self.cells)
+            cached.setflags(write=False)
+            object.__setattr__(self, "_boundary_facets", cached)
+        return cached
 
     @property
     def dim(self):
@@ -64,12 +143,38 @@ class Mesh:
         return simplices.edges(self.cells)
 
     def boundary_facets(self):
-        """Boundary facets ``(b, d) int``, oriented outward."""
-        return simplices.boundary_facets(self.cells)
+        """Boundary facets ``(b, d) int``, oriented outward; ``boundary_groups`` index its rows."""
+        return self._facets().copy()
 
     def with_info(self, **info):
         """A copy whose ``info`` has the given entries added."""
-        return Mesh(self.points, self.cells, {**self.info, **info})
+        return self._copy({**self.info, **info}, self.boundary_groups)
+
+    def with_boundary_groups(self, groups):
+        """A copy with these boundary groups (``{}``: none).
+
+        Parameters
+        ----------
+        groups : dict of str to (k,) int
+            Name to indices into the rows of :meth:`boundary_facets`.
+
+        Examples
+        --------
+        >>> m = Mesh([[0, 0], [1, 0], [0, 1]], [[0, 1, 2]])
+        >>> m.with_boundary_groups({"bottom": [0]}).boundary_groups["bottom"].tolist()
+        [0]
+        """
+        return self._copy(self.info, groups)
+
+    def _copy(self, info, groups):
+        """A Mesh of the same points and cells, reusing the boundary facets found so far."""
+        new = Mesh(self.points, self.cells, info)
+        cached = self.__dict__.get("_boundary_facets")
+        if cached is not None:
+            object.__setattr__(new, "_boundary_facets", cached)
+        if groups:
+            object.__setattr__(new, "boundary_groups", _checked_groups(groups, len(new._facets())))
+        return new
 
     def slice(self, axis=None, value=None, *, normal=None, offset=None, split=False, tol=1e-9):
         """The exact section by the plane ``x[axis] = value`` (or ``normal · x = offset``).
@@ -118,4 +223,5 @@ class Mesh:
         write(path, self, **options)
 
     def __repr__(self):
-        return f"Mesh(dim={self.dim}, points={len(self.points)}, cells={len(self.cells)})"
+        groups = f", groups={list(self.boundary_groups)}" if self.boundary_groups else ""
+        return f"Mesh(dim={self.dim}, points={len(self.points)}, cells={len(self.cells)}{groups})"

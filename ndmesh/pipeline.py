@@ -7,7 +7,8 @@ The flow, each part in its own home:
 3. :mod:`ndmesh.distmesh.final`: the final triangulation of the loop's points;
 4. :mod:`ndmesh.improve`: the stages that ``settings.stages`` names;
 5. :mod:`ndmesh.checks`: the validity gate;
-6. the :class:`~ndmesh.mesh.Mesh`, with the record of the run in ``info``.
+6. the :class:`~ndmesh.mesh.Mesh`, with the record of the run in ``info`` and
+   its named boundary groups (:mod:`ndmesh.tags`) in ``boundary_groups``.
 """
 
 import logging
@@ -27,6 +28,7 @@ from .improve.state import State
 from .mesh import Mesh
 from .settings import Settings
 from .sizing import as_size_function
+from .tags import boundary_groups
 
 log = logging.getLogger(__name__)
 
@@ -128,7 +130,9 @@ def generate(
         corners and feature samples, then ``fixed_points``. Of these, only the
         samples of a CSG crease move, sliding along it in sliver removal.
         ``info["valid"]`` and ``info["checks"]`` (per check: ok, count and
-        the first offenders) are always present.
+        the first offenders) are always present. ``boundary_groups`` names
+        the boundary facets by the domain's patches (:mod:`ndmesh.tags`;
+        rename them with ``Geometry.named``).
 
     Raises
     ------
@@ -215,6 +219,11 @@ def generate(
     checks = gate(state.points, state.cells, domain, h=h, strict=strict)
     timings["checks"] = time.perf_counter() - tic
     mesh = Mesh(state.points, state.cells, {**state.info, "valid": checks.valid, "checks": checks.as_dict()})
+
+    # The named boundary groups, from the domain's patches (ndmesh.tags).
+    tic = time.perf_counter()
+    mesh = mesh.with_boundary_groups(boundary_groups(mesh, domain))
+    mesh.info["timings"]["groups"] = time.perf_counter() - tic
     mesh.info["timings"]["total"] = time.perf_counter() - t_start
     for stage, sec in mesh.info["timings"].items():
         log.debug("stage %-10s %.3fs", stage, sec)

@@ -13,7 +13,14 @@ facet of ``mesh.boundary_facets()`` an integer id:
   :class:`~ndmesh.Cylinder` three (side, bottom cap, top cap); any other
   primitive one.
 
-:func:`patch_names` names the ids in the same order.
+:func:`group_names` names the ids in the same order: a box's faces ``x-``,
+``x+``, ``y-``, ... (``2k`` and ``2k + 1``), a cylinder's ``cylinder side``,
+``cylinder bottom`` and ``cylinder top``, a surface's ``surface patch <k>``,
+any other primitive its class name in lower case (``ball``). A name given
+with :meth:`Geometry.named <ndmesh.geometry.base.Geometry.named>` replaces
+these; naming changes no id. :func:`boundary_groups` gathers the facets by
+name (patches of the same name make one group): what ``generate`` stores in
+``mesh.boundary_groups``. :func:`patch_names` is the older, numbered form.
 """
 
 import numpy as np
@@ -24,6 +31,7 @@ from .geometry.csg import _Binary
 from .geometry.primitives import Box, Cylinder
 from .geometry.surface import Surface
 from .geometry.transform import Transformed
+from .mesh import grouped
 
 
 def _leaves(geom, back=None, scale=1.0):
@@ -62,23 +70,57 @@ def _local_patches(leaf, p):
     return np.zeros(len(p), dtype=np.int64), 1
 
 
-def _names(leaf):
+def _leaf_names(leaf, described=False):
     if isinstance(leaf, Surface):
         return [f"surface patch {k}" for k in range(leaf.n_patches)]
     if isinstance(leaf, Box):
-        return [f"box {'xyzw'[k] if k < 4 else k}{s}" for k in range(leaf.dim) for s in "-+"]
+        faces = [f"{'xyzw'[k] if k < 4 else k}{s}" for k in range(leaf.dim) for s in "-+"]
+        return [f"box {f}" for f in faces] if described else faces
     if isinstance(leaf, Cylinder):
         return ["cylinder side", "cylinder bottom", "cylinder top"]
     return [type(leaf).__name__.lower()]
 
 
+def _names(geom, described=False):
+    """The name of each patch id of ``geom``: names given by ``named()`` win."""
+    if geom._patch_labels is not None:
+        return list(geom._patch_labels)
+    if isinstance(geom, _Binary):
+        return _names(geom.a, described) + _names(geom.b, described)
+    if isinstance(geom, Transformed):
+        return _names(geom.base, described)
+    return _leaf_names(geom, described)
+
+
+def group_names(domain):
+    """The boundary group name of each patch id of :func:`boundary_tags`, in id order.
+
+    Parameters
+    ----------
+    domain : Geometry
+
+    Returns
+    -------
+    list of str
+        One per id; a name repeats when two patches share it (two balls, or
+        names given so with ``named()``), and those patches form one group.
+
+    Examples
+    --------
+    >>> import ndmesh
+    >>> group_names(ndmesh.Box([0, 0], [1, 1]) - ndmesh.Ball([1, 1], 0.5).named("hole"))
+    ['x-', 'x+', 'y-', 'y+', 'hole']
+    """
+    return _names(_checked(domain))
+
+
 def patch_names(domain):
-    """Names of the patch ids that :func:`boundary_tags` gives, in id order.
+    """``"<id>: <name>"`` for each id of :func:`boundary_tags` (a box's faces say ``box x-``).
 
     Names repeat when a primitive appears twice; the id is the position.
     """
-    leaves = _leaves(_checked(domain))
-    return [f"{i}: {n}" for i, n in enumerate(n for leaf, _, _ in leaves for n in _names(leaf))]
+    names = _names(_checked(domain), described=True)
+    return [f"{i}: {n}" for i, n in enumerate(names)]
 
 
 def _checked(domain):
@@ -131,3 +173,21 @@ def boundary_tags(mesh, domain, *, facets=None):
         tags[sel] = offset + local
         offset += count
     return tags
+
+
+def boundary_groups(mesh, domain):
+    """The named boundary groups of ``mesh``, as ``generate`` stores them.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    domain : Geometry
+        The geometry the mesh was generated from.
+
+    Returns
+    -------
+    dict of str to (k,) int64
+        Group name (:func:`group_names`) to the sorted indices of its facets
+        in ``mesh.boundary_facets()``; groups without a facet are left out.
+    """
+    return grouped(boundary_tags(mesh, domain), group_names(domain))

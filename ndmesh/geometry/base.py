@@ -181,8 +181,82 @@ class Geometry:
 
         return Transformed(self, scale=s)
 
+    # -- boundary names -------------------------------------------------------
+    def named(self, names):
+        """This geometry with its boundary patches named (for the mesh's boundary groups).
+
+        The copy has the same class and data, so it meshes bit-identically;
+        only the names that :func:`ndmesh.tags.group_names` gives change, and
+        with them the keys of ``mesh.boundary_groups``.
+
+        Parameters
+        ----------
+        names : str or dict
+            A string names every patch of this geometry (a box's six faces
+            become one group). A dict renames some: its keys are the current
+            names (``"x-"``, ``"ball"``, ``"surface patch 3"``) or patch
+            positions ``0, 1, ...`` within this geometry, its values the new
+            names (a key that names several patches renames them all). A
+            name is a non-empty string without ``:``, ``"`` or a line break
+            (Gmsh and scikit-fem store names in files).
+
+        Returns
+        -------
+        Geometry
+            A renamed copy; this geometry is unchanged.
+
+        Examples
+        --------
+        >>> import ndmesh
+        >>> box = ndmesh.Box([0, 0], [2, 1]).named({"x-": "inlet"})
+        >>> ndmesh.tags.group_names(box - ndmesh.Ball([1, 0.5], 0.2).named("hole"))
+        ['inlet', 'x+', 'y-', 'y+', 'hole']
+        """
+        import copy
+
+        from ..tags import group_names
+
+        current = group_names(self)
+        if isinstance(names, str):
+            labels = [names] * len(current)
+        elif isinstance(names, dict):
+            labels = list(current)
+            for key, new in names.items():
+                if isinstance(key, str):
+                    hits = [i for i, n in enumerate(current) if n == key]
+                elif isinstance(key, (int, np.integer)) and 0 <= key < len(current):
+                    hits = [int(key)]
+                else:
+                    hits = []
+                if not hits:
+                    raise GeometryError(
+                        f"named(): {key!r} is not a patch of this geometry; its patches "
+                        f"are {current} (or their positions 0 to {len(current) - 1})"
+                    )
+                for i in hits:
+                    labels[i] = new
+        else:
+            raise GeometryError(f"named() takes a string or a dict, got {type(names).__name__}")
+        for label in labels:
+            check_name(label)
+        out = copy.copy(self)
+        out._patch_labels = tuple(labels)
+        return out
+
+    _patch_labels = None  # set by named(): one name per patch of this geometry
+
     def __repr__(self):
         return f"{type(self).__name__}(dim={self.dim})"
+
+
+def check_name(name):
+    """Raise :class:`GeometryError` unless ``name`` can name a boundary group in every format."""
+    if not isinstance(name, str) or not name.strip() or any(c in name for c in ':"\n\r'):
+        raise GeometryError(
+            f"a boundary group name is a non-empty string without ':', '\"' or a line "
+            f"break, got {name!r}"
+        )
+    return name
 
 
 def check_bbox(bbox, dim=None):

@@ -29,6 +29,8 @@ class Transformed(Geometry):
             raise GeometryError(f"scaled() needs a positive finite factor, got {scale}")
         if isinstance(base, Transformed):  # fold nested transforms into one
             Q, scale, t = Q @ base.Q, scale * base.s, scale * Q @ base.t + t
+            if base._patch_labels is not None:  # names given to the inner one stay
+                self._patch_labels = base._patch_labels
             base = base.base
         self.base, self.Q, self.s, self.t, self.dim = base, Q, float(scale), t, d
         box = np.array(list(itertools.product(*base.bbox.T)))

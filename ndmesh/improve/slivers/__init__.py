@@ -132,7 +132,8 @@ def remove(
         input's plus ``info["slivers"]``: the target, the worst angles before
         and after, the cells still below the target, the counts of passes,
         flips, peeled cells, edge collapses and vertex moves, the volume
-        change and the time.
+        change and the time. If the input had ``boundary_groups``, the
+        result's are found again from ``domain`` (:mod:`ndmesh.tags`).
 
     Examples
     --------
@@ -221,7 +222,12 @@ def remove(
         "phase_seconds": clock,
     }
     log.info("slivers: %s", report)
-    return Mesh(p, t, {**mesh.info, "slivers": report})
+    out = Mesh(p, t, {**mesh.info, "slivers": report})
+    if mesh.boundary_groups:  # the facets changed: name them again from the domain
+        from ...tags import boundary_groups
+
+        out = out.with_boundary_groups(boundary_groups(out, domain))
+    return out
 
 
 def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
