@@ -109,9 +109,15 @@ def test_tags_are_written_to_vtu_and_msh(tmp_path, box_mesh):
     mesh.write(path, boundary_tags=tags)
     m = meshio.read(path)
     phys = m.cell_data["gmsh:physical"]
-    assert (phys[0] == 1).all() and np.array_equal(phys[1], tags + 1)
-    assert m.field_data["domain"].tolist() == [1, 3]
+    volume, boundary = set(phys[0].tolist()), set(np.concatenate(phys[1:]).tolist())
+    assert len(volume) == 1 and not volume & boundary  # no group shares the volume's tag
+    assert boundary == set((tags + 1).tolist())
+    assert m.field_data["domain"].tolist() == [volume.pop(), 3]
     assert m.field_data["boundary_5"].tolist() == [6, 2]
+    back = ndmesh.read(path)
+    assert {k: v.tolist() for k, v in back.boundary_groups.items()} == {
+        f"boundary_{k}": np.flatnonzero(tags == k).tolist() for k in range(6)
+    }
 
 
 def test_bad_tags_are_refused(tmp_path, box_mesh):

@@ -87,7 +87,8 @@ def add_args(parser):
     parser.add_argument(
         "--boundary-tags",
         action="store_true",
-        help="write the boundary facets with their patch ids (.vtu, .vtk, .msh)",
+        help="write one group per patch, boundary_<id>, instead of the named boundary groups "
+        "that are written by default (.vtu, .vtk, .msh, .xdmf)",
     )
     parser.add_argument("--dim", type=int, help="space dimension, 2 to 4 (default 3)")
     parser.add_argument(
@@ -302,7 +303,7 @@ def run(args):
     """Mesh the domain, write the file, print a summary; returns 0."""
     from .. import io
     from ..pipeline import generate
-    from .info import quality_line
+    from .info import MSH_NOTE, groups_text, quality_line
 
     _check_numbers(args)
     domain, name = _domain(args)
@@ -368,4 +369,9 @@ def run(args):
     line = quality_line(mesh)
     if line:
         print(f"quality: {line}")
+    groups = groups_text(mesh) if suffix in io.GROUPS and tags is None else None
+    if groups:
+        print(f"boundary groups: {groups}")
+        if suffix == ".msh":
+            print(MSH_NOTE)
     return 0

@@ -1,4 +1,4 @@
-"""Describe a mesh file: dimension, counts, bounding box, volume, boundary, checks, quality.
+"""Describe a mesh file: dimension, counts, bounding box, volume, boundary, groups, checks, quality.
 
 Example: ``ndmesh info ball.vtu``.
 """
@@ -45,6 +45,19 @@ def quality_line(mesh):
     )
 
 
+MSH_NOTE = "cell arrays not written: Gmsh 2.2 files with boundary groups hold none"
+
+
+def groups_text(mesh, limit=12):
+    """``mesh.boundary_groups`` as ``"3 (inlet 12, wall 40, hole 9 facets)"``, or ``None``."""
+    groups = mesh.boundary_groups
+    if not groups:
+        return None
+    shown = [f"{name} {len(idx)}" for name, idx in list(groups.items())[:limit]]
+    more = f", {len(groups) - limit} more" if len(groups) > limit else ""
+    return f"{len(groups)} ({', '.join(shown)}{more} facets)"
+
+
 def file_checks(mesh):
     """The validity checks of ``mesh`` as it is in the file: orientation and a
     closed boundary (no domain is known here), an :class:`ndmesh.checks.Checks`."""
@@ -77,6 +90,9 @@ def describe(mesh, path):
         f"boundary:  {len(mesh.boundary_facets())} facets",
         *check_lines(file_checks(mesh)),
     ]
+    groups = groups_text(mesh)
+    if groups:
+        lines.insert(5, f"groups:    {groups}")
     q = quality_line(mesh)
     if q:
         lines.append(f"quality:   {q}")

@@ -5,9 +5,10 @@ suffix                     dims       notes
 =========================  =========  ==========================================
 ``.npz``                   any        native, exact, keeps ``info`` (JSON part)
 ``.vtu`` ``.vtk``          2, 3       VTK XML / legacy binary, with cell arrays
-``.msh``                   2, 3       Gmsh 2.2 binary (reads 2.2 and 4.1)
+``.msh``                   2, 3       Gmsh 2.2 binary (``version="4.1"``: 4.1;
+                                      reads both)
 ``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py)
-``.mesh``                  2, 3       Medit, no cell arrays
+``.mesh``                  2, 3       Medit, no cell arrays, no groups
 ``.stl`` ``.obj``          3          the outward boundary surface only
 =========================  =========  ==========================================
 
@@ -15,6 +16,12 @@ suffix                     dims       notes
 takes a path and returns ``(Mesh, cell_data)``; a writer takes
 ``(path, mesh, cell_data, **options)``. Writes are atomic (temp file beside
 the target, then rename), and every failure is a :class:`MeshIOError`.
+
+A mesh's ``boundary_groups`` (named sets of boundary facets) go into every
+format but ``.mesh``, ``.stl`` and ``.obj``, and come back on reading:
+``.npz`` stores the index arrays, ``.msh`` named physical groups, ``.vtu``,
+``.vtk`` and ``.xdmf`` a block of boundary facets with cell arrays (see
+:mod:`ndmesh.io.groups` and ``docs/boundary-groups.md``).
 
 The ``radius_ratio`` cell array is ndmesh's ``q = d·r/R`` in ``(0, 1]`` (1 for
 the regular simplex); VTK's own ``radius_ratio`` filter reports ``R/(d·r) = 1/q``.
@@ -185,7 +192,9 @@ def _cell_data(mesh, suffix, quality, extra):
 
 
 # Suffixes that can carry the boundary facets and their patch ids.
-BOUNDARY_TAGS = {".vtu", ".vtk", ".msh"}
+BOUNDARY_TAGS = {".vtu", ".vtk", ".msh", ".xdmf"}
+# Suffixes that keep a mesh's boundary groups.
+GROUPS = BOUNDARY_TAGS | {".npz"}
 
 
 def _checked_tags(mesh, suffix, tags):
@@ -218,15 +227,26 @@ def write(path, mesh, *, quality=True, cell_data=None, boundary_tags=None, **opt
         More per-cell arrays; they win over quality arrays of the same name.
     boundary_tags : (b,) int, optional
         Patch id of each of ``mesh.boundary_facets()`` (see
-        :func:`ndmesh.tags.boundary_tags`); ``.vtu``, ``.vtk`` and ``.msh``
-        only. The facets are written as a second cell block (triangles in
-        3-D, lines in 2-D). In ``.vtu``/``.vtk`` they carry the cell array
-        ``boundary_id`` (-1 on the volume cells; in ParaView, threshold
-        ``boundary_id`` ≥ 0 to see the patches). In ``.msh`` they form the
-        physical groups ``boundary_<id>`` with tag id + 1 (the cells are
-        physical group 1, ``domain``), and no other cell arrays are written.
+        :func:`ndmesh.tags.boundary_tags`), written instead of
+        ``mesh.boundary_groups`` as groups ``boundary_<id>`` (Gmsh physical
+        tag id + 1, ``boundary_id`` = id); ``.vtu``, ``.vtk``, ``.msh`` and
+        ``.xdmf`` only.
     **options
-        Passed to the format's writer, e.g. ``binary=False`` for ``.vtk``.
+        Passed to the format's writer, e.g. ``binary=False`` for ``.vtk``,
+        ``version="4.1"`` for ``.msh``.
+
+    Notes
+    -----
+    ``mesh.boundary_groups`` are written to every format but ``.mesh``,
+    ``.stl`` and ``.obj``. The boundary facets then follow the cells as a
+    second cell block (triangles in 3-D, lines in 2-D). In ``.vtu``, ``.vtk``
+    and ``.xdmf`` they carry the cell array ``boundary_id``, the group's
+    position (-1 on the volume cells; in ParaView, threshold ``boundary_id``
+    ≥ 0 to see the groups), and each group has a cell array
+    ``skfem:b:<name>`` that scikit-fem reads. In ``.msh`` they form the
+    physical groups of those names, tag position + 1; the cells are the
+    physical group ``domain`` with the next free tag. Gmsh 2.2 files with
+    groups hold no other cell arrays (meshio cannot read them back).
 
     Examples
     --------
@@ -251,4 +271,4 @@ def write(path, mesh, *, quality=True, cell_data=None, boundary_tags=None, **opt
         raise MeshIOError(f"could not write {path}: {type(exc).__name__}: {exc}") from exc
 
 
-__all__ = ["FORMATS", "check_writable", "quality_arrays", "read", "read_surface", "write"]
+__all__ = ["FORMATS", "GROUPS", "check_writable", "quality_arrays", "read", "read_surface", "write"]

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import MeshIOError, require
 from ..mesh import Mesh
+from . import groups
 from .guards import checked_cells, checked_points
 from .vtu_check import check_vtu_inflation
 
@@ -66,7 +67,7 @@ def _padded(points):
 
 
 def to_meshio(mesh, *, cell_data=None):
-    """A ``meshio.Mesh`` with one triangle (2-D) or tetra (3-D) block.
+    """A ``meshio.Mesh`` with one triangle (2-D) or tetra (3-D) block, and the boundary groups.
 
     Parameters
     ----------
@@ -74,11 +75,22 @@ def to_meshio(mesh, *, cell_data=None):
         ``points : (n, 2 or 3) float``, ``cells : (m, d + 1) int``.
     cell_data : dict of str to (m,) or (m, k) array, optional
 
+    Returns
+    -------
+    meshio.Mesh
+        When ``mesh.boundary_groups`` is not empty, the boundary facets
+        ``(b, d)`` follow as a second block (lines or triangles, in
+        ``mesh.boundary_facets()`` order) and ``cell_sets[name]`` is
+        ``[empty, indices]``, per block; cell arrays are NaN (or -1) there.
+        ``skfem.MeshTet.from_meshio`` reads the groups as ``boundaries``.
+
     Examples
     --------
     >>> m = Mesh([[0, 0], [1, 0], [0, 1]], [[0, 1, 2]])
     >>> to_meshio(m).cells[0].type
     'triangle'
+    >>> to_meshio(m.with_boundary_groups({"bottom": [0]})).cell_sets["bottom"][1].tolist()
+    [0]
     """
     import meshio
 
@@ -88,9 +100,12 @@ def to_meshio(mesh, *, cell_data=None):
             "write it as .npz instead"
         )
     data = {name: [np.asarray(a)] for name, a in (cell_data or {}).items()}
-    return meshio.Mesh(
+    m = meshio.Mesh(
         np.array(mesh.points), [(CELL_TYPE[mesh.dim], np.array(mesh.cells))], cell_data=data
     )
+    if mesh.boundary_groups:
+        groups.add_cell_sets(m, mesh)
+    return m
 
 
 def to_pyvista(mesh):
@@ -108,48 +123,12 @@ def to_pyvista(mesh):
     return pv.UnstructuredGrid({kind: np.array(mesh.cells)}, _padded(mesh.points))
 
 
-FACET_TYPE = {2: "line", 3: "triangle"}
+# Formats that keep the boundary groups (see ndmesh.io.groups).
+GROUP_FORMATS = {"vtu", "vtk", "xdmf", "gmsh"}
+GMSH_VERSIONS = {"2.2": "gmsh22", "4.1": "gmsh"}
 
 
-def _add_boundary_block(m, mesh, tags):
-    """Append the boundary facets as a second cell block carrying their patch ids.
-
-    The facets get ``boundary_id`` = tag (the cells -1), other cell arrays
-    NaN (or -1) on them. For Gmsh they get the physical group tag + 1 instead
-    (the cells are volume group 1), named in ``field_data``, and the other
-    cell arrays are left out: meshio reads no element data of mixed blocks.
-    """
-    import meshio
-
-    facets = mesh.boundary_facets()
-    b = len(facets)
-    gmsh = "gmsh:physical" in m.cell_data
-    if gmsh:  # meshio cannot read element data of mixed blocks back: keep the groups
-        dropped = [k for k in m.cell_data if not k.startswith("gmsh:")]
-        for k in dropped:
-            del m.cell_data[k]
-        if dropped:
-            log.info(".msh with boundary tags: cell arrays %s not written", dropped)
-    for name, blocks in m.cell_data.items():
-        a = np.asarray(blocks[0])
-        fill = np.nan if np.issubdtype(a.dtype, np.floating) else -1
-        if name in ("gmsh:physical", "gmsh:geometrical"):
-            fill = 0  # replaced below
-        blocks.append(np.full((b,) + a.shape[1:], fill, dtype=a.dtype))
-    m.cells.append(meshio.CellBlock(FACET_TYPE[mesh.dim], np.asarray(facets)))
-    ids = np.asarray(tags, dtype=np.int32)
-    if not gmsh:
-        m.cell_data["boundary_id"] = [np.full(len(mesh.cells), -1, dtype=np.int32), ids]
-    else:
-        for name in ("gmsh:physical", "gmsh:geometrical"):
-            m.cell_data[name][1] = ids + 1
-        m.field_data = {"domain": np.array([1, mesh.dim])}
-        m.field_data.update(
-            {f"boundary_{k}": np.array([k + 1, mesh.dim - 1]) for k in np.unique(ids).tolist()}
-        )
-
-
-def write(path, mesh, cell_data, *, file_format, boundary_tags=None, **options):
+def write(path, mesh, cell_data, *, file_format, boundary_tags=None, version=None, **options):
     """Write a 2-D or 3-D mesh with meshio.
 
     Parameters
@@ -161,22 +140,49 @@ def write(path, mesh, cell_data, *, file_format, boundary_tags=None, **options):
         A key of :data:`FORMATS`.
     boundary_tags : (b,) int, optional
         Patch id of each of ``mesh.boundary_facets()`` (see
-        :func:`ndmesh.tags.boundary_tags`); the facets are then written as a
-        second cell block, see :func:`_add_boundary_block`.
+        :func:`ndmesh.tags.boundary_tags`): written as the groups
+        ``boundary_<id>`` of number ``id`` instead of ``mesh.boundary_groups``.
+    version : str, optional
+        ``.msh`` only: ``"2.2"`` (the default) or ``"4.1"``.
     **options
         Passed to meshio's writer, overriding the defaults in :data:`FORMATS`.
+
+    Notes
+    -----
+    How each format holds the groups: :mod:`ndmesh.io.groups`. Medit files
+    hold none (logged).
     """
     import meshio
 
-    m = to_meshio(mesh, cell_data=cell_data)
-    if file_format in NEEDS_3D_POINTS:
-        m.points = _padded(m.points)
-    if file_format == "gmsh":  # explicit tags, else meshio warns and pads zeros
-        ones = np.ones(len(mesh.cells), dtype=np.int32)
-        m.cell_data.update({"gmsh:physical": [ones], "gmsh:geometrical": [ones]})
+    numbers = None
     if boundary_tags is not None:
-        _add_boundary_block(m, mesh, boundary_tags)
+        ids = np.asarray(boundary_tags)
+        numbers = {f"boundary_{k}": k for k in np.unique(ids).tolist()}
+        mesh = mesh.with_boundary_groups(
+            {name: np.flatnonzero(ids == k) for name, k in numbers.items()}
+        )
+    if version is not None and (file_format != "gmsh" or version not in GMSH_VERSIONS):
+        raise MeshIOError(f"version= is an option of .msh files, '2.2' or '4.1'; got {version!r}")
+    if mesh.boundary_groups and file_format not in GROUP_FORMATS:
+        log.info("%s files hold no boundary groups: %s not written", file_format,
+                 list(mesh.boundary_groups))
+        mesh = mesh.with_boundary_groups({})
+    numbered = groups.numbered(mesh, numbers)
     opts = {"file_format": file_format, **FORMATS[file_format], **options}
+    version = version or "2.2"
+    if file_format == "gmsh":
+        opts["file_format"] = GMSH_VERSIONS[version]
+    if file_format == "gmsh" and numbered:
+        m = groups.gmsh_mesh(mesh, _padded(mesh.points), cell_data, numbered, version=version)
+    else:
+        m = to_meshio(mesh, cell_data=cell_data)
+        if file_format in NEEDS_3D_POINTS:
+            m.points = _padded(m.points)
+        if file_format == "gmsh":  # explicit tags, else meshio warns and pads zeros
+            ones = np.ones(len(mesh.cells), dtype=np.int32)
+            m.cell_data.update({"gmsh:physical": [ones], "gmsh:geometrical": [ones]})
+        elif numbered:
+            groups.add_arrays(m, mesh, numbered, file_format)
     if file_format == "xdmf":
         _require_h5py()
     with quiet_meshio():
@@ -237,17 +243,23 @@ def read(path, *, file_format):
     # The format's own reader: meshio.read() calls sys.exit on a bad file.
     with quiet_meshio():
         m = getattr(meshio, file_format).read(path)
-    return from_meshio(m, source=path)
+    return from_meshio(m, source=path, file_format=file_format)
 
 
-def from_meshio(m, *, source="the file"):
+def from_meshio(m, *, source="the file", file_format=None):
     """``(Mesh, cell_data)`` from a ``meshio.Mesh``: tetrahedra, else planar triangles.
+
+    The boundary groups come from the facet blocks' cell sets, Gmsh
+    physical groups or ``skfem:b:`` arrays (see :mod:`ndmesh.io.groups`).
 
     Parameters
     ----------
     m : meshio.Mesh
     source : str
         Named in error messages.
+    file_format : str, optional
+        meshio's name of the file's format (legacy ``"vtk"`` escapes spaces
+        in the names of groups).
 
     Raises
     ------
@@ -281,4 +293,6 @@ def from_meshio(m, *, source="the file"):
             continue
         arr = np.concatenate([np.asarray(blocks[i]) for i in picked])
         cell_data[name] = arr.astype(arr.dtype.newbyteorder("="))
-    return Mesh(points, checked_cells(cells, len(points), points.shape[1], source)), cell_data
+    mesh = Mesh(points, checked_cells(cells, len(points), points.shape[1], source))
+    found = groups.read_groups(m, mesh, picked, source=source, file_format=file_format)
+    return (mesh.with_boundary_groups(found) if found else mesh), cell_data

@@ -4,6 +4,8 @@ Arrays in the archive:
 
 - ``points`` ``(n, d) float64`` and ``cells`` ``(m, d + 1) int64``;
 - ``cell_data/<name>`` ``(m,)`` or ``(m, k)`` per-cell arrays;
+- ``boundary_groups/<name>`` ``(k,) int64``: a boundary group, indices into
+  ``mesh.boundary_facets()``;
 - ``info``: the JSON text of the JSON-able part of ``Mesh.info``;
 - ``format``: the text ``"ndmesh-npz 1"``.
 
@@ -17,7 +19,7 @@ import zipfile
 
 import numpy as np
 
-from ..errors import MeshIOError
+from ..errors import MeshIOError, NdmeshError
 from ..mesh import Mesh
 from . import guards
 
@@ -25,6 +27,7 @@ log = logging.getLogger(__name__)
 
 MAGIC = "ndmesh-npz 1"
 CELL_DATA = "cell_data/"
+GROUPS = "boundary_groups/"
 
 
 def jsonable(value):
@@ -78,6 +81,8 @@ def write(path, mesh, cell_data, *, compressed=True):
     }
     for name, a in cell_data.items():
         arrays[CELL_DATA + name] = np.asarray(a)
+    for name, idx in mesh.boundary_groups.items():
+        arrays[GROUPS + name] = np.asarray(idx, dtype=np.int64)
     save = np.savez_compressed if compressed else np.savez
     with open(path, "wb") as f:
         save(f, **arrays)
@@ -93,7 +98,7 @@ def read(path):
     Returns
     -------
     mesh : Mesh
-        With the stored ``info``.
+        With the stored ``info`` and ``boundary_groups``.
     cell_data : dict of str to (m,) or (m, k) array
     """
     with open(path, "rb") as f:
@@ -132,4 +137,8 @@ def read(path):
                 f"it needs one row per cell ({len(cells)})"
             )
         cell_data[name[len(CELL_DATA) :]] = a
-    return Mesh(points, cells, info), cell_data
+    groups = {name[len(GROUPS):]: a for name, a in arrays.items() if name.startswith(GROUPS)}
+    try:
+        return Mesh(points, cells, info, groups), cell_data
+    except NdmeshError as exc:
+        raise MeshIOError(f"{path}: {exc}") from exc
