@@ -15,8 +15,7 @@ neighbourhood of the bad cells:
 4. *polish* the mean: flips and smoothing around poor cells that raise the
    mean radius ratio and never push a cell below the target.
 
-Fixed points never move, except the samples of a CSG crease, which slide
-along it. Every operation is accepted only if it raises the worst score of
+What each vertex may do is its :class:`~ndmesh.constraints.Constraint`. Every operation is accepted only if it raises the worst score of
 the cells it touches (or, when polishing, their mean quality without lowering
 that worst score below the target), so the mesh never gets worse. The score of a
 cell is its smallest dihedral angle, large angles counting as
@@ -125,9 +124,8 @@ def remove(
         after it (``info["slivers"]["out_of_time"]`` says whether it cut the
         stage short).
     sliders : (n,) bool, optional
-        The fixed points that sample a CSG crease (``generate`` knows them
-        from the lattice); by default those equal to the crease samples of
-        ``domain.features(h)``.
+        The fixed points that sample a CSG crease (default: those equal to
+        the crease samples of ``domain.features(h)``).
 
     Returns
     -------
@@ -137,7 +135,8 @@ def remove(
         input's plus ``info["slivers"]``: the target, the worst angles before
         and after, the cells still below the target, the counts of passes,
         flips, peeled cells, edge collapses and vertex moves, the volume
-        change and the time.
+        change and the time. If the input had ``boundary_groups``, the
+        result's are found again from ``domain`` (:mod:`ndmesh.tags`).
 
     Examples
     --------
@@ -148,8 +147,8 @@ def remove(
     >>> mesh.info["slivers"]["min_dihedral_after"] >= 30
     True
     """
-    return _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, settings,
-                    deadline, sliders)[0]
+    args = (min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders)
+    return _removed(mesh, domain, h, *args)[0]
 
 
 def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders):
@@ -232,7 +231,12 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
         "fixed_dropped": int((~kept).sum()),
     }
     log.info("slivers: %s", report)
-    return Mesh(p, t, {**mesh.info, "n_fixed": int(kept.sum()), "slivers": report}), kept
+    out = Mesh(p, t, {**mesh.info, "n_fixed": int(kept.sum()), "slivers": report})
+    if mesh.boundary_groups:  # the facets changed: name them again from the domain
+        from ...tags import boundary_groups
+
+        out = out.with_boundary_groups(boundary_groups(out, domain))
+    return out, kept
 
 
 def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
