@@ -233,7 +233,7 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
     log.info("slivers: %s", report)
     out = Mesh(p, t, {**mesh.info, "n_fixed": int(kept.sum()), "slivers": report})
     if mesh.boundary_groups:  # the facets changed: name them again from the domain
-        from ...tags import boundary_groups  # noqa: PLC0415 (tags imports the mesh)
+        from ...tags import boundary_groups
         out = out.with_boundary_groups(boundary_groups(out, domain))
     return out, kept
 
