@@ -321,8 +321,7 @@ class Constraint(NamedTuple):
         """A copy with ``changes``."""
         return self._replace(**changes)
 
-    def of(self, kind):
-        """``(n,)`` bool: the vertices of ``kind``."""
+    def of(self, kind):  # (n,) bool: the vertices of ``kind``
         return self.kind == kind
 
 
@@ -345,8 +344,7 @@ def classified(points, cells, domain, pinned, size, *, sliders=None):
     n, d = points.shape
     sliders = np.zeros(n, dtype=bool) if sliders is None else sliders
     fixed = pinned & ~sliders
-    # A crease sample is on the crease from birth: it never slides on one surface.
-    boundary, untilted, smooth = classify(points, cells, domain, pinned, size)
+    boundary, untilted, smooth = classify(points, cells, domain, pinned, size)  # crease samples: not smooth
     slide = smooth | hugging(points, boundary & ~smooth & ~pinned, domain, size)
     # Frames also for sliding vertices with tilted facets (where the surface is
     # flat), which a stage that moves whole stars moves only within them.
