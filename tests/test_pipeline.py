@@ -352,13 +352,13 @@ def test_the_seed_reaches_sliver_removal(monkeypatch):
     import ndmesh.improve.slivers as stage_module
 
     seen = []
-    real = stage_module.remove
+    real = stage_module._removed
 
     def spy(*args, **kwargs):
         seen.append(kwargs["seed"])
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(stage_module, "remove", spy)
+    monkeypatch.setattr(stage_module, "_removed", spy)
     ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.4, seed=7)
     assert seen == [7]
 

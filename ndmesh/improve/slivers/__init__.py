@@ -393,7 +393,7 @@ def stage(state, domain, h, settings):
     """The improvement stage: :func:`remove`, keeping the volume error of ``state.volume``."""
     tic = time.perf_counter()
     mesh = Mesh(state.points, state.cells, state.info)
-    mesh, kept = _removed(mesh, domain, h, None, None, None, state.seed, state.volume, settings,
-                          state.deadline, state.sliders())
+    mesh, kept = _removed(mesh, domain, h, None, None, None, seed=state.seed, volume=state.volume,
+                          settings=settings, deadline=state.deadline, sliders=state.sliders())
     mesh.info["timings"]["slivers"] = time.perf_counter() - tic
     return state.replace(points=mesh.points, cells=mesh.cells, labels=state.labels[kept], info=mesh.info)
