@@ -514,6 +514,7 @@ def measure(name, seed, quick=False):
         "outside": float(dist.max() / h), "off": float(np.abs(dist[on]).max() / h) if len(on) else 0.0,
         "min_dihedral": float(lo.min()), "q": float(quality.radius_ratio(p, c).mean()),
         "volume_error": None if facts.get("volume") is None else float(vol.sum() / facts["volume"] - 1),
+        "lost": int(mesh.info.get("features", {}).get("lost", 0)),
     }
 
 
@@ -565,6 +566,8 @@ def verdict(d, r):
         bad.append(f"dihedral {r['min_dihedral']:.2f}° < {target_angle(d, r['angle']):.2f}°")
     if r["q"] < TARGET_Q:
         bad.append(f"q {r['q']:.3f}")
+    if r.get("lost"):  # the input's corners and edge samples must be mesh vertices
+        bad.append(f"{r['lost']} feature points lost")
     return bad
 
 

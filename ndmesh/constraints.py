@@ -43,6 +43,9 @@ FIXED, FREE, SLIDE, FRAME, CREASE = range(5)
 # pinched the boundary). NOTCH: how far outside a well-shaped cell across a
 # concave crease may have its centroid.
 SNAP, REACH, NOTCH = 0.05, 0.1, 0.01
+# CROWD: a free point this close to a fixed one is removed (the loop's points
+# start at least 0.5·h from them).
+CROWD = 0.25
 
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth

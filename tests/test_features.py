@@ -89,3 +89,20 @@ def test_generate_slides_only_the_crease_samples():
     assert np.abs(da).max() < 1e-8 and np.abs(db).max() < 1e-8
     crease = np.array([feats[k].project is not None for k in labels])
     assert crease.sum() >= moved.sum()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_corners_where_a_ball_cuts_box_edges_are_mesh_vertices(seed):
+    """A free point pushed out at a cut corner came back onto it (the projection maps the
+    region outside a box edge onto the edge) and the corner's cells were dropped: Box -
+    Ball([1, 1, 1], 0.8) at h=0.3 lost 4 of its 82 feature points, two cut corners among them."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(seed)
+    r, h = (0.8, 0.3) if seed == 0 else (rng.uniform(0.5, 1.2), rng.uniform(0.2, 0.35))
+    corner = np.array([1.0, 1.0, 1.0]) * rng.choice([-1, 1], 3) if seed else np.ones(3)
+    dom = BOX3 - ndmesh.Ball(corner, r)
+    mesh = ndmesh.generate(dom, h, seed=seed)
+    assert mesh.info["features"]["lost"] == 0
+    corners = [f.points for f in dom.features(h) if f.dim == 0][0]
+    assert cKDTree(mesh.points).query(corners)[0].max() < 1e-12

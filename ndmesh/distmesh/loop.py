@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constraints import CROWD
+from ..geometry.points import kd_tree
 from ..simplices import edges, regular_volume, signed_volumes
 from . import delaunay, flips2d
 from .final import project
@@ -98,10 +100,14 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         moved = np.sqrt(((p - pold) ** 2).sum(axis=1))
         retriangulated = (moved / (h0 if uniform else hp)).max() > s.ttol_at(retri)
         if retriangulated:
+            crowd = crowding(p, nfix, CROWD * (h0 if uniform else hp)) if nfix else None
+            if crowd is not None and crowd.any():  # a free point on top of a fixed one goes
+                p, hp = p[~crowd], None if uniform else hp[~crowd]
+                t = None  # its indices are stale: Qhull below
             pold = p.copy()
             # 2-D, after the first phase: repairing the last triangulation by
             # flips is cheaper than Qhull (None if it cannot be repaired).
-            t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 else None
+            t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 and t is not None else None
             if t is None:
                 t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
             # 4. The bars are the unique edges of the kept simplices.
@@ -168,6 +174,20 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         if time_limit is not None and time.perf_counter() - t_start > time_limit:
             break  # a budget: the caller warns
     return LoopResult(p, t, converged, stopped, it, retri, move, history)
+
+
+def crowding(p, nfix, r):
+    """``(n,) bool``: the free points closer than ``r`` (a number or ``(n,)``) to a fixed point.
+
+    A free point pushed out at a fixed corner comes back onto the boundary
+    next to it (or onto it: the projection maps the region outside a box's
+    edge onto the edge); the triangulation then drops the cells at the
+    corner, and the corner is lost.
+    """
+    out = np.zeros(len(p), dtype=bool)
+    dist = kd_tree(p[:nfix]).query(p[nfix:])[0]
+    out[nfix:] = dist < (r if np.ndim(r) == 0 else r[nfix:])
+    return out
 
 
 def _move(step, quantile):
