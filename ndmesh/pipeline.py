@@ -35,7 +35,7 @@ log = logging.getLogger(__name__)
 __all__ = ["IterationState", "generate"]
 
 
-def _check_domain(domain):
+def _check_type(domain):
     if not isinstance(domain, Geometry):
         raise GeometryError(
             f"domain must be an ndmesh Geometry (e.g. ndmesh.Ball), got {type(domain).__name__}; "
@@ -43,10 +43,13 @@ def _check_domain(domain):
         )
     if domain.dim not in (2, 3, 4):
         raise GeometryError(f"ndmesh meshes 2-D, 3-D and 4-D domains, not {domain.dim}-D")
+
+
+def _probe(domain):
     probe = domain.bbox[0] + np.random.default_rng(0).random((64, domain.dim)) * np.ptp(
         domain.bbox, axis=0
     )
-    domain(probe)  # raises on NaN or a wrong shape
+    domain(probe)
 
 
 def _settings(d, settings, max_iter, slivers, min_dihedral):
@@ -150,7 +153,7 @@ def generate(
     """
     t_start = time.perf_counter()
     timings = dict.fromkeys(["lattice", "delaunay", "forces", "projection", "finish"], 0.0)
-    _check_domain(domain)
+    _check_type(domain)
     d = domain.dim
     a = checked(d, h, fixed_points=fixed_points, seed=seed, max_iter=max_iter, time_limit=time_limit,
                 callback=callback, max_points=max_points, slivers=slivers, min_dihedral=min_dihedral,
@@ -159,6 +162,9 @@ def generate(
         a[k] for k in ("h", "fixed_points", "seed", "time_limit", "callback", "strict")
     )
     s = _settings(d, settings, a["max_iter"], a["slivers"], a["min_dihedral"])
+    if not callable(h):  # refused before the domain builds anything (a surface's distance grid)
+        lattice.checked_size(domain.bbox, float(h), a["max_points"])
+    _probe(domain)  # raises on NaN or a wrong shape
     size, h0, uniform = as_size_function(h, domain, geps=s.geps)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     geps = s.geps * h0

@@ -2,6 +2,7 @@
 
 import math
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,6 +204,8 @@ def test_strict_must_be_a_flag(bad):
     "ndmesh.Cylinder([0, 0, 0], [0, 0, 1], 0.5, 1.0)",
     "ndmesh.Box([0, 0, 0], [1, 1, 1]) - ndmesh.Ball([1, 1, 1], 0.5)",
     "ndmesh.Box([0, 0, 0, 0], [1, 1, 1, 1])",
+    # a 48-triangle cube: refused before its distance grid (160 MB) is built
+    "ndmesh.Surface(*__import__('surface_shapes').cube(2))",
 ])
 def test_a_tiny_h_is_refused_before_the_features_are_sampled(shape):
     """A Box at h=1e-7 sampled 1e7 points along its edges before the lattice guard
@@ -219,7 +222,9 @@ def test_a_tiny_h_is_refused_before_the_features_are_sampled(shape):
         "peak = [l for l in open('/proc/self/status') if l.startswith('VmHWM')][0]\n"
         "print(int(peak.split()[1]) // 1024)\n"  # kB -> MB; ru_maxrss would count the parent
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    here = str(Path(__file__).parent)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                         cwd=here, check=False)
     first, rss = out.stdout.split("\n")[:2]
     assert first == "SizeError True"
     assert int(rss) < 200  # MB

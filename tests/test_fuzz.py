@@ -1,6 +1,8 @@
 """Fuzzing: bad input gives an ndmesh error, never another exception, a hang or a blow-up.
 
-Three targets: the arguments of :func:`ndmesh.generate`, the mesh readers
+Four targets: random CSG trees of balls and boxes in 2-D, 3-D and 4-D at
+random h and seeds (a valid mesh or an ndmesh error), the arguments of
+:func:`ndmesh.generate`, the mesh readers
 (:func:`ndmesh.read`) and the surface readers (header checks of
 :mod:`ndmesh.io.guards`, then :meth:`ndmesh.geometry.surface.Surface.from_file`).
 Inputs are random values and bytes, and small valid files with random
@@ -184,6 +186,63 @@ def test_generate_with_checked_arguments_raises_only_ndmesh_errors(data):
 def test_generate_raises_only_ndmesh_errors(data):
     h, kwargs = _draw_arguments(data)
     _run_generate(ndmesh.generate, h, kwargs)
+
+
+# -- random CSG trees ------------------------------------------------------------------
+
+
+@st.composite
+def csg_trees(draw, dim):
+    """A random CSG tree of 2-4 balls and boxes in ``[-1, 1]^dim`` and an h (a few hundred cells)."""
+    def leaf():
+        c = np.array(draw(st.lists(st.floats(-0.6, 0.6), min_size=dim, max_size=dim)))
+        if draw(st.booleans()):
+            return ndmesh.Ball(c, draw(st.floats(0.2, 0.9)))
+        half = np.array(draw(st.lists(st.floats(0.15, 0.8), min_size=dim, max_size=dim)))
+        return ndmesh.Box(c - half, c + half)
+
+    shape = leaf()
+    for _ in range(draw(st.integers(1, 3))):
+        op = draw(st.sampled_from(["|", "&", "-"]))
+        other = leaf()
+        try:  # an empty intersection is refused when it is built: keep the tree so far
+            shape = shape | other if op == "|" else shape & other if op == "&" else shape - other
+        except NdmeshError:
+            pass
+    h = draw(st.floats(*{2: (0.2, 0.4), 3: (0.3, 0.5), 4: (0.4, 0.6)}[dim]))
+    return shape, h, draw(st.integers(0, 2**31 - 1))
+
+
+def _csg_case(dim, data):
+    """Whatever the tree, h and seed: an ndmesh error (an empty shape, the validity gate's
+    InvalidMeshError) or a mesh that passes the validity checks on its own."""
+    shape, h, seed = data.draw(csg_trees(dim))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # time_limit: a budget, not a hang
+        try:
+            mesh = ndmesh.generate(shape, h, seed=seed, time_limit=30)
+        except NdmeshError:
+            mesh = None
+    if mesh is not None:
+        assert ndmesh.checks.validity(mesh.points, mesh.cells, shape, h=h).valid and mesh.info["valid"]
+
+
+@settings(FUZZ, max_examples=min(FUZZ.max_examples, 5))
+@given(data=st.data())
+def test_random_2d_csg_trees_give_a_valid_mesh_or_an_ndmesh_error(data):
+    _csg_case(2, data)
+
+
+@settings(FUZZ, max_examples=min(FUZZ.max_examples, 6))
+@given(data=st.data())
+def test_random_3d_csg_trees_give_a_valid_mesh_or_an_ndmesh_error(data):
+    _csg_case(3, data)
+
+
+@settings(FUZZ, max_examples=min(FUZZ.max_examples, 3))
+@given(data=st.data())
+def test_random_4d_csg_trees_give_a_valid_mesh_or_an_ndmesh_error(data):
+    _csg_case(4, data)
 
 
 # -- mesh readers ----------------------------------------------------------------------
