@@ -6,6 +6,7 @@ import signal
 import numpy as np
 import pytest
 from hostile_files import tetra_ply
+from surface_shapes import cube
 
 from ndmesh import io as nio
 from ndmesh.cli import main
@@ -50,6 +51,25 @@ def test_generate_input_errors_are_one_line(tmp_path, capsys, monkeypatch, argv,
     one_line_error(rc, err)
     assert message in err and out == ""
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_tiny_h_on_a_surface_is_one_line(tmp_path, capsys):
+    """A cube STL at h=1e-8 died with a 30-line traceback at 2.6 GB RSS."""
+    stl = tmp_path / "cube.stl"
+    _stl(stl, *cube(2))
+    rc, out, err = run(capsys, "generate", "--surface", stl, "--h", "1e-8", "-o", tmp_path / "x.vtu")
+    one_line_error(rc, err)
+    assert "max_points" in err and not (tmp_path / "x.vtu").exists()
+
+
+def _stl(path, v, f):
+    with open(path, "w") as out:
+        out.write("solid s\n")
+        for tri in v[f]:
+            out.write(" facet normal 0 0 0\n  outer loop\n")
+            out.writelines(f"   vertex {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in tri)
+            out.write("  endloop\n endfacet\n")
+        out.write("endsolid s\n")
 
 
 def test_usage_errors_are_one_line(capsys):
