@@ -382,3 +382,16 @@ def test_import_ndmesh_leaves_the_heavy_parts_for_later():
             "print(heavy); ndmesh.Surface; ndmesh.Grid; print('scipy.spatial' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split("\n")[:2] == ["[]", "True"]
+
+
+@pytest.mark.parametrize("h", [0.15, 0.12])
+def test_cusp_edges_of_an_implicit_give_a_valid_mesh(h):
+    """On an astroid prism the gradient of f vanishes along four cusp edges; Newton's steps
+    stalled 1.7e-3·h off the surface there and the gate refused the mesh."""
+    f = lambda p: np.maximum(np.abs(p[:, 0]) ** (2 / 3) + np.abs(p[:, 1]) ** (2 / 3) - 1,
+                             np.abs(p[:, 2]) - 0.5)
+    prism = ndmesh.Implicit(f, [[-1.05, -1.05, -0.55], [1.05, 1.05, 0.55]])
+    mesh = ndmesh.generate(prism, h)
+    assert mesh.info["valid"]
+    bnd = np.unique(mesh.boundary_facets())
+    assert np.abs(prism(mesh.points[bnd])).max() <= 1e-3 * h

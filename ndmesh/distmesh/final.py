@@ -63,6 +63,35 @@ def onto_surface(domain, p, mask, h0):
     return p
 
 
+def bisected(domain, p, t, mask, h0, steps=60):
+    """Rows of ``mask`` Newton left off the surface go onto it by bisection (in place).
+
+    Where the gradient vanishes on the surface (a cusp edge of an
+    ``Implicit``) Newton's steps stall a little off it. The segment from
+    such a vertex to the centroid of one of its cells inside the domain
+    crosses the surface; halving it ``steps`` times puts the vertex on the
+    inside end, within ``2**-steps`` of the cell's size from the surface.
+    """
+    dist = domain.distance(p)
+    off = mask & (np.abs(dist) > 1e-9 * h0)
+    if not off.any():
+        return p
+    centre = p[t].mean(axis=1)
+    inside = np.flatnonzero(domain.distance(centre) < 0)
+    vert, first = np.unique(t[inside].ravel(), return_index=True)
+    cell = np.full(len(p), -1)
+    cell[vert] = inside[first // t.shape[1]]
+    v = np.flatnonzero(off & (cell >= 0))
+    a, b = p[v], centre[cell[v]]
+    sa = np.sign(dist[v])
+    for _ in range(steps):
+        mid = 0.5 * (a + b)
+        same = np.sign(domain.distance(mid)) == sa
+        a[same], b[~same] = mid[same], mid[~same]
+    p[v] = np.where((sa > 0)[:, None], b, a)  # the inside end
+    return p
+
+
 def onto(domain):
     """``project(x (s, d)) -> (s, d)``: every point onto the boundary (Newton, as in :func:`finished`)."""
     return lambda x: project(domain, x, np.ones(len(x), dtype=bool), steps=6)
@@ -152,6 +181,7 @@ def finished(domain, p, t, labels, geps, h0):
             break
         before = p.copy()
         p = onto_surface(domain, p, move, h0)
+        p = bisected(domain, p, t, move, h0)
         v = signed_volumes(p, t)
         # A cell whose last free vertex went onto a concave part of the surface
         # can end up outside the domain (in 4-D, 12 cells on a ball minus ball);
