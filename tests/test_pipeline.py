@@ -395,3 +395,16 @@ def test_cusp_edges_of_an_implicit_give_a_valid_mesh(h):
     assert mesh.info["valid"]
     bnd = np.unique(mesh.boundary_facets())
     assert np.abs(prism(mesh.points[bnd])).max() <= 1e-3 * h
+
+
+def test_a_thin_slab_has_no_crack_inside():
+    """Four co-planar feature points across a rotated slab 1.08·h thick: Qhull filled the
+    quad with a zero-volume cell 0.5·h deep, which was dropped, and its four facets passed
+    for boundary (4 ridges in 4 boundary facets; the gate refused the mesh)."""
+    from benchmarks import families
+
+    _, make = families.family("slab")
+    slab, h, facts = make(np.random.default_rng(0), None)
+    assert "1.08·h thick" in facts["member"]
+    mesh = ndmesh.generate(slab, h)
+    assert mesh.info["valid"] and len(open_ridges(mesh.cells)) == 0

@@ -135,9 +135,11 @@ def inside_simplices(
     if cracked:
         # Qhull's triangulated output fills a degenerate group (four rim points
         # of a 4-D crease in one plane) with zero-volume cells; dropping one
-        # that has a vertex inside the domain leaves a crack whose facets
-        # pass for boundary (their interior vertex would then be projected
-        # onto the surface). The joggled triangulation has no such filler.
+        # that has a vertex inside the domain, or that lies across the inside
+        # (four co-planar boundary points of a slab 1·h thick), leaves a crack
+        # whose facets pass for boundary (a pinched boundary; an interior
+        # vertex would be projected onto the surface). The joggled
+        # triangulation has no such filler.
         t, _ = _inside(points, True, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient)
     return t
 
@@ -166,10 +168,13 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         removable[ends] = True
         keep = mended(t, keep, removable=removable, addable=big & (dc < 0),
                       preferred=volume_length(points, t) > FLAT)
-    t = t[keep]
+    t, dc = t[keep], dc[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)
-    cracked = on_boundary is not None and bool((~keep & ~on_boundary[t].all(axis=1)).any())
+    # A zero-volume cell with a vertex inside, or lying deeper than flat_geps (four
+    # co-planar boundary points across a slab 1·h thick), is a crack, not the surface.
+    across = dc < -(geps if flat_geps is None else flat_geps)
+    cracked = on_boundary is not None and bool((~keep & (~on_boundary[t].all(axis=1) | across)).any())
     t, neg = t[keep].astype(np.int64), v[keep] < 0
     t[neg, :2] = t[neg, 1::-1]
     return t, cracked
