@@ -64,7 +64,7 @@ def onto_surface(domain, p, mask, h0):
 
 
 def bisected(domain, p, t, mask, h0, steps=60):
-    """Rows of ``mask`` Newton left off the surface go onto it by bisection (in place).
+    """Rows of ``mask`` Newton left outside the surface go onto it by bisection (in place).
 
     Where the gradient vanishes on the surface (a cusp edge of an
     ``Implicit``) Newton's steps stall a little off it. The segment from
@@ -73,7 +73,7 @@ def bisected(domain, p, t, mask, h0, steps=60):
     inside end, within ``2**-steps`` of the cell's size from the surface.
     """
     dist = domain.distance(p)
-    off = mask & (np.abs(dist) > 1e-9 * h0)
+    off = mask & (dist > 1e-9 * h0)  # outside: the segment to an inside centroid crosses
     if not off.any():
         return p
     centre = p[t].mean(axis=1)
@@ -82,13 +82,12 @@ def bisected(domain, p, t, mask, h0, steps=60):
     cell = np.full(len(p), -1)
     cell[vert] = inside[first // t.shape[1]]
     v = np.flatnonzero(off & (cell >= 0))
-    a, b = p[v], centre[cell[v]]
-    sa = np.sign(dist[v])
+    a, b = p[v], centre[cell[v]]  # outside, inside
     for _ in range(steps):
         mid = 0.5 * (a + b)
-        same = np.sign(domain.distance(mid)) == sa
-        a[same], b[~same] = mid[same], mid[~same]
-    p[v] = np.where((sa > 0)[:, None], b, a)  # the inside end
+        out = domain.distance(mid) > 0
+        a[out], b[~out] = mid[out], mid[~out]
+    p[v] = b  # the inside end
     return p
 
 
