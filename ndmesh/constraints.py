@@ -39,13 +39,12 @@ FIXED, FREE, SLIDE, FRAME, CREASE = range(5)
 # Distances in units of the local h. SNAP: at the end of the loop, points this
 # close to the boundary go onto it. REACH: a boundary point this close to another
 # flat face goes onto the feature where the two meet (a hair off it, in a 4-D box
-# minus ball at h=0.3, the final Delaunay's flat cells there were dropped and
-# pinched the boundary). NOTCH: how far outside a well-shaped cell across a
-# concave crease may have its centroid.
-SNAP, REACH, NOTCH = 0.05, 0.1, 0.01
-# CROWD: a free point this close to a fixed one is removed (the loop's points
-# start at least 0.5·h from them).
-CROWD = 0.25
+# minus ball at h=0.3, flat cells were dropped and pinched the boundary). NOTCH:
+# how far outside a well-shaped cell across a concave crease may have its
+# centroid. CROWD: a free point this close to a fixed one is removed (the loop's
+# points start 0.5·h from them). DEEP: a point or a flat cell deeper inside is
+# not on the surface (an exposed vertex; a crack across a thin part).
+SNAP, REACH, NOTCH, CROWD, DEEP = 0.05, 0.1, 0.01, 0.25, 0.25
 
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth

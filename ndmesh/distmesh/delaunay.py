@@ -11,7 +11,7 @@ from math import factorial
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
-from ..constraints import NOTCH
+from ..constraints import DEEP, NOTCH
 from ..errors import GeometryError
 from ..geometry.points import normals_inside
 from ..simplices import regular_volume, signed_volumes
@@ -135,8 +135,8 @@ def inside_simplices(
     if cracked:
         # Qhull's triangulated output fills a degenerate group (four rim points
         # of a 4-D crease in one plane) with zero-volume cells; dropping one
-        # that has a vertex inside the domain, or that lies across the inside
-        # (four co-planar boundary points of a slab 1·h thick), leaves a crack
+        # that has a vertex inside the domain, or that lies deep inside it
+        # (four co-planar boundary points across a slab 1·h thick), leaves a crack
         # whose facets pass for boundary (a pinched boundary; an interior
         # vertex would be projected onto the surface). The joggled
         # triangulation has no such filler.
@@ -171,10 +171,9 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
     t, dc = t[keep], dc[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)
-    # A zero-volume cell with a vertex inside, or lying deeper than flat_geps (four
+    # A zero-volume cell with a vertex inside, or lying deeper than DEEP·h (four
     # co-planar boundary points across a slab 1·h thick), is a crack, not the surface.
-    across = dc < -(geps if flat_geps is None else flat_geps)
-    cracked = on_boundary is not None and bool((~keep & (~on_boundary[t].all(axis=1) | across)).any())
+    cracked = on_boundary is not None and bool((~keep & (~on_boundary[t].all(axis=1) | (dc < -DEEP * h))).any())
     t, neg = t[keep].astype(np.int64), v[keep] < 0
     t[neg, :2] = t[neg, 1::-1]
     return t, cracked

@@ -11,7 +11,7 @@ import logging
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..constraints import NOTCH, REACH, SNAP
+from ..constraints import DEEP, NOTCH, REACH, SNAP
 from ..geometry.points import spaced, unit_gradient
 from ..simplices import boundary_facets, compacted, signed_volumes
 from . import delaunay, flips2d
@@ -24,12 +24,12 @@ log = logging.getLogger(__name__)
 # boundary still need the loop's geps, which drops flat cells of co-planar
 # boundary points.
 GEPS_FINAL = 1e-3
-# A final boundary vertex this deep (times h) whose projection still inverts
-# cells after PLAIN triangulations sits where cells across a feature too small
-# for the loop's points (a hole of radius 0.6 h) were dropped: surface points
-# at least SPACING·h apart are added there instead, and the points triangulated
-# again.
-DEEP, SPACING = 0.25, 0.25
+# A final boundary vertex deeper than DEEP·h (constraints.DEEP) whose projection
+# still inverts cells after PLAIN triangulations sits where cells across a
+# feature too small for the loop's points (a hole of radius 0.6 h) were dropped:
+# surface points at least SPACING·h apart are added there instead, and the
+# points triangulated again.
+SPACING = 0.25
 PLAIN, TRIES = 3, 10  # final triangulations without surface points added, and in all
 LATE = 40  # more Newton steps for boundary points still off the surface (see onto_surface)
 
