@@ -46,7 +46,6 @@ FIXED, FREE, SLIDE, FRAME, CREASE = range(5)
 # not on the surface (an exposed vertex; a crack across a thin part).
 SNAP, REACH, NOTCH, CROWD, DEEP = 0.05, 0.1, 0.01, 0.25, 0.25
 
-
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
 FACET_COS = np.cos(np.radians(60.0))  # and no facet around the vertex is tilted more
 # times h; 0.1 kept vertices on a smooth face within 0.1·h of a CSG crease from
