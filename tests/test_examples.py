@@ -17,7 +17,7 @@ NEEDS = {"poisson_skfem": ("skfem", "test")}
 def _needs(script):
     if script.stem in NEEDS:
         module, extra = NEEDS[script.stem]
-        reason = f"{script.name} needs {module} (pip install ndmesh[{extra}])"
+        reason = f"{script.name} needs {module}: the {extra} extra (pip install 'ndmesh[{extra}]')"
         pytest.importorskip(module, reason=reason)
 
 

@@ -29,9 +29,13 @@ import warnings
 import meshio
 import numpy as np
 import pytest
+from extras import needs
 from hostile_files import tetra_off, tetra_ply
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
+
+needs("hypothesis")
+
+from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 
 import ndmesh
 from ndmesh import arguments

@@ -5,6 +5,7 @@ import logging
 import meshio
 import numpy as np
 import pytest
+from extras import needs
 
 import ndmesh
 from ndmesh.errors import GeometryError, NdmeshError
@@ -162,7 +163,7 @@ WRITES = [
 
 def _needs(suffix):
     if suffix == ".xdmf":
-        pytest.importorskip("h5py", reason="meshio's XDMF support needs h5py (the xdmf extra)")
+        needs("h5py")
 
 
 @pytest.mark.parametrize(("suffix", "options"), WRITES, ids=lambda x: x or "default")
@@ -237,9 +238,7 @@ def test_foreign_files_and_older_ndmesh_files(tmp_path, mesh):
 # -- scikit-fem -----------------------------------------------------------------------------
 @pytest.mark.parametrize("suffix", [".msh", ".msh 4.1", ".vtu", ".vtk", ".xdmf"])
 def test_scikit_fem_reads_the_names(tmp_path, mesh, suffix):
-    skfem = pytest.importorskip(
-        "skfem", reason="scikit-fem is in the test extra: pip install ndmesh[test]"
-    )
+    skfem = needs("skfem")
     suffix, _, version = suffix.partition(" ")
     _needs(suffix)
     path = tmp_path / f"part{suffix}"

@@ -6,6 +6,7 @@ import os
 import meshio
 import numpy as np
 import pytest
+from extras import needs
 from scipy.spatial import Delaunay
 
 import ndmesh
@@ -28,7 +29,7 @@ def lattice_mesh(dim, n=3):
 
 def _needs(suffix):
     if suffix == ".xdmf":
-        pytest.importorskip("h5py", reason="meshio's XDMF support needs h5py")
+        needs("h5py")
 
 
 def _snapshot(mesh):
@@ -309,7 +310,7 @@ def test_to_meshio_and_pyvista():
     np.testing.assert_array_equal(m.cell_data["v"][0], mesh.volumes())
     with pytest.raises(MeshIOError, match="npz"):
         lattice_mesh(4).to_meshio()
-    pytest.importorskip("pyvista")
+    needs("pyvista")
     for dim in (2, 3):
         mesh = lattice_mesh(dim)
         grid = mesh.to_pyvista()

@@ -6,6 +6,7 @@ from math import factorial
 
 import numpy as np
 import pytest
+from extras import needs
 from scipy.spatial import Delaunay
 
 from ndmesh import quality
@@ -423,7 +424,7 @@ def test_bad_input_raises(points, cells, match):
 
 
 def test_cross_check_with_vtk():
-    pv = pytest.importorskip("pyvista")
+    pv = needs("pyvista")
     for d, kind in ((2, pv.CellType.TRIANGLE), (3, pv.CellType.TETRA)):
         mesh = lattice_mesh(d, n=5, seed=d)
         pts = np.c_[mesh.points, np.zeros(len(mesh.points))] if d == 2 else mesh.points

@@ -4,6 +4,7 @@ import pathlib
 import re
 
 import pytest
+from extras import EXTRAS, needs
 
 import ndmesh
 
@@ -40,7 +41,9 @@ def test_docs_page_runs(page, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     namespace = {"__name__": "__main__"}
     blocks = python_blocks(page)
-    if any("pyvista" in block for block in blocks):
-        pytest.importorskip("pyvista", reason="the page uses pyvista: pip install '.[viz]'")
+    for module in EXTRAS:  # a page that uses an extra's module skips without it
+        uses = rf"^\s*(import|from) {module}\b" + ("|pyvista" if module == "pyvista" else "")
+        if any(re.search(uses, block, re.M) for block in blocks):
+            needs(module)
     for k, block in enumerate(blocks, 1):
         exec(compile(block, f"{page.relative_to(ROOT)} (Python block {k})", "exec"), namespace)  # noqa: S102

@@ -6,6 +6,7 @@ from io import StringIO
 
 import numpy as np
 import pytest
+from extras import needs
 from scipy.spatial import Delaunay
 
 from ndmesh import io, quality
@@ -105,7 +106,7 @@ def test_rich_tables_one_and_several():
 
 
 def test_histograms_are_real_plots(tmp_path):
-    pytest.importorskip("matplotlib")
+    needs("matplotlib")
     meshes = [lattice_mesh(3), lattice_mesh(3, n=5, seed=2)]
     arrays = [quality.cell_arrays(m) for m in meshes]
     report.histograms(tmp_path / "one.png", arrays[:1], ["a"])
@@ -122,7 +123,7 @@ def test_histograms_are_real_plots(tmp_path):
 
 
 def test_picture_shows_the_coloured_mesh_and_the_worst_cells(tmp_path):
-    pytest.importorskip("pyvista")
+    needs("pyvista")
     mesh = lattice_mesh(3, n=6)
     report.picture(tmp_path / "pic.png", mesh, window_size=(500, 400))
     rgb = image(tmp_path / "pic.png")
@@ -153,6 +154,8 @@ def test_atomic_write_leaves_no_partial_file(tmp_path):
 
 
 def test_cli_quality_writes_json_plot_vtu_and_picture(tmp_path, capsys):
+    needs("matplotlib")
+    needs("pyvista")
     mesh = lattice_mesh(3, n=5, h=0.3)
     mesh.write(tmp_path / "m.npz")
     out = {k: tmp_path / f"out.{s}" for k, s in
@@ -185,6 +188,7 @@ def test_cli_quality_writes_json_plot_vtu_and_picture(tmp_path, capsys):
 
 
 def test_cli_quality_compares_files_side_by_side(tmp_path, capsys):
+    needs("matplotlib")  # --plot
     a, b = lattice_mesh(3), lattice_mesh(3, n=5, seed=3)
     a.write(tmp_path / "a.vtu")
     b.write(tmp_path / "b.msh")

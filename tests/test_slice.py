@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from extras import needs
 from scipy.spatial import cKDTree
 
 import ndmesh
@@ -180,7 +181,7 @@ def test_bad_planes_are_refused(ball4, cube3):
 
 
 def test_cli_writes_a_pvd_that_pyvista_reads(ball4, tmp_path, capsys):
-    pv = pytest.importorskip("pyvista")
+    pv = needs("pyvista")
     source, out = tmp_path / "ball.npz", tmp_path / "slices.pvd"
     ball4.write(source)
     assert main(["slice", str(source), "--axis", "3", "--n", "40", "-o", str(out)]) == 0

@@ -5,6 +5,7 @@ import os
 import meshio
 import numpy as np
 import pytest
+from extras import needs
 from surface_shapes import cube, icosphere, torus
 
 import ndmesh
@@ -13,8 +14,12 @@ from ndmesh.geometry.surface.distance import closest_on_triangles
 from ndmesh.geometry.surface.topology import winding_numbers
 from ndmesh.sizing import gradient_limited, surface_size
 
-pv = pytest.importorskip("pyvista")
-NUT = os.path.join(os.path.dirname(pv.examples.__file__), "nut.ply")
+
+
+def nut_file():
+    """pyvista's example nut.ply (the viz extra)."""
+    pv = needs("pyvista")
+    return os.path.join(os.path.dirname(pv.examples.__file__), "nut.ply")
 
 
 def brute_distance(points, vertices, faces):
@@ -251,6 +256,7 @@ def test_every_format_reads_back(tmp_path, suffix, options):
     ref = ndmesh.Surface(v, f)
     path = tmp_path / f"torus{suffix}"
     if options is None:
+        pv = needs("pyvista")
         pv.PolyData(v, np.c_[np.full(len(f), 3), f].ravel()).save(path)
     else:
         meshio.write(path, meshio.Mesh(v, [("triangle", f)]), **options)
@@ -323,7 +329,7 @@ def test_cube_surface_meshes_with_sharp_corners(box):
 
 
 def test_nut_reads_and_meshes_coarsely():
-    nut = ndmesh.Surface.from_file(NUT)
+    nut = ndmesh.Surface.from_file(nut_file())
     assert len(nut.faces) == 1046 and nut.n_shells == 1 and nut.volume > 0
     assert len(nut.feature_edges) > 0 and len(nut.corners()) > 0
     h = 4.0

@@ -8,6 +8,7 @@ checks that the surface read back is the same solid.
 import meshio
 import numpy as np
 import pytest
+from extras import needs
 from surface_shapes import icosphere
 
 import ndmesh
@@ -131,7 +132,7 @@ def test_meshio_formats(tmp_path, ball, fmt):
 
 
 def test_vtp(tmp_path, ball):
-    pv = pytest.importorskip("pyvista")
+    pv = needs("pyvista")
     v, f, vol = ball
     poly = pv.PolyData(v, np.column_stack([np.full(len(f), 3), f]).ravel())
     poly.point_data["normals"] = v

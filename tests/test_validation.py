@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from extras import needs
 
 from validation import cases, fidelity, harness, tables
 from validation.cli import main as validation_main
@@ -19,6 +20,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     """One quick-mode run (the CI cases), shared by the tests below."""
+    needs("matplotlib")  # the report's histograms
     out = tmp_path_factory.mktemp("validation")
     assert validation_main(["--quick", "--out", str(out), "--timeout", "60"]) == 0
     with open(out / "results.json", encoding="utf-8") as f:
@@ -188,6 +190,10 @@ def test_boundary_polygon_and_exact_volumes():
         assert np.abs(cases.domain(cases.Case(shape, 0.1)).distance(points)).max() < 1e-12
         assert np.all(np.bincount(segs.ravel()) == 2)  # closed loops
     assert cases.exact_volume(cases.Case("torus", 0.1)) == pytest.approx(2 * math.pi**2 * 0.16)
+
+
+def test_the_nut_has_a_volume():
+    needs("pyvista")  # nut.ply comes with pyvista's examples
     assert cases.exact_volume(cases.Case("nut", 2.5)) > 0
 
 
@@ -259,8 +265,8 @@ def test_compare_has_the_same_options_as_python_m_validation():
 
 
 def test_tetgen_leaves_the_hole_of_cube_minus_ball_empty(tmp_path):
-    pytest.importorskip("tetgen")
-    pytest.importorskip("gmsh")
+    needs("tetgen")
+    needs("gmsh")
     case = cases.Case("cube-minus-ball", 0.4)
     shape = {"shape": case.shape, "h": case.h}
     surface = str(tmp_path / "surface.npz")
