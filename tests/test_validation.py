@@ -279,3 +279,26 @@ def test_tetgen_leaves_the_hole_of_cube_minus_ball_empty(tmp_path):
     mesh, _ = prepared(arrays["points"], arrays["cells"])
     volume = mesh.volumes().sum()
     assert volume == pytest.approx(cases.exact_volume(case), rel=0.02)  # the filled ball would add 7 %
+
+
+def test_compare_quick_never_writes_over_the_committed_report(tmp_path, monkeypatch, capsys):
+    from ndmesh.cli import main as ndmesh_main
+    from validation import report
+
+    written = []
+
+    def write(results, out, **options):
+        written.append(out)
+        return os.path.join(out, "REPORT.md")
+
+    monkeypatch.setattr(harness, "run_all", lambda *args, **kwargs: [])
+    monkeypatch.setattr(report, "write", write)
+    monkeypatch.chdir(ROOT)  # in the source tree, where the committed report is
+    assert ndmesh_main(["compare", "--quick"]) == 0
+    assert written == [str(ROOT / "validation-quick")]
+    assert "the full report" in capsys.readouterr().err  # says where it wrote, and what it kept
+    for argv in (["compare", "--quick", "--out", "validation"], ["--quick", "--out", "validation"]):
+        run = ndmesh_main if argv[0] == "compare" else validation_main
+        assert run(argv) == 2
+        assert "would replace the full report" in capsys.readouterr().err
+    assert written == [str(ROOT / "validation-quick")]

@@ -72,6 +72,12 @@ def run_args(args, *, command):
     from .tools import TOOLS
 
     out = os.path.abspath(args.out or ("validation-quick" if args.quick else DEFAULT_OUT))
+    replaces_full = os.path.isdir(out) and os.path.samefile(out, DEFAULT_OUT)
+    if args.quick and not args.report_only and replaces_full:
+        raise ValueError(
+            f"--quick would replace the full report in {DEFAULT_OUT}: give another --out "
+            "(by default a quick run writes ./validation-quick)"
+        )
     if args.report_only:
         with open(os.path.join(out, "results.json"), encoding="utf-8") as f:
             results = json.load(f)
@@ -103,6 +109,8 @@ def run_args(args, *, command):
         "cases": rows,
     }
     print(report.write(results, out))
+    if args.quick:
+        print(f"quick run: the full report in {DEFAULT_OUT} is unchanged", file=sys.stderr)
     return 0
 
 

@@ -15,7 +15,11 @@ def add_args(parser):
     parser.add_argument("--quick", action="store_true", help="small cases only (what CI runs)")
     parser.add_argument("--cases", nargs="+", metavar="NAME", help="case names (ball-h0.1) or shapes (torus)")
     parser.add_argument("--tools", nargs="+", metavar="NAME", help="peers to run (ndmesh always runs)")
-    parser.add_argument("--out", default=os.path.join(os.getcwd(), "validation"), help="folder for the report")
+    parser.add_argument(
+        "--out",
+        help="folder for REPORT.md, results.json and PNGs (default: validation/ for the full "
+        "run, ./validation-quick with --quick, so a quick run never replaces the full report)",
+    )
     parser.add_argument("--timeout", type=float, help="seconds per tool run (default 600, quick 60)")
     parser.add_argument("--report-only", action="store_true", help="redraw the report from results.json")
 
@@ -38,7 +42,9 @@ def run(args):
             options += [f"--{key}", *getattr(args, key)]
     if args.timeout:
         options += ["--timeout", f"{args.timeout:g}"]
-    command = " ".join(["ndmesh compare", *options, "--out", args.out])
+    if args.out:
+        options += ["--out", args.out]
+    command = " ".join(["ndmesh compare", *options])
     try:
         return run_args(args, command=command)
     except (ValueError, FileNotFoundError) as exc:
