@@ -102,6 +102,47 @@ def test_info_and_quality_agree(tmp_path, capsys, make):
     assert entry["checks"]["valid"] is False
 
 
+def mostly_inverted(dim=3):
+    """A lattice mesh with every cell but a few reversed: ``(points, cells, few)``."""
+    points, cells = inverted(dim)
+    few = [0, 3]
+    cells[few] = lattice_mesh(dim).cells[few]
+    return points, cells, len(few)
+
+
+@pytest.mark.parametrize("make", [inverted, mostly_inverted])
+def test_info_and_quality_state_the_same_orientation_facts(tmp_path, capsys, make):
+    points, cells, *few = make()
+    few = few[0] if few else 0
+    path = vtu_by_meshio(tmp_path / "neg.vtu", points, cells)
+    rc, info_out, err = run(capsys, "info", path)
+    assert rc == 0, err
+    rc, quality_out, err = run(capsys, "quality", path, "--json", tmp_path / "q.json")
+    assert rc == 0, err
+    (note,) = [line.split(":", 1)[1].strip() for line in info_out.splitlines() if line.startswith("note:")]
+    assert f"({len(cells) - few} of {len(cells)})" in note and f"leaves {few} inverted" in note
+    assert f"note: {path}: {note}" in quality_out.replace("\n", " ")
+    # the numbers behind the note: quality counts those cells as inverted, as info's line does
+    (entry,) = json.loads((tmp_path / "q.json").read_text())["reports"]
+    assert entry["n_inverted"] == few
+    (line,) = [x for x in info_out.splitlines() if x.startswith("quality:")]
+    q = entry["metrics"]["radius_ratio"]
+    assert f"q min {q['min']:.2f} mean {q['mean']:.2f}" in line
+    assert line.endswith(f"| {entry['counts']['dihedral < 10°']} cells < 10°")
+
+
+def test_a_few_inverted_cells_are_measured_as_they_are(tmp_path, capsys):
+    mesh = lattice_mesh(3)
+    cells = np.array(mesh.cells)
+    cells[:2] = cells[:2, [1, 0, 2, 3]]
+    path = vtu_by_meshio(tmp_path / "few.vtu", mesh.points, cells)
+    _, info_out, _ = run(capsys, "info", path)
+    rc, quality_out, _ = run(capsys, "quality", path, "--json", tmp_path / "q.json")
+    assert rc == 0 and "note:" not in info_out and "reversed" not in quality_out
+    (entry,) = json.loads((tmp_path / "q.json").read_text())["reports"]
+    assert entry["n_inverted"] == 2 and "(2 negatively oriented cells)" in info_out
+
+
 def test_quality_says_a_good_mesh_passes(tmp_path, capsys):
     nio.write(tmp_path / "m.vtu", lattice_mesh(3))
     rc, out, err = run(capsys, "quality", tmp_path / "m.vtu", "--json", tmp_path / "q.json")
@@ -119,4 +160,4 @@ def test_quality_still_measures_an_inverted_file_flipped(tmp_path, capsys):
     p, c = inverted(2)
     Mesh(p, c).write(tmp_path / "neg.npz")
     rc, out, _ = run(capsys, "quality", tmp_path / "neg.npz")
-    assert rc == 0 and "measured them flipped" in out and "all are inverted" in out
+    assert rc == 0 and "every cell reversed" in out and "all are inverted" in out

@@ -66,6 +66,35 @@ def file_checks(mesh):
     return validity(mesh.points, mesh.cells)
 
 
+def measured(mesh):
+    """The mesh as ``info`` and ``quality`` measure it, and what they say about its orientation.
+
+    When most cells are negatively oriented (some tools write them so), every
+    cell is reversed (its first two vertices swapped), and the cells that
+    were positively oriented are the inverted ones after; else the mesh is
+    measured as it is.
+
+    Returns
+    -------
+    mesh : Mesh
+    note : str or None
+        Said by both commands when the cells were reversed.
+    """
+    from ..mesh import Mesh
+
+    vol = mesh.volumes()
+    negative, positive = int((vol < 0).sum()), int((vol > 0).sum())
+    if negative <= positive:
+        return mesh, None
+    cells = np.array(mesh.cells)
+    cells[:, [0, 1]] = cells[:, [1, 0]]
+    note = (
+        f"most cells ({negative} of {len(vol)}) are negatively oriented: measured with "
+        f"every cell reversed, which leaves {positive} inverted"
+    )
+    return Mesh(mesh.points, cells, mesh.info), note
+
+
 def check_lines(checks):
     """``checks`` as lines: ``checks:    ok (...)``, or a head line and one
     indented line per failed check."""
@@ -93,7 +122,10 @@ def describe(mesh, path):
     groups = groups_text(mesh)
     if groups:
         lines.insert(5, f"groups:    {groups}")
-    q = quality_line(mesh)
+    shown, note = measured(mesh)
+    if note:
+        lines.append(f"note:      {note}")
+    q = quality_line(shown)
     if q:
         lines.append(f"quality:   {q}")
     scalars = {

@@ -56,23 +56,18 @@ def _per_file(path, labels, i):
 
 def _load(path, notes, checked):
     """Read a mesh, append its validity lines (as in ``ndmesh info``, for the
-    file as it is) to ``checked``, and flip it when most of its cells are
-    negatively oriented."""
+    file as it is) to ``checked``, and reverse its cells when most of them
+    are negatively oriented, saying so as ``ndmesh info`` does."""
     from .. import io
-    from ..mesh import Mesh
-    from ..simplices import oriented
-    from .info import file_checks
+    from .info import file_checks, measured
 
     mesh = io.read(path)
     if len(mesh.cells) == 0:
         raise NdmeshError(f"{path} has no cells; there is no quality to measure")
     checked.append(file_checks(mesh))
-    vol = mesh.volumes()
-    if (vol < 0).sum() > (vol > 0).sum():
-        notes.append(
-            f"{path}: most cells were negatively oriented; measured them flipped"
-        )
-        mesh = Mesh(mesh.points, oriented(mesh.points, mesh.cells), mesh.info)
+    mesh, note = measured(mesh)
+    if note:
+        notes.append(f"{path}: {note}")
     return mesh
 
 
