@@ -358,3 +358,67 @@ def test_vtu_carries_the_radius_ratio_convention_note(tmp_path):
     assert "1/q" in QUALITY_NOTE
     back = ndmesh.read(path)
     assert np.array_equal(back.cells, mesh.cells)
+
+
+# -- the run's record in files: h, seed, version -------------------------------------
+
+
+def test_vtu_keeps_h_seed_and_version_as_field_data(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    import meshio
+
+    mesh = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.3, seed=7)
+    path = tmp_path / "m.vtu"
+    mesh.write(path)
+    fields = meshio.read(path).field_data  # VTK field data, as meshio reads it
+    assert fields["ndmesh:h"].tolist() == [0.3] and fields["ndmesh:seed"].tolist() == [7]
+    back = ndmesh.read(path)
+    assert (back.info["h"], back.info["seed"]) == (0.3, 7)
+    assert back.info["ndmesh_version"] == ndmesh.__version__
+    again = tmp_path / "again.vtu"
+    back.write(again)  # written again: one FieldData block, the same record
+    grid = ET.parse(again).getroot().find("UnstructuredGrid")
+    assert len(grid.findall("FieldData")) == 1
+    assert {k: ndmesh.read(again).info[k] for k in ("h", "seed")} == {"h": 0.3, "seed": 7}
+
+
+def test_a_size_function_stores_no_h(tmp_path):
+    import meshio
+
+    mesh = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), lambda p: 0.2 + 0.1 * p[:, 0] ** 2)
+    mesh.write(tmp_path / "m.vtu")
+    fields = meshio.read(tmp_path / "m.vtu").field_data
+    assert "ndmesh:h" not in fields and "ndmesh:seed" in fields
+    assert "h" not in ndmesh.read(tmp_path / "m.vtu").info
+
+
+def test_pyvista_sees_the_field_data(tmp_path):
+    pv = needs("pyvista")
+    ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.5, slivers=False).write(tmp_path / "m.vtu")
+    grid = pv.read(tmp_path / "m.vtu")
+    assert np.asarray(grid.field_data["ndmesh:h"]).tolist() == [0.5]
+
+
+def test_npz_records_the_version(tmp_path):
+    lattice_mesh(4).write(tmp_path / "m.npz")
+    assert nio.read(tmp_path / "m.npz").info["ndmesh_version"] == ndmesh.__version__
+
+
+def test_quality_divides_by_the_h_a_file_keeps(tmp_path, capsys):
+    import json
+
+    from ndmesh.cli import main
+
+    mesh = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.3)
+    lengths = np.linalg.norm(np.subtract(*mesh.points[mesh.edges().T]), axis=1)
+    for suffix, h in [(".vtu", 0.3), (".npz", 0.3), (".vtk", lengths.mean())]:
+        path = tmp_path / f"m{suffix}"
+        mesh.write(path)
+        assert main(["quality", str(path), "--json", str(tmp_path / "q.json")]) == 0
+        out = capsys.readouterr().out
+        (entry,) = json.loads((tmp_path / "q.json").read_text())["reports"]
+        assert entry["h"] == pytest.approx(h) and entry["edge_length"]["mean"] == pytest.approx(
+            lengths.mean() / h
+        )
+        assert ("stores no mesh size h" in out) == (suffix == ".vtk")

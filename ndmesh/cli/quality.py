@@ -18,8 +18,8 @@ def add_args(parser):
     parser.add_argument(
         "--h",
         type=float,
-        help="target edge length for the edge statistics "
-        "(default: the h stored in the file, else the mean edge length)",
+        help="the mesh size h that edge lengths are divided by (default: the h stored in "
+        "the file, as ndmesh writes .npz and .vtu files, else the mean edge length)",
     )
     parser.add_argument("--json", metavar="OUT.json", help="write the reports as JSON")
     parser.add_argument(
@@ -71,6 +71,22 @@ def _load(path, notes, checked):
     return mesh
 
 
+def _h_notes(args, meshes, notes):
+    """Say which files store no mesh size h, so edge length / h is over their mean edge."""
+    import math
+    from numbers import Real
+
+    if args.h is not None:
+        return
+    for path, mesh in zip(args.files, meshes):
+        h = mesh.info.get("h")
+        if not (isinstance(h, Real) and not isinstance(h, bool) and math.isfinite(h) and h > 0):
+            notes.append(
+                f"{path} stores no mesh size h (ndmesh keeps it in .npz and .vtu files): "
+                "edge length / h is over its mean edge length; pass --h to set it"
+            )
+
+
 def _check_outputs(args, meshes, labels):
     """Fail before the work when an output cannot be written."""
     from .. import io
@@ -103,6 +119,7 @@ def run(args):
         raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
     notes, checked, labels = [], [], _labels(args.files)
     meshes = [_load(f, notes, checked) for f in args.files]
+    _h_notes(args, meshes, notes)
     _check_outputs(args, meshes, labels)
     reports = [summary(m, h=args.h) for m in meshes]
     console = _console()

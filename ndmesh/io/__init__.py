@@ -4,7 +4,9 @@
 suffix                     dims       notes
 =========================  =========  ==========================================
 ``.npz``                   any        native, exact, keeps ``info`` (JSON part)
-``.vtu`` ``.vtk``          2, 3       VTK XML / legacy binary, with cell arrays
+``.vtu``                   2, 3       VTK XML, with cell arrays; keeps ``h``,
+                                      ``seed``, the version (field data)
+``.vtk``                   2, 3       VTK legacy binary, with cell arrays
 ``.msh``                   2, 3       Gmsh 2.2 binary (``version="4.1"``: 4.1;
                                       reads both)
 ``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py)

@@ -15,8 +15,9 @@ import numpy as np
 
 from ..errors import MeshIOError, require
 from ..mesh import Mesh
-from . import groups
+from . import groups, metadata
 from .guards import checked_cells, checked_points
+from .metadata import QUALITY_NOTE  # noqa: F401  (the note on radius_ratio in .vtu files)
 from .vtu_check import check_vtu_inflation
 
 log = logging.getLogger(__name__)
@@ -150,7 +151,8 @@ def write(path, mesh, cell_data, *, file_format, boundary_tags=None, version=Non
     Notes
     -----
     How each format holds the groups: :mod:`ndmesh.io.groups`. Medit files
-    hold none (logged).
+    hold none (logged). ``.vtu`` files keep ``h``, ``seed`` and the ndmesh
+    version as field data (:mod:`ndmesh.io.metadata`).
     """
     import meshio
 
@@ -187,32 +189,12 @@ def write(path, mesh, cell_data, *, file_format, boundary_tags=None, version=Non
         _require_h5py()
     with quiet_meshio():
         meshio.write(path, m, **opts)
-    if file_format == "vtu" and "radius_ratio" in cell_data:
-        _add_vtu_note(path, QUALITY_NOTE)
+    if file_format == "vtu":  # h, seed, version as field data (meshio's writer drops it)
+        fields = metadata.field_arrays(mesh.info, quality="radius_ratio" in cell_data)
+        metadata.add_vtu_fields(path, fields)
 
 
-QUALITY_NOTE = "ndmesh radius_ratio = d*r_in/R_circ in [0,1], 1 = regular; VTK radius_ratio = 1/q"
-
-
-def _add_vtu_note(path, note):
-    """Add a field-data array whose *name* is ``note`` to a VTU that meshio wrote.
-
-    meshio's VTU writer drops field data, and its reader rejects string
-    arrays, so the note is the name of a one-value Int8 array: ParaView lists
-    it with the field data and meshio reads it back.
-    """
-    with open(path, "rb") as f:
-        text = f.read()
-    tag = text.find(b"<UnstructuredGrid>")
-    if tag < 0:
-        return
-    end = tag + len(b"<UnstructuredGrid>")
-    block = (
-        f'\n<FieldData>\n<DataArray type="Int8" Name="{note}" NumberOfTuples="1" '
-        'format="ascii">1</DataArray>\n</FieldData>'
-    ).encode("ascii")
-    with open(path, "wb") as f:
-        f.write(text[:end] + block + text[end:])
+XDMF_NEEDS = ".xdmf files need h5py, the xdmf extra"
 
 
 def _require_h5py():
@@ -250,7 +232,9 @@ def from_meshio(m, *, source="the file", file_format=None):
     """``(Mesh, cell_data)`` from a ``meshio.Mesh``: tetrahedra, else planar triangles.
 
     The boundary groups come from the facet blocks' cell sets, Gmsh
-    physical groups or ``skfem:b:`` arrays (see :mod:`ndmesh.io.groups`).
+    physical groups or ``skfem:b:`` arrays (see :mod:`ndmesh.io.groups`);
+    ``info`` gets ``h``, ``seed`` and ``ndmesh_version`` from the field
+    data of a ``.vtu`` file (see :mod:`ndmesh.io.metadata`).
 
     Parameters
     ----------
@@ -293,6 +277,7 @@ def from_meshio(m, *, source="the file", file_format=None):
             continue
         arr = np.concatenate([np.asarray(blocks[i]) for i in picked])
         cell_data[name] = arr.astype(arr.dtype.newbyteorder("="))
-    mesh = Mesh(points, checked_cells(cells, len(points), points.shape[1], source))
+    info = metadata.from_field_data(m.field_data)  # h, seed, version from a .vtu
+    mesh = Mesh(points, checked_cells(cells, len(points), points.shape[1], source), info)
     found = groups.read_groups(m, mesh, picked, source=source, file_format=file_format)
     return (mesh.with_boundary_groups(found) if found else mesh), cell_data

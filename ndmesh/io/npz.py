@@ -6,7 +6,8 @@ Arrays in the archive:
 - ``cell_data/<name>`` ``(m,)`` or ``(m, k)`` per-cell arrays;
 - ``boundary_groups/<name>`` ``(k,) int64``: a boundary group, indices into
   ``mesh.boundary_facets()``;
-- ``info``: the JSON text of the JSON-able part of ``Mesh.info``;
+- ``info``: the JSON text of the JSON-able part of ``Mesh.info``, with
+  ``ndmesh_version``, the version of ndmesh that wrote the file;
 - ``format``: the text ``"ndmesh-npz 1"``.
 
 Nothing is pickled; arrays are read with ``allow_pickle=False``, and only
@@ -72,7 +73,9 @@ def write(path, mesh, cell_data, *, compressed=True):
     compressed : bool
         zip-deflate the arrays (lossless either way).
     """
-    info = jsonable(dict(mesh.info))
+    from .. import __version__
+
+    info = jsonable(dict(mesh.info)) | {"ndmesh_version": __version__}
     arrays = {
         "format": np.array(MAGIC),
         "points": np.asarray(mesh.points, dtype=np.float64),
