@@ -82,14 +82,17 @@ def generate(
     settings=None,
     strict=True,
 ):
-    """Mesh ``domain`` with simplices of edge length about ``h``.
+    """Mesh ``domain`` with simplices of mesh size ``h``.
 
     Parameters
     ----------
     domain : Geometry
         Signed distance function, negative inside (``ndmesh.Ball``, CSG, ...).
     h : float or callable
-        Target edge length, or ``h(points (n, d)) -> (n,)`` absolute lengths.
+        The mesh size: the spacing of the starting points (DistMesh's
+        ``h0``), so edges come out about ``h`` long in 2-D, ``1.2·h`` in 3-D
+        and ``1.4·h`` in 4-D; or ``h(points (n, d)) -> (n,)``, the local
+        mesh size in the same sense (see ``docs/sizing.md``).
     fixed_points : (k, d) float, optional
         Points that must appear in the mesh, in addition to the domain's corners.
     seed : int or numpy.random.Generator

@@ -16,7 +16,7 @@ from .errors import NdmeshError
 class Settings:
     """Every tuning knob of :func:`ndmesh.generate`, for meshes of dimension ``dim``.
 
-    Lengths are in units of the target size ``h``; angles in degrees.
+    Lengths are in units of the mesh size ``h``; angles in degrees.
     """
 
     dim: int

@@ -1,8 +1,12 @@
-"""Size functions h(x): the target edge length at each point.
+"""Size functions h(x): the mesh size at each point.
 
-The engine accepts a float (uniform size) or a callable ``h(points) -> (n,)``
-giving absolute edge lengths. :func:`as_size_function` turns either into a
-checked callable plus the smallest size, which sets the lattice spacing.
+``h`` is the mesh size: the spacing of the starting points (DistMesh's
+``h0``), so edges come out about ``h`` long in 2-D, ``1.2·h`` in 3-D and
+``1.4·h`` in 4-D (see ``docs/sizing.md``). The engine accepts a float
+(uniform size) or a callable ``h(points) -> (n,)`` giving the local mesh
+size in the same sense, in absolute units. :func:`as_size_function` turns
+either into a checked callable plus the smallest size, which sets the
+lattice spacing.
 """
 
 import itertools
@@ -143,7 +147,7 @@ def as_size_function(h, domain, *, geps=1e-3, samples=4096, seed=0):
     Parameters
     ----------
     h : float or callable
-        Target edge length, or ``h(points (n, d)) -> (n,)``, which needs to be
+        The mesh size, or ``h(points (n, d)) -> (n,)``, which needs to be
         positive only inside the domain (see :class:`DomainSize`). A callable
         with an ``h_min`` attribute gives its smallest value itself; else it
         is found by :func:`smallest_size`.

@@ -93,9 +93,12 @@ def add_args(parser):
     parser.add_argument("--dim", type=int, help="space dimension, 2 to 4 (default 3)")
     parser.add_argument(
         "--h",
+        "--size",
+        dest="h",
         type=_h_arg,
         required=True,
-        help="target edge length, or 'auto' for the box diagonal / 30",
+        help="the mesh size h: the spacing of the starting points, so edges come out about "
+        "h long in 2-D, 1.2*h in 3-D, 1.4*h in 4-D; or 'auto' for the box diagonal / 30",
     )
     parser.add_argument(
         "-o",
@@ -294,7 +297,7 @@ def _progress(quiet):
 
 def _check_numbers(args):
     if args.h != "auto" and not (math.isfinite(args.h) and args.h > 0):
-        raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
+        raise NdmeshError(f"--h must be a positive mesh size, got {args.h}")
     if args.max_iter is not None and args.max_iter < 1:
         raise NdmeshError(f"--max-iter must be at least 1, got {args.max_iter}")
 

@@ -53,6 +53,8 @@ class QualityReport:
         statistics ``min, p1, p5, mean, p95, p99, max`` over the cells.
     edge_length : dict
         The same statistics of the unique edge lengths divided by ``h``.
+    h : float
+        The mesh size they are divided by (see :func:`summary`).
     counts : dict of str to int
         Cells below the q and dihedral thresholds, e.g. ``"dihedral < 10°"``.
     n_inverted, n_zero_volume : int
@@ -117,7 +119,7 @@ def _header(r):
         ("mesh", "cells", r.n_cells),
         ("mesh", "boundary facets", r.n_boundary_facets),
         ("mesh", "total volume", r.total_volume),
-        ("mesh", "target h", r.h),
+        ("mesh", "mesh size h", r.h),
         ("cells", "inverted", r.n_inverted),
         ("cells", "zero volume", r.n_zero_volume),
         *(("cells", k.replace("dihedral", angle), v) for k, v in r.counts.items()),
@@ -150,7 +152,7 @@ def _facts(r):
             f"{r.n_boundary_facets:,} boundary facets"
         ),
         (
-            f"total volume {_fmt(r.total_volume)}, target h {_fmt(r.h)}; "
+            f"total volume {_fmt(r.total_volume)}, mesh size h {_fmt(r.h)}; "
             f"{r.n_inverted:,} inverted, {r.n_zero_volume:,} zero-volume cells"
         ),
         f"cells with {', '.join(q)}",
@@ -176,8 +178,10 @@ def summary(mesh, *, h=None):
     ----------
     mesh : Mesh
     h : float, optional
-        Target edge length for the edge-length statistics; defaults to
-        ``mesh.info["h"]`` when that is a number, else the mean edge length.
+        The mesh size the edge lengths are divided by (the ``h`` of
+        :func:`ndmesh.generate`); defaults to ``mesh.info["h"]`` when that
+        is a number (``generate`` records it, ``.npz`` and ``.vtu`` files
+        keep it), else the mean edge length.
     """
     if not hasattr(mesh, "cells"):
         raise NdmeshError(f"summary needs a Mesh, got {type(mesh).__name__}")
