@@ -15,6 +15,7 @@ argument            allowed                                                error
 ``max_iter``        None, or an int ≥ 1                                    ArgumentError
 ``time_limit``      None, or a positive finite real number (seconds)       ArgumentError
 ``callback``        None, or a callable                                    ArgumentError
+``stage_callback``  None, or a callable                                    ArgumentError
 ``max_points``      an int ≥ 1                                             ArgumentError
 ``slivers``         True or False                                          ArgumentError
 ``min_dihedral``    None, or a real number strictly between 0 and 70 (°)   ArgumentError
@@ -183,6 +184,16 @@ def callback_value(callback):
     return callback
 
 
+def stage_callback_value(stage_callback):
+    """None or a callable, returned as it is."""
+    if stage_callback is not None and not callable(stage_callback):
+        raise ArgumentError(
+            "stage_callback must be None or a callable taking a stage name, "
+            f"got {_shown(stage_callback)}"
+        )
+    return stage_callback
+
+
 def max_points_value(max_points):
     """An integer ≥ 1: the guard on the size of the starting lattice."""
     return _integer(max_points, "max_points", low=1)
@@ -228,6 +239,7 @@ def checked(
     max_iter=None,
     time_limit=None,
     callback=None,
+    stage_callback=None,
     max_points=5_000_000,
     slivers=True,
     min_dihedral=None,
@@ -239,7 +251,7 @@ def checked(
     ----------
     d : int
         The domain's dimension (``domain.dim``, already checked).
-    h, fixed_points, seed, max_iter, time_limit, callback, max_points, slivers, min_dihedral, strict
+    h, fixed_points, seed, max_iter, time_limit, callback, stage_callback, max_points, slivers, min_dihedral, strict
         As for :func:`ndmesh.generate`, with the same defaults.
 
     Returns
@@ -264,6 +276,7 @@ def checked(
         "max_iter": max_iter_value(max_iter),
         "time_limit": time_limit_value(time_limit),
         "callback": callback_value(callback),
+        "stage_callback": stage_callback_value(stage_callback),
         "max_points": max_points_value(max_points),
         "slivers": slivers_value(slivers),
         "min_dihedral": min_dihedral_value(min_dihedral),
@@ -282,6 +295,7 @@ __all__ = [
     "min_dihedral_value",
     "seed_value",
     "slivers_value",
+    "stage_callback_value",
     "strict_value",
     "time_limit_value",
 ]

@@ -67,6 +67,17 @@ def _settings(d, settings, max_iter, slivers, min_dihedral):
     return s
 
 
+def _stage_starter(stage_callback):
+    """``started(name)``: logs the start of a stage and tells ``stage_callback``."""
+
+    def started(name):
+        log.info("stage: %s", name)
+        if stage_callback is not None:
+            stage_callback(name)
+
+    return started
+
+
 def generate(
     domain,
     h,
@@ -76,6 +87,7 @@ def generate(
     max_iter=None,
     time_limit=None,
     callback=None,
+    stage_callback=None,
     max_points=5_000_000,
     slivers=True,
     min_dihedral=None,
@@ -107,6 +119,13 @@ def generate(
     callback : callable, optional
         Called with an :class:`IterationState` after each iteration; return
         True to stop early.
+    stage_callback : callable, optional
+        Called with the name of each stage as it starts, in order:
+        ``"lattice"``, ``"loop"``, ``"final"`` (the final triangulation), the
+        improvement stages that ``settings.stages`` names (``"polish2d"``;
+        ``"odt"``, ``"slivers"``), ``"checks"``, ``"groups"``. Its return value
+        is ignored. The ``ndmesh`` command draws its progress bar from this
+        and ``callback``; each start is also logged (``logging.INFO``).
     max_points : int
         Guard on the size of the starting lattice.
     slivers : bool
@@ -156,17 +175,19 @@ def generate(
     _check_domain(domain)
     d = domain.dim
     a = checked(d, h, fixed_points=fixed_points, seed=seed, max_iter=max_iter, time_limit=time_limit,
-                callback=callback, max_points=max_points, slivers=slivers, min_dihedral=min_dihedral,
-                strict=strict)
+                callback=callback, stage_callback=stage_callback, max_points=max_points,
+                slivers=slivers, min_dihedral=min_dihedral, strict=strict)
     h, fixed_points, seed, time_limit, callback, strict = (
         a[k] for k in ("h", "fixed_points", "seed", "time_limit", "callback", "strict")
     )
     s = _settings(d, settings, a["max_iter"], a["slivers"], a["min_dihedral"])
+    started = _stage_starter(a["stage_callback"])
     size, h0, uniform = as_size_function(h, domain, geps=s.geps)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     geps = s.geps * h0
 
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
+    started("lattice")
     lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
     lattice.contained(domain, geps)
     pfix, labels, features = lattice.fixed_points(domain, size, fixed_points, geps)
@@ -176,6 +197,7 @@ def generate(
     log.debug("lattice: %d points (%d fixed) in %.3fs", len(p), nfix, timings["lattice"])
 
     # 3-8. The DistMesh loop.
+    started("loop")
     run = loop(domain, size, h0, uniform, p, nfix, s, geps=geps, callback=callback,
                time_limit=time_limit, t_start=t_start, timings=timings)
     if not (run.converged or run.stopped):
@@ -185,6 +207,7 @@ def generate(
         log.warning(msg)
 
     # The final triangulation.
+    started("final")
     tic = time.perf_counter()
     points, cells, labels = final.finished(domain, run.points, run.cells, labels, geps, h0)
     timings["finish"] = time.perf_counter() - tic
@@ -209,6 +232,7 @@ def generate(
     state = State(points, cells, labels, features, None, info, seed=stage_seed, deadline=deadline,
                   size=size, h0=h0)
     for name in s.stages:
+        started(name)
         state = STAGES[name](state, domain, h, s)
     if state.out_of_time():
         msg = f"time_limit of {time_limit:g} s reached: the improvement stages were cut short"
@@ -232,12 +256,14 @@ def generate(
                     "triangulation or sliver removal)", lost, nfix)
 
     # The validity gate.
+    started("checks")
     tic = time.perf_counter()
     checks = gate(state.points, state.cells, domain, h=h, strict=strict)
     timings["checks"] = time.perf_counter() - tic
     mesh = Mesh(state.points, state.cells, {**state.info, "valid": checks.valid, "checks": checks.as_dict()})
 
     # The named boundary groups, from the domain's patches (ndmesh.tags).
+    started("groups")
     tic = time.perf_counter()
     mesh = mesh.with_boundary_groups(boundary_groups(mesh, domain))
     mesh.info["timings"]["groups"] = time.perf_counter() - tic

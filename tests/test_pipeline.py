@@ -151,6 +151,25 @@ def test_callback_sees_progress_and_can_stop():
     assert m.info["iterations"] == 5 and seen[-1].max_iter >= 5
 
 
+@pytest.mark.parametrize("d, slivers", [(2, True), (3, True), (3, False)])
+def test_stage_callback_names_every_stage_in_order(d, slivers):
+    seen, iterations = [], []
+
+    def on_iteration(state):
+        iterations.append((len(seen), state.iteration))
+
+    mesh_of(d, 0.4, slivers=slivers, callback=on_iteration, stage_callback=seen.append)
+    stages = Settings.for_dim(d).stages if slivers else ()
+    assert seen == ["lattice", "loop", "final", *stages, "checks", "groups"]
+    # the iterations happen inside the loop stage: after "loop", before "final"
+    assert iterations and {k for k, _ in iterations} == {seen.index("loop") + 1}
+
+
+def test_stage_callback_must_be_callable():
+    with pytest.raises(NdmeshError, match="stage_callback"):
+        mesh_of(2, 0.4, stage_callback="slivers")
+
+
 def test_budget_is_a_warning():
     with pytest.warns(ConvergenceWarning):
         m = mesh_of(2, 0.1, max_iter=3)

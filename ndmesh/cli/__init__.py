@@ -6,9 +6,10 @@ that is not there (yet) is left out, the others keep working.
 
 :func:`main` is the entry point and never calls ``sys.exit``; tests call it
 directly. Bad input (an :class:`~ndmesh.errors.NdmeshError` or a usage
-error) prints one line on stderr and returns 2. SIGINT and SIGTERM end the
-command through an exception, so a file being written loses only its temp
-file (see :mod:`ndmesh.io.atomic`).
+error) prints one line on stderr and returns 2. Warnings always print on
+stderr, the library's log records with ``-v`` (:mod:`ndmesh.cli.output`).
+SIGINT and SIGTERM end the command through an exception, so a file being
+written loses only its temp file (see :mod:`ndmesh.io.atomic`).
 """
 
 import argparse
@@ -130,12 +131,15 @@ def main(argv=None):
     >>> main(["info", "ball.vtu"])  # doctest: +SKIP
     0
     """
+    from .output import logged
+
     modules = _modules()
     parser = build_parser(modules)
     try:
         with _sigterm_raises():
             args = parser.parse_args(argv)
-            return int(modules[args.command].run(args) or 0)
+            with logged(getattr(args, "verbose", 0)):
+                return int(modules[args.command].run(args) or 0)
     except _Exit as exc:
         return exc.status
     except NdmeshError as exc:

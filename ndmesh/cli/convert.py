@@ -6,7 +6,7 @@ quality arrays are recomputed. The boundary groups are kept (.vtu .vtk .msh
 .xdmf .npz); where the output cannot hold them, a warning says so.
 """
 
-import sys
+from . import output as cli_output
 
 QUALITY_KEYS = ("radius_ratio", "mean_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume")
 
@@ -21,7 +21,7 @@ def add_args(parser):
     parser.add_argument(
         "--no-quality", action="store_true", help="do not store per-cell quality arrays"
     )
-    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    cli_output.add_args(parser)
 
 
 def run(args):
@@ -38,11 +38,10 @@ def run(args):
     io.write(args.output, mesh, quality=not args.no_quality, cell_data=cell_data)
     kept = bool(mesh.boundary_groups) and suffix in io.GROUPS
     if mesh.boundary_groups and not kept:  # said even with --quiet
-        print(
-            f"ndmesh: warning: {suffix} files hold no boundary groups; "
+        cli_output.warn(
+            f"{suffix} files hold no boundary groups; "
             f"{len(mesh.boundary_groups)} not written (write "
-            f"{', '.join(sorted(io.GROUPS))} to keep them)",
-            file=sys.stderr,
+            f"{', '.join(sorted(io.GROUPS))} to keep them)"
         )
     if not args.quiet:
         print(

@@ -9,7 +9,6 @@ import argparse
 import importlib.util
 import math
 import os
-import sys
 import time
 import traceback
 import warnings
@@ -17,6 +16,7 @@ import warnings
 import numpy as np
 
 from ..errors import NdmeshError
+from . import output as cli_output
 from .paths import check_not_an_input
 
 
@@ -120,7 +120,7 @@ def add_args(parser):
         help="write the mesh even when it fails a validity check (flagged in its info, with a "
         "warning); by default such a mesh is an error and nothing is written",
     )
-    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but warnings and errors")
+    cli_output.add_args(parser)
 
 
 def _h_arg(text):
@@ -265,36 +265,6 @@ def _console():
     return Console(stderr=True)
 
 
-def _progress(quiet):
-    """A rich progress bar on a terminal (else a disabled one) and its callback."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-    )
-
-    console = _console()
-    progress = Progress(
-        TextColumn("meshing"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[status]}"),
-        TimeElapsedColumn(),
-        console=console,
-        disable=quiet or not console.is_terminal,
-        transient=True,
-    )
-    task = progress.add_task("meshing", total=None, status="")
-
-    def callback(state):
-        status = f"{state.n_points} points, move {state.max_move:.2g}"
-        progress.update(task, completed=state.iteration, total=state.max_iter, status=status)
-
-    return progress, callback
-
-
 def _check_numbers(args):
     if args.h != "auto" and not (math.isfinite(args.h) and args.h > 0):
         raise NdmeshError(f"--h must be a positive mesh size, got {args.h}")
@@ -330,7 +300,7 @@ def run(args):
         from ..sizing import surface_size
 
         size = surface_size(domain, h)
-    progress, callback = _progress(args.quiet)
+    progress, callback, stage_callback = cli_output.progress(_console(), quiet=args.quiet)
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught, progress:
         warnings.simplefilter("always")
@@ -340,6 +310,7 @@ def run(args):
             seed=args.seed,
             max_iter=args.max_iter,
             callback=callback,
+            stage_callback=stage_callback,
             slivers=not args.no_slivers,
             strict=not args.allow_invalid,
         )
@@ -350,8 +321,8 @@ def run(args):
 
         tags = boundary_tags(mesh, domain)
     io.write(output, mesh, boundary_tags=tags)
-    for w in caught:  # warnings are printed even with --quiet
-        print(f"ndmesh: warning: {w.message}", file=sys.stderr)
+    for w in caught:  # printed even with --quiet, once (a ConvergenceWarning is logged too)
+        cli_output.warn(w.message)
     if args.quiet:
         return 0
     converged = mesh.info.get("converged")

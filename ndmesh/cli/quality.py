@@ -116,7 +116,7 @@ def run(args):
     from .info import check_lines
 
     if args.h is not None and not args.h > 0:
-        raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
+        raise NdmeshError(f"--h must be a positive mesh size, got {args.h}")
     notes, checked, labels = [], [], _labels(args.files)
     meshes = [_load(f, notes, checked) for f in args.files]
     _h_notes(args, meshes, notes)

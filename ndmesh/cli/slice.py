@@ -9,6 +9,7 @@ value as the time, with the boundary of each slice as a second block;
 import numpy as np
 
 from ..errors import NdmeshError
+from . import output as cli_output
 
 
 def add_args(parser):
@@ -33,7 +34,7 @@ def add_args(parser):
         "--split", action="store_true", help="cut wedges and pyramids into tetrahedra"
     )
     parser.add_argument("--force", action="store_true", help="allow replacing the input file")
-    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    cli_output.add_args(parser)
 
 
 def slice_values(mesh, axis, *, n=None, at=None):

@@ -9,7 +9,8 @@ suffix                     dims       notes
 ``.vtk``                   2, 3       VTK legacy binary, with cell arrays
 ``.msh``                   2, 3       Gmsh 2.2 binary (``version="4.1"``: 4.1;
                                       reads both)
-``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py)
+``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py: the
+                                      ``xdmf`` extra)
 ``.mesh``                  2, 3       Medit, no cell arrays, no groups
 ``.stl`` ``.obj``          3          the outward boundary surface only
 =========================  =========  ==========================================
@@ -29,12 +30,13 @@ The ``radius_ratio`` cell array is ndmesh's ``q = d·r/R`` in ``(0, 1]`` (1 for
 the regular simplex); VTK's own ``radius_ratio`` filter reports ``R/(d·r) = 1/q``.
 """
 
+import importlib.util
 import os
 from functools import partial
 
 import numpy as np
 
-from ..errors import MeshIOError, NdmeshError
+from ..errors import MeshIOError, MissingDependencyError, NdmeshError
 from ..mesh import Mesh
 from . import meshio_io, npz, surface
 from .atomic import atomic_path
@@ -74,12 +76,25 @@ def _suffix(path):
     return suffix
 
 
+# What a suffix's writer needs beyond the core: (module, extra, message).
+NEEDS = {".xdmf": ("h5py", "xdmf", meshio_io.XDMF_NEEDS)}
+
+
 def check_writable(path, dim):
     """Raise :class:`MeshIOError` unless a ``dim``-D mesh can be written to ``path``.
 
-    Lets a caller fail before spending time on a mesh it cannot save.
+    Lets a caller fail before spending time on a mesh it cannot save: the
+    suffix, the dimensions it holds, the folder, and the optional package
+    its writer needs (:data:`NEEDS`: h5py for ``.xdmf``, a
+    :class:`~ndmesh.errors.MissingDependencyError` naming the extra).
     """
     suffix = _suffix(path)
+    if suffix in NEEDS:
+        module, extra, message = NEEDS[suffix]
+        if importlib.util.find_spec(module) is None:
+            raise MissingDependencyError(
+                f"{message}: pip install 'ndmesh[{extra}]' (or write .vtu, .msh or .npz)"
+            )
     dims = DIMS.get(suffix, (2, 3))
     if dims is not None and dim not in dims:
         hint = "write .npz" if dim > 3 else "write .vtu, .msh or .npz"
@@ -128,7 +143,7 @@ def read(path, *, with_cell_data=False):
     reader = FORMATS[suffix][0]
     try:
         mesh, cell_data = reader(path)
-    except MeshIOError:
+    except (MeshIOError, MissingDependencyError):  # already say what to do
         raise
     except Exception as exc:  # meshio, numpy, XML, zip: all mean a bad file
         raise MeshIOError(

@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import MeshIOError, require
+from ..errors import MeshIOError, MissingDependencyError, require
 from ..mesh import Mesh
 from . import groups, metadata
 from .guards import checked_cells, checked_points
@@ -201,8 +201,8 @@ def _require_h5py():
     try:
         import h5py  # noqa: F401  (meshio's XDMF reader and writer import it)
     except ImportError as exc:
-        raise MeshIOError(
-            "meshio needs h5py for .xdmf files: pip install h5py (or use .vtu, .msh or .npz)"
+        raise MissingDependencyError(
+            f"{XDMF_NEEDS}: pip install 'ndmesh[xdmf]' (or use .vtu, .msh or .npz)"
         ) from exc
 
 
