@@ -7,6 +7,7 @@
 """
 
 import logging
+from typing import TYPE_CHECKING, Any
 
 from .errors import (
     ConvergenceWarning,
@@ -39,6 +40,11 @@ from .geometry import __all__ as _geometry_all
 from .mesh import Mesh
 from .settings import Settings
 
+if TYPE_CHECKING:  # what the lazy names below are, for type checkers (PEP 561: py.typed)
+    from .geometry import Grid, Surface
+    from .io import read, write
+    from .pipeline import generate
+
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __version__ = "0.1.0"
@@ -59,7 +65,7 @@ _SUBMODULES = {
 }
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> Any:
     import importlib
 
     if name == "generate":

@@ -4,6 +4,14 @@ Every error a user can cause is an :class:`NdmeshError` (a ``ValueError``)
 whose message says what to fix.
 """
 
+from __future__ import annotations
+
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .checks import Checks
+
 
 class NdmeshError(ValueError):
     """Base class for every ndmesh input error."""
@@ -25,7 +33,7 @@ class MissingDependencyError(NdmeshError, ImportError):
     """An optional dependency is not installed; the message names the extra."""
 
 
-def require(module, extra):
+def require(module: str, extra: str) -> ModuleType:
     """Import an optional module or raise a message naming the pip extra.
 
     Parameters
@@ -49,7 +57,7 @@ class ConvergenceWarning(UserWarning):
     """The engine stopped at its iteration or time budget before converging."""
 
 
-def _invalid_message(checks):
+def _invalid_message(checks: Checks | str) -> str:
     if not hasattr(checks, "failures"):  # raised or warned with a plain message
         return str(checks)
     lines = checks.failures()
@@ -73,11 +81,13 @@ class InvalidMeshError(NdmeshError):
         when the error was made from a plain message).
     """
 
-    def __init__(self, checks):
-        super().__init__(_invalid_message(checks))
-        self.checks = checks if hasattr(checks, "failures") else None
+    checks: Checks | None
 
-    def __reduce__(self):  # picklable despite the custom signature
+    def __init__(self, checks: Checks | str) -> None:
+        super().__init__(_invalid_message(checks))
+        self.checks = None if isinstance(checks, str) or not hasattr(checks, "failures") else checks
+
+    def __reduce__(self) -> tuple[Any, ...]:  # picklable despite the custom signature
         return type(self), (str(self) if self.checks is None else self.checks,)
 
 
@@ -88,16 +98,18 @@ class InvalidMeshWarning(UserWarning):
     (``None`` for ``warnings.warn("message", InvalidMeshWarning)``).
     """
 
-    def __init__(self, checks):
+    checks: Checks | None
+
+    def __init__(self, checks: Checks | str) -> None:
         if hasattr(checks, "failures"):
             message = ("the mesh is invalid (strict=False returns it flagged in "
                        "mesh.info['checks']):\n  " + "\n  ".join(checks.failures()))
         else:
             message = str(checks)
         super().__init__(message)
-        self.checks = checks if hasattr(checks, "failures") else None
+        self.checks = None if isinstance(checks, str) or not hasattr(checks, "failures") else checks
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return type(self), (str(self) if self.checks is None else self.checks,)
 
 

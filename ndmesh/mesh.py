@@ -1,11 +1,22 @@
 """The immutable simplex mesh: points, cells, and what the run that made it did."""
 
+from __future__ import annotations
+
+import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import simplices
 from .errors import NdmeshError
+
+if TYPE_CHECKING:  # only for the annotations: these load when used
+    import meshio
+    import pyvista
+
+    from .slicing import Slice
 
 
 def _frozen(a, dtype):
@@ -98,12 +109,12 @@ class Mesh:
     0.5
     """
 
-    points: np.ndarray
-    cells: np.ndarray
-    info: dict = field(default_factory=dict)
-    boundary_groups: dict = field(default_factory=dict)
+    points: NDArray[np.float64]
+    cells: NDArray[np.int64]
+    info: dict[str, Any] = field(default_factory=dict)
+    boundary_groups: dict[str, NDArray[np.int64]] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         p = _frozen(self.points, np.float64)
         c = _frozen(self.cells, np.int64)
         if p.ndim != 2 or c.ndim != 2 or c.shape[1] != p.shape[1] + 1:
@@ -130,27 +141,27 @@ class Mesh:
         return cached
 
     @property
-    def dim(self):
+    def dim(self) -> int:
         """Space dimension d."""
         return self.points.shape[1]
 
-    def volumes(self):
+    def volumes(self) -> NDArray[np.float64]:
         """Signed cell volumes ``(m,)``."""
         return simplices.signed_volumes(self.points, self.cells)
 
-    def edges(self):
+    def edges(self) -> NDArray[np.int64]:
         """Unique edges ``(k, 2) int``."""
         return simplices.edges(self.cells)
 
-    def boundary_facets(self):
+    def boundary_facets(self) -> NDArray[np.int64]:
         """Boundary facets ``(b, d) int``, oriented outward; ``boundary_groups`` index its rows."""
         return self._facets().copy()
 
-    def with_info(self, **info):
+    def with_info(self, **info: Any) -> Mesh:
         """A copy whose ``info`` has the given entries added."""
         return self._copy({**self.info, **info}, self.boundary_groups)
 
-    def with_boundary_groups(self, groups):
+    def with_boundary_groups(self, groups: dict[str, ArrayLike]) -> Mesh:
         """A copy with these boundary groups (``{}``: none).
 
         Parameters
@@ -176,7 +187,16 @@ class Mesh:
             object.__setattr__(new, "boundary_groups", _checked_groups(groups, len(new._facets())))
         return new
 
-    def slice(self, axis=None, value=None, *, normal=None, offset=None, split=False, tol=1e-9):
+    def slice(
+        self,
+        axis: int | None = None,
+        value: float | None = None,
+        *,
+        normal: ArrayLike | None = None,
+        offset: float | None = None,
+        split: bool = False,
+        tol: float = 1e-9,
+    ) -> Slice:
         """The exact section by the plane ``x[axis] = value`` (or ``normal · x = offset``).
 
         A 4-D mesh gives tetrahedra and wedges (pyramids where a vertex lies
@@ -199,7 +219,7 @@ class Mesh:
 
         return slice_mesh(self, axis, value, normal=normal, offset=offset, split=split, tol=tol)
 
-    def to_meshio(self, *, cell_data=None):
+    def to_meshio(self, *, cell_data: dict[str, ArrayLike] | None = None) -> meshio.Mesh:
         """A ``meshio.Mesh`` (2-D triangles or 3-D tetrahedra).
 
         Parameters
@@ -210,18 +230,18 @@ class Mesh:
 
         return to_meshio(self, cell_data=cell_data)
 
-    def to_pyvista(self):
+    def to_pyvista(self) -> pyvista.UnstructuredGrid:
         """A ``pyvista.UnstructuredGrid`` (needs the ``viz`` extra)."""
         from .io.meshio_io import to_pyvista
 
         return to_pyvista(self)
 
-    def write(self, path, **options):
+    def write(self, path: str | os.PathLike[str], **options: Any) -> None:
         """Write the mesh; the format follows the suffix (see :func:`ndmesh.write`)."""
         from .io import write
 
         write(path, self, **options)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         groups = f", groups={list(self.boundary_groups)}" if self.boundary_groups else ""
         return f"Mesh(dim={self.dim}, points={len(self.points)}, cells={len(self.cells)}{groups})"

@@ -11,11 +11,15 @@ The flow, each part in its own home:
    its named boundary groups (:mod:`ndmesh.tags`) in ``boundary_groups``.
 """
 
+from __future__ import annotations
+
 import logging
 import time
 import warnings
+from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .arguments import checked
 from .checks import gate
@@ -27,7 +31,7 @@ from .improve import STAGES
 from .improve.state import State
 from .mesh import Mesh
 from .settings import Settings
-from .sizing import as_size_function
+from .sizing import SizeFunction, as_size_function
 from .tags import boundary_groups
 
 log = logging.getLogger(__name__)
@@ -79,21 +83,21 @@ def _stage_starter(stage_callback):
 
 
 def generate(
-    domain,
-    h,
+    domain: Geometry,
+    h: float | SizeFunction,
     *,
-    fixed_points=None,
-    seed=0,
-    max_iter=None,
-    time_limit=None,
-    callback=None,
-    stage_callback=None,
-    max_points=5_000_000,
-    slivers=True,
-    min_dihedral=None,
-    settings=None,
-    strict=True,
-):
+    fixed_points: ArrayLike | None = None,
+    seed: int | np.random.Generator = 0,
+    max_iter: int | None = None,
+    time_limit: float | None = None,
+    callback: Callable[[IterationState], bool | None] | None = None,
+    stage_callback: Callable[[str], object] | None = None,
+    max_points: int = 5_000_000,
+    slivers: bool = True,
+    min_dihedral: float | None = None,
+    settings: Settings | None = None,
+    strict: bool = True,
+) -> Mesh:
     """Mesh ``domain`` with simplices of mesh size ``h``.
 
     Parameters

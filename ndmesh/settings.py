@@ -7,7 +7,10 @@ guards that are not choices (chunk sizes, Newton step counts, round-off
 tolerances) stay beside the code that needs them.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 from .errors import NdmeshError
 
@@ -45,7 +48,7 @@ class Settings:
     #: test: the largest moves are a few points gliding along lattice
     #: defects, which changes no angle; the 2-D polish settles the rest.
     #: ``None``: the largest move must pass (3-D and up).
-    quantile: float = None
+    quantile: float | None = None
     #: 2-D: the same test holds for the moves of the boundary points (after
     #: their projection): the lattice's interior starts near equilibrium and
     #: passes the test after 5 iterations while the boundary layer is still
@@ -63,7 +66,7 @@ class Settings:
 
     # --- the improvement stages after the final triangulation, in order ---
     #: Names from :data:`ndmesh.improve.STAGES`.
-    stages: tuple = ("odt", "slivers")
+    stages: tuple[str, ...] = ("odt", "slivers")
 
     # --- ODT smoothing (:mod:`ndmesh.improve.odt`) ---
     #: Rounds of ``odt_sweeps`` sweeps each; with ``odt_retriangulate`` every
@@ -112,13 +115,13 @@ class Settings:
     max_ring: int = 5
 
     @classmethod
-    def for_dim(cls, d):
+    def for_dim(cls, d: int) -> Settings:
         """The defaults for ``d``-dimensional meshes (2, 3 or 4)."""
         if d not in _PER_DIM:
             raise NdmeshError(f"ndmesh meshes 2-D, 3-D and 4-D domains, not {d}-D")
         return cls(dim=d, **_PER_DIM[d])
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> Settings:
         """A copy with ``changes`` (field names as keywords); unknown names are an error."""
         known = {f.name for f in fields(self)}
         unknown = sorted(set(changes) - known)
@@ -126,12 +129,12 @@ class Settings:
             raise NdmeshError(f"Settings has no field {', '.join(unknown)}; the fields: {', '.join(sorted(known))}")
         return replace(self, **changes)
 
-    def ttol_at(self, retriangulations):
+    def ttol_at(self, retriangulations: int) -> float:
         """The retriangulation threshold after ``retriangulations`` triangulations."""
         return self.ttol_first if retriangulations < 2 else self.ttol
 
 
-_PER_DIM = {
+_PER_DIM: dict[int, dict[str, Any]] = {
     2: dict(ttol=0.3, deltat=0.3, geps=1e-3, max_iter=1000, quantile=0.9, boundary_settles=True, check=0, stages=("polish2d",)),
     3: dict(ttol=0.3),
     4: dict(

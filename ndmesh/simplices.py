@@ -11,7 +11,7 @@ import numpy as np
 from .linalg import det
 
 
-def regular_volume(d):
+def regular_volume(d: int) -> float:
     """Volume of the unit-edge regular d-simplex, ``sqrt(d+1) / (d! 2^(d/2))``."""
     return np.sqrt(d + 1) / (factorial(d) * 2 ** (d / 2))
 

@@ -9,11 +9,18 @@ either into a checked callable plus the smallest size, which sets the
 lattice spacing.
 """
 
+from __future__ import annotations
+
 import itertools
+from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .errors import SizeError
+
+SizeFunction = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""A size function: ``h(points (n, d) float) -> (n,) float``, the local mesh size."""
 
 
 class Uniform:

@@ -30,11 +30,15 @@ The ``radius_ratio`` cell array is ndmesh's ``q = d·r/R`` in ``(0, 1]`` (1 for
 the regular simplex); VTK's own ``radius_ratio`` filter reports ``R/(d·r) = 1/q``.
 """
 
+from __future__ import annotations
+
 import importlib.util
 import os
 from functools import partial
+from typing import Any, Literal, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import MeshIOError, MissingDependencyError, NdmeshError
 from ..mesh import Mesh
@@ -80,7 +84,10 @@ def _suffix(path):
 NEEDS = {".xdmf": ("h5py", "xdmf", meshio_io.XDMF_NEEDS)}
 
 
-def check_writable(path, dim):
+PathLike = str | os.PathLike[str]
+
+
+def check_writable(path: PathLike, dim: int) -> str:
     """Raise :class:`MeshIOError` unless a ``dim``-D mesh can be written to ``path``.
 
     Lets a caller fail before spending time on a mesh it cannot save: the
@@ -119,7 +126,15 @@ def _check_readable(path):
     return path, suffix
 
 
-def read(path, *, with_cell_data=False):
+@overload
+def read(path: PathLike, *, with_cell_data: Literal[False] = False) -> Mesh: ...
+@overload
+def read(path: PathLike, *, with_cell_data: Literal[True]) -> tuple[Mesh, dict[str, NDArray[Any]]]: ...
+
+
+def read(
+    path: PathLike, *, with_cell_data: bool = False
+) -> Mesh | tuple[Mesh, dict[str, NDArray[Any]]]:
     """Read a mesh; the format follows the suffix (see the module table).
 
     Parameters
@@ -153,7 +168,7 @@ def read(path, *, with_cell_data=False):
     return (mesh, cell_data) if with_cell_data else mesh
 
 
-def read_surface(path):
+def read_surface(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Read an STL or OBJ triangle surface.
 
     Returns
@@ -172,7 +187,7 @@ def read_surface(path):
         raise MeshIOError(f"could not read {path}: {type(exc).__name__}: {exc}") from exc
 
 
-def quality_arrays(mesh):
+def quality_arrays(mesh: Mesh) -> dict[str, NDArray[np.float64]]:
     """Per-cell quality arrays from :func:`ndmesh.quality.cell_arrays`, if it exists.
 
     Returns
@@ -229,7 +244,15 @@ def _checked_tags(mesh, suffix, tags):
     return t
 
 
-def write(path, mesh, *, quality=True, cell_data=None, boundary_tags=None, **options):
+def write(
+    path: PathLike,
+    mesh: Mesh,
+    *,
+    quality: bool = True,
+    cell_data: dict[str, ArrayLike] | None = None,
+    boundary_tags: ArrayLike | None = None,
+    **options: Any,
+) -> None:
     """Write ``mesh`` atomically; the format follows the suffix (see the module table).
 
     Parameters

@@ -20,15 +20,23 @@ Large meshes are processed in chunks so that temporaries stay small; the
 arithmetic itself is in :mod:`ndmesh.cellmath`.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import simplices
+from ..mesh import Mesh
 from ..simplices import regular_volume  # noqa: F401  (part of this module's API too)
 from . import cellmath
 from .cellmath import _as_arrays, _chunks, _simplex_chunks
 
 ZERO_VOLUME, RATIO_CAP = cellmath.ZERO_VOLUME, cellmath.RATIO_CAP  # part of this module's API
+
+Points = Mesh | ArrayLike  # (n, d) float points, or a Mesh (then cells is None)
+PerCell = NDArray[np.float64]  # (m,) one value per cell
 
 
 def _per_cell(points, cells, method):
@@ -36,7 +44,7 @@ def _per_cell(points, cells, method):
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def signed_volume(points, cells=None):
+def signed_volume(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Signed cell volumes ``(m,)`` (positive for positive orientation).
 
     Parameters
@@ -48,17 +56,17 @@ def signed_volume(points, cells=None):
     return simplices.signed_volumes(p, c)
 
 
-def inradius(points, cells=None):
+def inradius(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Inradius ``r = 1 / Σ|∇λ_i|`` ``(m,)``; 0 for zero-volume cells."""
     return _per_cell(points, cells, "inradius")
 
 
-def circumradius(points, cells=None):
+def circumradius(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Circumradius ``(m,)`` from the linear solve; ``inf`` for zero-volume cells."""
     return _per_cell(points, cells, "circumradius")
 
 
-def radius_ratio(points, cells=None):
+def radius_ratio(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Normalized radius ratio ``q = d·r/R`` ``(m,)`` in [0, 1] (1 = regular).
 
     Inverted and zero-volume cells give 0. This is the inverse of VTK's
@@ -78,7 +86,7 @@ def radius_ratio(points, cells=None):
     return _per_cell(points, cells, "radius_ratio")
 
 
-def mean_ratio(points, cells=None):
+def mean_ratio(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Mean ratio (Knupp shape) ``η = [d(d+1)/2]·(|V|/V_d)^(2/d) / Σ l²`` ``(m,)``.
 
     In [0, 1], 1 for the regular simplex, 0 for inverted and zero-volume cells;
@@ -87,7 +95,7 @@ def mean_ratio(points, cells=None):
     return _per_cell(points, cells, "mean_ratio")
 
 
-def dihedral_angles(points, cells=None):
+def dihedral_angles(points: Points, cells: ArrayLike | None = None) -> NDArray[np.float64]:
     """All ``d(d+1)/2`` dihedral angles per cell in degrees, ``(m, d(d+1)/2)``.
 
     Column ``k`` is the angle between the facets opposite vertices ``i < j``,
@@ -110,7 +118,7 @@ def dihedral_angles(points, cells=None):
     return np.zeros((0, d * (d + 1) // 2))
 
 
-def min_max_dihedral(points, cells=None):
+def min_max_dihedral(points: Points, cells: ArrayLike | None = None) -> tuple[PerCell, PerCell]:
     """Minimum and maximum dihedral angle per cell in degrees, two ``(m,)`` arrays.
 
     Inverted and zero-volume cells give 0° and 180°.
@@ -118,7 +126,7 @@ def min_max_dihedral(points, cells=None):
     return _min_max(_chunks(points, cells))
 
 
-def simplex_min_max_dihedral(coords):
+def simplex_min_max_dihedral(coords: ArrayLike) -> tuple[PerCell, PerCell]:
     """:func:`min_max_dihedral` of simplices given as coordinates ``(..., d + 1, d)``.
 
     Returns two arrays of shape ``coords.shape[:-2]``.
@@ -139,12 +147,12 @@ def _min_max(chunks):
     return np.concatenate(lo), np.concatenate(hi)
 
 
-def edge_ratio(points, cells=None):
+def edge_ratio(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Longest over shortest edge ``(m,)``, >= 1 (misses slivers); capped at 1e6."""
     return _per_cell(points, cells, "edge_ratio")
 
 
-def radius_edge_ratio(points, cells=None):
+def radius_edge_ratio(points: Points, cells: ArrayLike | None = None) -> PerCell:
     """Circumradius over shortest edge ``R/l_min`` ``(m,)`` (TetGen ``-q``, CGAL).
 
     Regular values: 0.577 (2-D), 0.612 (3-D), 0.632 (4-D). Zero-volume cells,
@@ -187,7 +195,7 @@ def _all_metrics(chunk, keys=None):
     return out
 
 
-def metrics(points, cells=None):
+def metrics(points: Points, cells: ArrayLike | None = None) -> dict[str, PerCell]:
     """Every per-cell metric in one pass: a dict of ``(m,)`` float64 arrays.
 
     Keys: ``radius_ratio``, ``mean_ratio``, ``min_dihedral_deg``,
@@ -196,7 +204,7 @@ def metrics(points, cells=None):
     return {k: v for k, v in _metric_arrays(points, cells).items() if k in METRICS}
 
 
-def simplex_metrics(coords, keys=METRICS):
+def simplex_metrics(coords: ArrayLike, keys: Iterable[str] = METRICS) -> dict[str, PerCell]:
     """:func:`metrics` of simplices given as coordinates ``(m, d + 1, d)``.
 
     ``keys`` (a subset of :data:`METRICS`) limits the work to those metrics.
@@ -214,7 +222,7 @@ def _metric_arrays(points, cells):
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
-def cell_arrays(points, cells=None):
+def cell_arrays(points: Points, cells: ArrayLike | None = None) -> dict[str, PerCell]:
     """The per-cell arrays attached to VTU/NPZ files: a dict of ``(m,)`` float64.
 
     Keys: ``radius_ratio`` (ndmesh convention, 1 = ideal; VTK's is the inverse),

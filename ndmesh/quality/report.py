@@ -5,16 +5,23 @@ are written to a temporary name in the target folder and then renamed, so no
 half-written file remains.
 """
 
+from __future__ import annotations
+
 import contextlib
 import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import NdmeshError, require
+from ..mesh import Mesh
 from .statistics import (
     _SIDE_STATS,
     STATS,
     THRESHOLDS,
+    QualityReport,
     _facts,
     _fmt,
     _header,
@@ -22,8 +29,15 @@ from .statistics import (
     _name,
 )
 
+if TYPE_CHECKING:  # rich loads when a table is made
+    import rich.table
 
-def rich_table(reports, labels=None):
+PathLike = str | os.PathLike[str]
+
+
+def rich_table(
+    reports: Sequence[QualityReport], labels: Sequence[str] | None = None
+) -> rich.table.Table:
     """A ``rich.table.Table`` for one report, or several side by side.
 
     One report gives rows of metrics and columns of statistics; several give
@@ -80,7 +94,7 @@ def _atomic(path, save):
         save(tmp)
 
 
-def write_text(path, text):
+def write_text(path: PathLike, text: str) -> None:
     """Write ``text`` to ``path`` atomically (UTF-8)."""
 
     def save(tmp):
@@ -90,7 +104,13 @@ def write_text(path, text):
     _atomic(path, save)
 
 
-def histograms(path, arrays, labels=None, *, bins=50):
+def histograms(
+    path: PathLike,
+    arrays: Sequence[dict[str, NDArray[np.float64]]],
+    labels: Sequence[str] | None = None,
+    *,
+    bins: int = 50,
+) -> None:
     """Save histograms of q and of the min and max dihedral angles to ``path``.
 
     Parameters
@@ -139,7 +159,14 @@ def histograms(path, arrays, labels=None, *, bins=50):
     _atomic(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=110))
 
 
-def picture(path, mesh, arrays=None, *, worst=0.002, window_size=(1200, 900)):
+def picture(
+    path: PathLike,
+    mesh: Mesh,
+    arrays: dict[str, NDArray[np.float64]] | None = None,
+    *,
+    worst: float = 0.002,
+    window_size: tuple[int, int] = (1200, 900),
+) -> None:
     """Save an off-screen pyvista picture of a 3-D (or 2-D) mesh, coloured by q.
 
     A 3-D mesh is clipped through the middle (the cells with centres at

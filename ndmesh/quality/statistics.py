@@ -4,13 +4,18 @@ Everything here needs only numpy; the rich table, the histograms and the
 picture are in :mod:`ndmesh.quality.report`.
 """
 
+from __future__ import annotations
+
 import json
 from dataclasses import asdict, dataclass, field
 from numbers import Real
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import NdmeshError
+from ..mesh import Mesh
 from .measures import _metric_arrays
 
 THRESHOLDS = {"q": (0.1, 0.3), "small": (5, 10, 15), "large": (165,)}
@@ -33,7 +38,7 @@ _SIDE_STATS = {
 } | {"edge_length": ("min", "p5", "mean", "p95", "max")}
 
 
-def stats(values):
+def stats(values: ArrayLike) -> dict[str, float]:
     """``min, p1, p5, mean, p95, p99, max`` of a non-empty array, as a dict of floats."""
     v = np.asarray(values, dtype=np.float64)
     p1, p5, p95, p99 = np.percentile(v, _PERCENTILES)
@@ -67,26 +72,26 @@ class QualityReport:
     n_boundary_facets: int
     total_volume: float
     h: float
-    metrics: dict = field(default_factory=dict)
-    edge_length: dict = field(default_factory=dict)
-    counts: dict = field(default_factory=dict)
+    metrics: dict[str, dict[str, float]] = field(default_factory=dict)
+    edge_length: dict[str, float] = field(default_factory=dict)
+    counts: dict[str, int] = field(default_factory=dict)
     n_inverted: int = 0
     n_zero_volume: int = 0
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """A plain dict of numbers and strings (JSON-ready)."""
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data):
+    def from_dict(cls, data: dict[str, Any]) -> QualityReport:
         """The report back from :meth:`to_dict` (or parsed JSON)."""
         return cls(**data)
 
-    def to_json(self, *, indent=2):
+    def to_json(self, *, indent: int | None = 2) -> str:
         """The report as a JSON string."""
         return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False)
 
-    def line(self):
+    def line(self) -> str:
         """One line: ``q min 0.31 mean 0.93 | dihedral min 21.4° max 148.2° | 0 cells < 10°``."""
         q, lo, hi = (
             self.metrics[k]
@@ -99,7 +104,7 @@ class QualityReport:
             f"max {hi['max']:.1f}° | {bad} cells < 10°"
         )
 
-    def __str__(self):
+    def __str__(self) -> str:
         return text_table(self)
 
 
@@ -160,7 +165,7 @@ def _facts(r):
     ]
 
 
-def text_table(report):
+def text_table(report: QualityReport) -> str:
     """A plain-text table of one report (what ``str(report)`` shows)."""
     width = 20
     lines = [f"{'metric':<{width}}" + "".join(f"{s:>10}" for s in STATS)]
@@ -171,7 +176,7 @@ def text_table(report):
     return "\n".join([rule, *_facts(report), rule, *lines, rule])
 
 
-def summary(mesh, *, h=None):
+def summary(mesh: Mesh, *, h: float | None = None) -> QualityReport:
     """Quality statistics of a mesh, as a :class:`QualityReport`.
 
     Parameters
