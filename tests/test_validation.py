@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from extras import needs
 
 from validation import cases, fidelity, harness, tables
 from validation.cli import main as validation_main
@@ -19,6 +20,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     """One quick-mode run (the CI cases), shared by the tests below."""
+    needs("matplotlib")  # the report's histograms
     out = tmp_path_factory.mktemp("validation")
     assert validation_main(["--quick", "--out", str(out), "--timeout", "60"]) == 0
     with open(out / "results.json", encoding="utf-8") as f:
@@ -188,6 +190,10 @@ def test_boundary_polygon_and_exact_volumes():
         assert np.abs(cases.domain(cases.Case(shape, 0.1)).distance(points)).max() < 1e-12
         assert np.all(np.bincount(segs.ravel()) == 2)  # closed loops
     assert cases.exact_volume(cases.Case("torus", 0.1)) == pytest.approx(2 * math.pi**2 * 0.16)
+
+
+def test_the_nut_has_a_volume():
+    needs("pyvista")  # nut.ply comes with pyvista's examples
     assert cases.exact_volume(cases.Case("nut", 2.5)) > 0
 
 
@@ -259,8 +265,8 @@ def test_compare_has_the_same_options_as_python_m_validation():
 
 
 def test_tetgen_leaves_the_hole_of_cube_minus_ball_empty(tmp_path):
-    pytest.importorskip("tetgen")
-    pytest.importorskip("gmsh")
+    needs("tetgen")
+    needs("gmsh")
     case = cases.Case("cube-minus-ball", 0.4)
     shape = {"shape": case.shape, "h": case.h}
     surface = str(tmp_path / "surface.npz")
@@ -273,3 +279,26 @@ def test_tetgen_leaves_the_hole_of_cube_minus_ball_empty(tmp_path):
     mesh, _ = prepared(arrays["points"], arrays["cells"])
     volume = mesh.volumes().sum()
     assert volume == pytest.approx(cases.exact_volume(case), rel=0.02)  # the filled ball would add 7 %
+
+
+def test_compare_quick_never_writes_over_the_committed_report(tmp_path, monkeypatch, capsys):
+    from ndmesh.cli import main as ndmesh_main
+    from validation import report
+
+    written = []
+
+    def write(results, out, **options):
+        written.append(out)
+        return os.path.join(out, "REPORT.md")
+
+    monkeypatch.setattr(harness, "run_all", lambda *args, **kwargs: [])
+    monkeypatch.setattr(report, "write", write)
+    monkeypatch.chdir(ROOT)  # in the source tree, where the committed report is
+    assert ndmesh_main(["compare", "--quick"]) == 0
+    assert written == [str(ROOT / "validation-quick")]
+    assert "the full report" in capsys.readouterr().err  # says where it wrote, and what it kept
+    for argv in (["compare", "--quick", "--out", "validation"], ["--quick", "--out", "validation"]):
+        run = ndmesh_main if argv[0] == "compare" else validation_main
+        assert run(argv) == 2
+        assert "would replace the full report" in capsys.readouterr().err
+    assert written == [str(ROOT / "validation-quick")]

@@ -18,8 +18,8 @@ def add_args(parser):
     parser.add_argument(
         "--h",
         type=float,
-        help="target edge length for the edge statistics "
-        "(default: the h stored in the file, else the mean edge length)",
+        help="the mesh size h that edge lengths are divided by (default: the h stored in "
+        "the file, as ndmesh writes .npz and .vtu files, else the mean edge length)",
     )
     parser.add_argument("--json", metavar="OUT.json", help="write the reports as JSON")
     parser.add_argument(
@@ -56,24 +56,35 @@ def _per_file(path, labels, i):
 
 def _load(path, notes, checked):
     """Read a mesh, append its validity lines (as in ``ndmesh info``, for the
-    file as it is) to ``checked``, and flip it when most of its cells are
-    negatively oriented."""
+    file as it is) to ``checked``, and reverse its cells when most of them
+    are negatively oriented, saying so as ``ndmesh info`` does."""
     from .. import io
-    from ..mesh import Mesh
-    from ..simplices import oriented
-    from .info import file_checks
+    from .info import file_checks, measured
 
     mesh = io.read(path)
     if len(mesh.cells) == 0:
         raise NdmeshError(f"{path} has no cells; there is no quality to measure")
     checked.append(file_checks(mesh))
-    vol = mesh.volumes()
-    if (vol < 0).sum() > (vol > 0).sum():
-        notes.append(
-            f"{path}: most cells were negatively oriented; measured them flipped"
-        )
-        mesh = Mesh(mesh.points, oriented(mesh.points, mesh.cells), mesh.info)
+    mesh, note = measured(mesh)
+    if note:
+        notes.append(f"{path}: {note}")
     return mesh
+
+
+def _h_notes(args, meshes, notes):
+    """Say which files store no mesh size h, so edge length / h is over their mean edge."""
+    import math
+    from numbers import Real
+
+    if args.h is not None:
+        return
+    for path, mesh in zip(args.files, meshes):
+        h = mesh.info.get("h")
+        if not (isinstance(h, Real) and not isinstance(h, bool) and math.isfinite(h) and h > 0):
+            notes.append(
+                f"{path} stores no mesh size h (ndmesh keeps it in .npz and .vtu files): "
+                "edge length / h is over its mean edge length; pass --h to set it"
+            )
 
 
 def _check_outputs(args, meshes, labels):
@@ -105,9 +116,10 @@ def run(args):
     from .info import check_lines
 
     if args.h is not None and not args.h > 0:
-        raise NdmeshError(f"--h must be a positive edge length, got {args.h}")
+        raise NdmeshError(f"--h must be a positive mesh size, got {args.h}")
     notes, checked, labels = [], [], _labels(args.files)
     meshes = [_load(f, notes, checked) for f in args.files]
+    _h_notes(args, meshes, notes)
     _check_outputs(args, meshes, labels)
     reports = [summary(m, h=args.h) for m in meshes]
     console = _console()

@@ -4,10 +4,13 @@
 suffix                     dims       notes
 =========================  =========  ==========================================
 ``.npz``                   any        native, exact, keeps ``info`` (JSON part)
-``.vtu`` ``.vtk``          2, 3       VTK XML / legacy binary, with cell arrays
+``.vtu``                   2, 3       VTK XML, with cell arrays; keeps ``h``,
+                                      ``seed``, the version (field data)
+``.vtk``                   2, 3       VTK legacy binary, with cell arrays
 ``.msh``                   2, 3       Gmsh 2.2 binary (``version="4.1"``: 4.1;
                                       reads both)
-``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py)
+``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py: the
+                                      ``xdmf`` extra)
 ``.mesh``                  2, 3       Medit, no cell arrays, no groups
 ``.stl`` ``.obj``          3          the outward boundary surface only
 =========================  =========  ==========================================
@@ -27,12 +30,17 @@ The ``radius_ratio`` cell array is ndmesh's ``q = d·r/R`` in ``(0, 1]`` (1 for
 the regular simplex); VTK's own ``radius_ratio`` filter reports ``R/(d·r) = 1/q``.
 """
 
+from __future__ import annotations
+
+import importlib.util
 import os
 from functools import partial
+from typing import Any, Literal, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from ..errors import MeshIOError, NdmeshError
+from ..errors import MeshIOError, MissingDependencyError, NdmeshError
 from ..mesh import Mesh
 from . import meshio_io, npz, surface
 from .atomic import atomic_path
@@ -72,12 +80,28 @@ def _suffix(path):
     return suffix
 
 
-def check_writable(path, dim):
+# What a suffix's writer needs beyond the core: (module, extra, message).
+NEEDS = {".xdmf": ("h5py", "xdmf", meshio_io.XDMF_NEEDS)}
+
+
+PathLike = str | os.PathLike[str]
+
+
+def check_writable(path: PathLike, dim: int) -> str:
     """Raise :class:`MeshIOError` unless a ``dim``-D mesh can be written to ``path``.
 
-    Lets a caller fail before spending time on a mesh it cannot save.
+    Lets a caller fail before spending time on a mesh it cannot save: the
+    suffix, the dimensions it holds, the folder, and the optional package
+    its writer needs (:data:`NEEDS`: h5py for ``.xdmf``, a
+    :class:`~ndmesh.errors.MissingDependencyError` naming the extra).
     """
     suffix = _suffix(path)
+    if suffix in NEEDS:
+        module, extra, message = NEEDS[suffix]
+        if importlib.util.find_spec(module) is None:
+            raise MissingDependencyError(
+                f"{message}: pip install 'ndmesh[{extra}]' (or write .vtu, .msh or .npz)"
+            )
     dims = DIMS.get(suffix, (2, 3))
     if dims is not None and dim not in dims:
         hint = "write .npz" if dim > 3 else "write .vtu, .msh or .npz"
@@ -102,7 +126,15 @@ def _check_readable(path):
     return path, suffix
 
 
-def read(path, *, with_cell_data=False):
+@overload
+def read(path: PathLike, *, with_cell_data: Literal[False] = False) -> Mesh: ...
+@overload
+def read(path: PathLike, *, with_cell_data: Literal[True]) -> tuple[Mesh, dict[str, NDArray[Any]]]: ...
+
+
+def read(
+    path: PathLike, *, with_cell_data: bool = False
+) -> Mesh | tuple[Mesh, dict[str, NDArray[Any]]]:
     """Read a mesh; the format follows the suffix (see the module table).
 
     Parameters
@@ -126,7 +158,7 @@ def read(path, *, with_cell_data=False):
     reader = FORMATS[suffix][0]
     try:
         mesh, cell_data = reader(path)
-    except MeshIOError:
+    except (MeshIOError, MissingDependencyError):  # already say what to do
         raise
     except Exception as exc:  # meshio, numpy, XML, zip: all mean a bad file
         raise MeshIOError(
@@ -136,7 +168,7 @@ def read(path, *, with_cell_data=False):
     return (mesh, cell_data) if with_cell_data else mesh
 
 
-def read_surface(path):
+def read_surface(path: PathLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Read an STL or OBJ triangle surface.
 
     Returns
@@ -155,7 +187,7 @@ def read_surface(path):
         raise MeshIOError(f"could not read {path}: {type(exc).__name__}: {exc}") from exc
 
 
-def quality_arrays(mesh):
+def quality_arrays(mesh: Mesh) -> dict[str, NDArray[np.float64]]:
     """Per-cell quality arrays from :func:`ndmesh.quality.cell_arrays`, if it exists.
 
     Returns
@@ -212,7 +244,15 @@ def _checked_tags(mesh, suffix, tags):
     return t
 
 
-def write(path, mesh, *, quality=True, cell_data=None, boundary_tags=None, **options):
+def write(
+    path: PathLike,
+    mesh: Mesh,
+    *,
+    quality: bool = True,
+    cell_data: dict[str, ArrayLike] | None = None,
+    boundary_tags: ArrayLike | None = None,
+    **options: Any,
+) -> None:
     """Write ``mesh`` atomically; the format follows the suffix (see the module table).
 
     Parameters
