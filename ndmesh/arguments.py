@@ -78,7 +78,7 @@ def _positive(value, name, *, error=ArgumentError, what="a positive finite numbe
 
 
 def h_value(h):
-    """The target edge length: a positive finite real number, or a callable.
+    """The mesh size h: a positive finite real number, or a callable.
 
     Parameters
     ----------

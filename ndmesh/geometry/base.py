@@ -56,7 +56,7 @@ class Geometry:
         Parameters
         ----------
         h : float or callable
-            Target edge length (absolute), or ``h(points) -> (n,)``.
+            The mesh size (as in :func:`ndmesh.generate`), or ``h(points) -> (n,)``.
         """
         from .features import grouped
 
@@ -72,7 +72,7 @@ class Geometry:
         Parameters
         ----------
         h : float or callable
-            Target edge length (absolute), or ``h(points) -> (n,)``.
+            The mesh size (as in :func:`ndmesh.generate`), or ``h(points) -> (n,)``.
         """
         return self.corners()
 

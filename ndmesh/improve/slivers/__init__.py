@@ -98,7 +98,7 @@ def remove(
     domain : Geometry
         The signed distance function the mesh was made from.
     h : float or callable
-        Target edge length, or ``h(points) -> (n,)``.
+        The mesh size (as in :func:`ndmesh.generate`), or ``h(points) -> (n,)``.
     min_dihedral : float, optional
         Target score in degrees (default ``settings.sliver_target``): fixing stops when
         every cell's smallest dihedral angle, and ``RATIO`` times ``180° −``
