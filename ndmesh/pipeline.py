@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 from .arguments import checked
 from .checks import gate
 from .distmesh import final, lattice
+from .distmesh.delaunay import no_cells
 from .distmesh.loop import IterationState, loop
 from .errors import ConvergenceWarning, GeometryError, NdmeshError
 from .geometry.base import Geometry
@@ -220,6 +221,8 @@ def generate(
     started("final")
     tic = time.perf_counter()
     points, cells, labels = final.finished(domain, run.points, run.cells, labels, geps, h0)
+    if len(cells) == 0:
+        raise no_cells(h0)
     timings["finish"] = time.perf_counter() - tic
     info = dict(
         converged=run.converged,
@@ -249,10 +252,7 @@ def generate(
         warnings.warn(msg, ConvergenceWarning, stacklevel=2)
         log.warning(msg)
     if len(state.cells) == 0:
-        raise GeometryError(
-            f"the mesh has no cells: no simplex of the points lies inside the domain at h={h0:g}; "
-            "check that the distance is negative inside, or use a smaller h"
-        )
+        raise no_cells(h0)
 
     # Feature points no cell uses any more (dropped by the final triangulation or
     # freed by peeling): the mesh misses those corners and edge samples.

@@ -359,3 +359,30 @@ def test_surface_readers_on_mutated_files(tmp_path_factory, surface_files, data)
     path = tmp_path_factory.mktemp("mutated") / f"s{suffix}"
     path.write_bytes(blob)
     _read_surface(path)
+
+
+def test_a_4d_csg_that_loses_every_cell_is_a_geometry_error():
+    """A 4-D ball minus a box at h=0.368 (random tree, seed 1104 of a long run): the
+    triangulation had no cell inside, the bar forces divided 0 by 0 and the ODT round's
+    final triangulation crashed on zero points (a raw numpy ValueError)."""
+    rng = np.random.default_rng(1104)
+    rng.choice([2, 3, 3, 4])
+    dim = 4
+
+    def leaf():
+        c = rng.uniform(-0.6, 0.6, dim)
+        if rng.random() < 0.5:
+            return ndmesh.Ball(c, rng.uniform(0.2, 0.9))
+        half = rng.uniform(0.15, 0.8, dim)
+        return ndmesh.Box(c - half, c + half)
+
+    shape = leaf()
+    for _ in range(rng.integers(1, 4)):
+        op, other = rng.choice(["|", "&", "-"]), leaf()
+        try:
+            shape = shape | other if op == "|" else shape & other if op == "&" else shape - other
+        except NdmeshError:
+            pass
+    h = rng.uniform(0.35, 0.6)
+    with pytest.raises(ndmesh.GeometryError, match="no cells"):
+        ndmesh.generate(shape, h, seed=1104)

@@ -94,6 +94,14 @@ def _one_sided(points, cells, gradient):
     return (np.einsum("cvd,cd->cv", N, mean) > SAME_SIDE_COS).all(axis=1)
 
 
+def no_cells(h):
+    """The :class:`GeometryError` for a triangulation with no cell inside the domain."""
+    return GeometryError(
+        f"the mesh has no cells: no simplex of the points lies inside the domain at h={h:g}; "
+        "check that the distance is negative inside, or use a smaller h"
+    )
+
+
 def inside_simplices(
     points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None, gradient=None
 ):

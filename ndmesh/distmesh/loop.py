@@ -110,6 +110,8 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
             t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 and t is not None else None
             if t is None:
                 t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
+            if len(t) == 0:  # no cell inside: no bars, nothing to move
+                raise delaunay.no_cells(h0)
             # 4. The bars are the unique edges of the kept simplices.
             bars = edges(t)
             retri += 1

@@ -20,6 +20,7 @@ import numpy as np
 from .. import linalg
 from ..constraints import FRAME, FREE, SLIDE, classified, moved
 from ..distmesh import final as finish
+from ..distmesh.delaunay import no_cells
 from ..simplices import signed_volumes
 from ..sizing import as_size_function
 
@@ -125,6 +126,8 @@ def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None):
             p = new if again else without_inversions(p, new, t)
         if again:
             p, t, labels = finish.finished(domain, p, t, labels, geps, h0)
+            if len(t) == 0:
+                raise no_cells(h0)
     return p, t, labels, done
 
 
