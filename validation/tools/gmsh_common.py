@@ -86,9 +86,11 @@ def _extract(dim):
     return points[:, :dim].copy(), cells
 
 
-def run(case, options, *, dim, geometry_from_file=False):
+def run(case, options, *, dim, geometry_from_file=False, surface=None):
     """Mesh ``case`` to dimension ``dim`` with gmsh ``options`` (name -> number).
 
+    ``surface``, a pair ``(points (n, 3), triangles (m, 3))``, is meshed
+    instead of the case (which may then be None), as the nut is.
     Returns ``(points, cells, seconds)``; the time covers building the geometry
     and ``gmsh.model.mesh.generate`` (gmsh meshes its own surface).
     """
@@ -98,9 +100,11 @@ def run(case, options, *, dim, geometry_from_file=False):
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.NumThreads", 1)
-        gmsh.model.add(case.name)
+        gmsh.model.add("surface" if case is None else case.name)
         t0 = time.perf_counter()
-        if geometry_from_file:
+        if surface is not None:
+            _from_stl(*surface)
+        elif geometry_from_file:
             _from_stl(*read_nut())
         else:
             _occ(case)
@@ -126,11 +130,13 @@ def volume_options(size, algorithm3d, netgen):
     }
 
 
-def mesh_3d(case, size, *, algorithm3d, netgen):
+def mesh_3d(case, size, *, algorithm3d, netgen, surface=None):
+    """``surface``: ``(points, triangles)`` to mesh instead of the case (see :func:`run`)."""
     options = volume_options(size, algorithm3d, netgen)
-    from_file = case.shape == "nut"
-    points, cells, seconds = run(case, options, dim=3, geometry_from_file=from_file)
-    source = "nut.ply as STL, classifySurfaces(40°), no createGeometry: input triangles kept" if from_file else "OCC kernel"
+    from_file = surface is not None or case.shape == "nut"
+    points, cells, seconds = run(case, options, dim=3, geometry_from_file=from_file, surface=surface)
+    name = "the surface" if surface is not None else "nut.ply"
+    source = f"{name} as STL, classifySurfaces(40°), no createGeometry: input triangles kept" if from_file else "OCC kernel"
     return {
         "points": points,
         "cells": cells,

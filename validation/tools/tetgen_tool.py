@@ -48,14 +48,15 @@ def _quiet_stdout():
         os.close(null)
 
 
-def mesh(case, value, surface):
+def mesh(case, value, surface, *, holes=None):
+    """``holes``: a point in each cavity, ``(k, 3)``; by default the case's."""
     import tetgen
 
     from ..cases import hole_points
 
     switches = f"{QUALITY}a{value:.6g}{OPTIMIZE}Q"
     tg = tetgen.TetGen(np.asarray(surface["points"], float), np.asarray(surface["triangles"], np.int32))
-    holes = hole_points(case)
+    holes = hole_points(case) if holes is None else np.asarray(holes, float).reshape(-1, 3)
     for point in holes:  # TetGen fills enclosed cavities unless told where the holes are
         tg.add_hole(point.tolist())
     with _quiet_stdout():
