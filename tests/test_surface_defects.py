@@ -147,3 +147,16 @@ def test_a_plate_thinner_than_the_default_grid_is_not_empty():
     coarse = ndmesh.Surface(v, f, resolution=64)  # the old default: no node inside
     with pytest.raises(GeometryError, match="no negative sample"):
         coarse(np.array([[0.5, 0.5, 0.002]]))
+
+
+def test_solid_faces_leave_out_the_faces_inside_the_solid():
+    v, f = icosphere(2)
+    clean = ndmesh.Surface(v, f)
+    assert np.array_equal(np.sort(clean.solid_faces, axis=1), np.sort(clean.faces, axis=1))
+    two = ndmesh.Surface(np.vstack([v, v + [1.0, 0, 0]]), np.vstack([f, f + len(v)]))
+    kept = two.solid_faces
+    assert len(kept) == len(two.faces) - two.report["interior_faces"] > 0
+    assert np.array_equal(two.vertices[: len(v)], v)  # the first shell's vertices come first
+    other = np.where(kept[:, :1] < len(v), [1.0, 0, 0], [0.0, 0, 0])
+    inside = np.linalg.norm(two.vertices[kept].mean(axis=1) - other, axis=1) < 0.95
+    assert not inside.any()  # no kept face lies inside the other ball

@@ -135,6 +135,12 @@ class Surface(Geometry):
         """Surface area."""
         return float(face_areas(self.vertices, self.faces).sum())
 
+    @property
+    def solid_faces(self):
+        """The faces that bound the solid, ``(k, 3) int``: all of :attr:`faces` for a clean
+        surface; without those the winding number finds inside or outside it otherwise."""
+        return self._solid[0]
+
     # -- distance ---------------------------------------------------------------
     @cached_property
     def _solid(self):
