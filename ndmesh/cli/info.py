@@ -1,6 +1,10 @@
-"""Describe a mesh file: dimension, counts, bounding box, volume, boundary, groups, checks, quality.
+"""Describe a mesh file (counts, bbox, volume, boundary, checks, quality) or a surface file.
 
-Example: ``ndmesh info ball.vtu``.
+A surface file (.stl .obj .ply .off .vtp) gets what the surface checks find:
+closed or open with its holes, shells, overlaps and self-intersections, the
+feature edges, curves and corners, the enclosed volume.
+
+Examples: ``ndmesh info ball.vtu``, ``ndmesh info part.stl``.
 """
 
 import numpy as np
@@ -11,7 +15,12 @@ CELL_NAMES = {2: "triangles", 3: "tetrahedra"}
 def add_args(parser):
     """Add the ``info`` arguments to ``parser``."""
     parser.add_argument(
-        "file", help="a mesh file (.vtu .vtk .msh .xdmf .mesh .npz) or a surface (.stl .obj)"
+        "file",
+        help="a mesh file (.vtu .vtk .msh .xdmf .mesh .npz) or a surface (.stl .obj .ply .off .vtp)",
+    )
+    parser.add_argument(
+        "--feature-angle", type=float, default=30.0, metavar="DEG",
+        help="surfaces: edges sharper than this are feature edges (default 30)",
     )
 
 
@@ -105,21 +114,87 @@ def describe(mesh, path):
     return lines
 
 
-def describe_surface(points, triangles, path):
-    """The ``info`` report of an STL/OBJ triangle surface as a list of lines."""
-    from ..simplices import boundary_facets
+SURFACES = (".stl", ".obj", ".ply", ".off", ".vtp")  # surface files: described as surfaces
 
-    a, b, c = (points[triangles[:, i]] for i in range(3))
-    enclosed = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6)
-    open_edges = len(boundary_facets(triangles))  # edges used by one triangle only
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    return [
+
+def describe_surface(path, *, feature_angle=30.0):
+    """The ``info`` report of a triangle surface file as a list of lines.
+
+    What :class:`ndmesh.Surface` finds: closed or open (with its holes),
+    shells, overlaps, self-intersections and non-manifold edges, how the
+    sign is found, the feature edges, curves and corners at
+    ``feature_angle``, and the enclosed volume. A surface the mesher refuses
+    is described as ``repair=True`` would make it, when it can.
+    """
+    from ..errors import GeometryError
+    from ..geometry.surface import Surface
+    from ..geometry.surface.read import read_triangles
+
+    v, f = read_triangles(path)
+    used = v[np.unique(f)]
+    lines = [
         f"file:      {path}",
-        f"surface:   {len(points)} vertices, {len(triangles)} triangles, "
-        + ("closed" if open_edges == 0 else f"{open_edges} open edges"),
-        f"bbox:      {_vec(lo)} .. {_vec(hi)}",
-        f"encloses:  {enclosed:.6g} (divergence theorem; positive for outward triangles)",
+        f"surface:   {len(f)} triangles, {len(np.unique(used, axis=0))} distinct vertices",
+        f"bbox:      {_vec(used.min(axis=0))} .. {_vec(used.max(axis=0))}",
+        f"closed:    {_closedness(v, f)}",
     ]
+    try:
+        surface = Surface(v, f, feature_angle=feature_angle)
+    except GeometryError as exc:
+        lines.append(f"refused:   {exc}")
+        try:
+            surface = Surface(v, f, feature_angle=feature_angle, repair=True)
+        except GeometryError as again:
+            return lines + [f"repair:    does not help: {again}"]
+        lines.append("repair:    with repair=True (generate --repair) it bounds a solid; below, after repair")
+    r = surface.report
+    if r["vertices_merged"] or r["faces_dropped"] or r["holes_closed"]:
+        lines.append(f"repaired:  merged {r['vertices_merged']} vertices, dropped "
+                     f"{r['faces_dropped']} faces, closed {r['holes_closed']} holes")
+    return lines + [
+        f"checks:    {r['note']}",
+        f"shells:    {r['shells']} ({r['overlapping']} overlapping pairs), "
+        f"{r['non_manifold_edges']} non-manifold edges",
+        f"crossing:  {_crossing(r)}",
+        f"sign:      {r['sign']}" + (f" ({r['interior_faces']} faces inside the solid dropped)"
+                                      if r["sign"] == "winding number" else ""),
+        f"features:  {len(surface.feature_edges)} feature edges in {len(surface.feature_curves)} "
+        f"curves, {len(surface.corners())} corners (feature angle {surface.feature_angle:g}°)",
+        f"encloses:  {surface.volume:.6g} (the solid's faces, divergence theorem), "
+        f"area {surface.area:.6g}",
+    ]
+
+
+def _closedness(vertices, faces):
+    """``"yes, ..."`` or ``"no: N boundary edges in K holes ..."`` (exact duplicates merged)."""
+    from ..errors import GeometryError
+    from ..geometry.surface.defects import boundary_loops
+    from ..geometry.surface.topology import edge_table, merged_vertices, oriented_consistently
+
+    v, f = merged_vertices(vertices, faces)
+    count = edge_table(f, len(v))[2]
+    more = int((count > 2).sum())
+    extra = f"; {more} edges in more than two faces" if more else ""
+    if not (count == 1).any():
+        return "yes, every edge in two or more faces" + extra if more else "yes, every edge in two faces"
+    try:
+        f = oriented_consistently(v, f)  # the loops follow oriented boundary edges
+    except GeometryError:
+        pass
+    sizes = sorted((len(loop) for loop in boundary_loops(f)), reverse=True)
+    largest = ", ".join(map(str, sizes[:3])) + (", ..." if len(sizes) > 3 else "")
+    holes = f"{len(sizes)} hole" + ("" if len(sizes) == 1 else "s")
+    return f"no: {int((count == 1).sum())} boundary edges in {holes} (of {largest} edges){extra}"
+
+
+def _crossing(report):
+    """Self-intersections as ray parity saw them, when it was tried."""
+    if "ambiguous_nodes" not in report:
+        return "not tested by ray parity (overlapping shells or non-manifold edges: winding number)"
+    if report["ambiguous_nodes"] or report["odd_rays"]:
+        return (f"self-intersecting: ray parity and the normals disagree at "
+                f"{report['ambiguous_nodes']} grid nodes ({report['odd_rays']} odd rays)")
+    return "none found (ray parity and the normals agree at every grid node)"
 
 
 def _vec(a):
@@ -130,8 +205,8 @@ def run(args):
     """Print the description of ``args.file``; returns 0."""
     from .. import io
 
-    if str(args.file).lower().endswith((".stl", ".obj")):
-        print("\n".join(describe_surface(*io.read_surface(args.file), args.file)))
+    if str(args.file).lower().endswith(SURFACES):
+        print("\n".join(describe_surface(args.file, feature_angle=args.feature_angle)))
         return 0
     mesh = io.read(args.file)
     if len(mesh.cells) == 0:
