@@ -1,0 +1,183 @@
+"""What the surface benchmark measures on a tetrahedral mesh of a surface file.
+
+Every measure compares a mesh ``points (n, 3)``, ``cells (m, 4)`` with the
+:class:`ndmesh.Surface` read from the file (its solid: after the winding
+number has dropped interior faces, for dirty input):
+
+* validity (:func:`measured`): :func:`ndmesh.checks.validity` with the
+  surface as the domain (oriented, closed, inside and on the surface to
+  1e-3·h), after the cells are :func:`turned` the way round the mesh's total
+  volume says;
+* :func:`volume_error`: the mesh volume over :attr:`Surface.volume`, minus 1;
+* :func:`hausdorff`: the symmetric Hausdorff distance between the mesh's
+  boundary triangles and the surface's :attr:`~ndmesh.Surface.solid_faces`.
+  Both are sampled so that every point of either lies within about
+  ``spacing`` of a sample (:func:`triangle_points`: vertices and edges
+  included); each sample's distance to the other side is exact
+  (point to triangle: ``Surface.closest_points`` one way,
+  :class:`~ndmesh.geometry.surface.distance.ClosestPoints` on the mesh
+  boundary the other);
+* :func:`feature_hausdorff`: how far the surface's feature edges
+  (``Surface.feature_edges``, normals more than ``feature_angle`` apart) are
+  from the mesh's boundary edges, and the Hausdorff distance between them and
+  the mesh's creases (boundary edges sharp by the same rule).
+"""
+
+import numpy as np
+from ndmesh import quality
+from ndmesh.checks import validity
+from ndmesh.geometry.surface.distance import ClosestPoints
+from ndmesh.geometry.surface.features import sharp_edges
+from ndmesh.simplices import boundary_facets, compacted, signed_volumes
+from validation.fidelity import distance_to_surface
+
+SPACING = 1 / 8  # sample spacing of the distances, times h
+
+
+def turned(points, cells):
+    """``(points, cells)`` without unused points, cells reversed when the total volume is negative.
+
+    TetGen and gmsh orient cells the other way round from ndmesh; a global
+    turn keeps the cells that are really inverted inverted.
+    """
+    p, c = compacted(np.asarray(points, float), np.asarray(cells, np.int64))
+    if signed_volumes(p, c).sum() < 0:
+        c = c[:, [1, 0, 2, 3]]
+    return p, c
+
+
+def _normals(points, facets):
+    t = points[facets]
+    n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+
+
+def triangle_points(points, facets, spacing):
+    """Samples ``(s, 3)`` of the triangles, in rows parallel to each one's longest edge.
+
+    The rows are at most ``spacing`` apart, from the longest edge to the
+    opposite vertex, and so are the points along each row, so every point of
+    a triangle lies within about ``spacing`` of a sample and a sliver gets
+    few: about area / spacing² + perimeter / spacing of them.
+    """
+    t = np.asarray(points, float)[facets]
+    m = np.arange(len(t))
+    edge = np.linalg.norm(t[:, [1, 2, 0]] - t, axis=2)  # edge k runs from corner k to k + 1
+    k = edge.argmax(axis=1)
+    a, b, c, length = t[m, k], t[m, (k + 1) % 3], t[m, (k + 2) % 3], edge[m, k]
+    height = np.linalg.norm(np.cross(b - a, c - a), axis=1) / np.maximum(length, 1e-300)
+    rows = np.ceil(height / spacing).astype(np.int64) + 1
+    tri = np.repeat(m, rows)
+    u = (np.arange(tri.size) - np.repeat(np.cumsum(rows) - rows, rows)) / np.maximum(rows[tri] - 1, 1)
+    start = a[tri] + u[:, None] * (c[tri] - a[tri])
+    end = b[tri] + u[:, None] * (c[tri] - b[tri])
+    n = np.ceil((1 - u) * length[tri] / spacing).astype(np.int64) + 1
+    row = np.repeat(np.arange(tri.size), n)
+    w = (np.arange(row.size) - np.repeat(np.cumsum(n) - n, n)) / np.maximum(n[row] - 1, 1)
+    return start[row] + w[:, None] * (end[row] - start[row])
+
+
+def segment_points(points, edges, spacing):
+    """Points along the segments ``edges (k, 2)``, at most ``spacing`` apart, ends included."""
+    return _pieces(points, edges, spacing)[0]
+
+
+def _pieces(points, edges, spacing):
+    """The segments cut into pieces of at most ``spacing``: ``(q (s, 3), pieces (r, 2))``."""
+    p0, p1 = points[edges[:, 0]], points[edges[:, 1]]
+    n = np.maximum(1, np.ceil(np.linalg.norm(p1 - p0, axis=1) / spacing)).astype(np.int64)
+    k = np.repeat(np.arange(len(edges)), n + 1)
+    start = np.cumsum(n + 1) - (n + 1)
+    t = (np.arange(k.size) - np.repeat(start, n + 1)) / np.repeat(n, n + 1)
+    j = np.flatnonzero(np.isin(np.arange(k.size), start + n, invert=True))  # not an edge's last
+    return p0[k] + t[:, None] * (p1[k] - p0[k]), np.c_[j, j + 1]
+
+
+def _to_segments(x, points, edges, spacing):
+    """Exact distance ``(n,)`` from ``x`` to the segments (to the nearest pieces' centroids)."""
+    return distance_to_surface(x, *_pieces(points, edges, spacing))
+
+
+def hausdorff(points, facets, surface, *, spacing):
+    """Symmetric Hausdorff distance between the triangles ``(points, facets)`` and ``surface``.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    facets : (f, 3) int
+        The mesh's boundary triangles.
+    surface : ndmesh.Surface
+    spacing : float
+        Every point of either surface lies within ``spacing`` of a sample.
+
+    Returns
+    -------
+    dict
+        ``hausdorff`` and its halves ``mesh_to_input`` and ``input_to_mesh``.
+    """
+    points = np.asarray(points, float)
+    x = triangle_points(points, facets, spacing)
+    to_input = float(np.linalg.norm(x - surface.closest_points(x)[0], axis=1).max())
+    y = triangle_points(surface.vertices, surface.solid_faces, spacing)
+    edges = np.linalg.norm(points[facets[:, [1, 2, 0]]] - points[facets], axis=2).max(axis=1)
+    # the k-d tree's own samples only speed the exact search up: about one per edge length
+    near = ClosestPoints(points, facets, _normals(points, facets), spacing=max(spacing, np.median(edges)))
+    to_mesh = float(near.query(y)[0].max())
+    return {"hausdorff": max(to_input, to_mesh), "mesh_to_input": to_input, "input_to_mesh": to_mesh}
+
+
+def feature_hausdorff(points, facets, surface, *, spacing):
+    """Distances between the surface's feature edges and the mesh's boundary edges.
+
+    A boundary edge is a crease when the normals of its two triangles differ
+    by more than ``surface.feature_angle``, the rule of ``Surface.feature_edges``.
+
+    Returns
+    -------
+    dict or None
+        None when the surface has no feature edge; else ``input_to_edges``
+        (the farthest feature point from every boundary edge: a feature the
+        mesh has no edge along), ``hausdorff`` between the features and the
+        creases with its halves ``input_to_mesh`` (a feature lost or
+        rounded) and ``mesh_to_input`` (a crease the input does not have),
+        ``inf`` when the mesh has no crease, and ``sharp_edges`` (how many
+        creases).
+    """
+    points = np.asarray(points, float)
+    feature, v = surface.feature_edges, surface.vertices
+    if not len(feature):
+        return None
+    edges, _, sharp = sharp_edges(points, facets, _normals(points, facets), angle=surface.feature_angle)
+    x = segment_points(v, feature, spacing)
+    out = {"input_to_edges": float(_to_segments(x, points, edges, spacing).max()), "sharp_edges": int(sharp.sum())}
+    if not sharp.any():
+        return dict(out, hausdorff=float("inf"), input_to_mesh=float("inf"), mesh_to_input=float("inf"))
+    creases = edges[sharp]
+    to_mesh = float(_to_segments(x, points, creases, spacing).max())
+    to_input = float(_to_segments(segment_points(points, creases, spacing), v, feature, spacing).max())
+    return dict(out, hausdorff=max(to_mesh, to_input), input_to_mesh=to_mesh, mesh_to_input=to_input)
+
+
+def volume_error(points, cells, reference):
+    """Mesh volume over ``reference``, minus 1 (cells of either orientation)."""
+    return float(np.abs(signed_volumes(np.asarray(points, float), cells)).sum() / reference - 1)
+
+
+def measured(points, cells, surface, *, h):
+    """Every measure of one mesh, a JSON-ready dict (distances in the model's units)."""
+    p, c = turned(points, cells)
+    record = validity(p, c, surface, h=h)
+    facets = boundary_facets(c)
+    spacing = SPACING * h
+    lo, _ = quality.min_max_dihedral(p, c)
+    return {
+        "cells": len(c),
+        "valid": record.valid,
+        "failed": [f"{k.name} {k.count}" + (f" (up to {k.worst:.2g}·h)" if k.worst else "")
+                   for k in record.ran() if not k.ok],
+        "min_dihedral": float(lo.min()),
+        "q_mean": float(quality.radius_ratio(p, c).mean()),
+        "volume_error": volume_error(p, c, surface.volume),
+        "fidelity": hausdorff(p, facets, surface, spacing=spacing),
+        "features": feature_hausdorff(p, facets, surface, spacing=spacing),
+    }
