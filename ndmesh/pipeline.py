@@ -199,7 +199,8 @@ def generate(
 
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
     started("lattice")
-    lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
+    if callable(h):  # a number was checked above, before the probe
+        lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
     lattice.contained(domain, geps)
     pfix, labels, features = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
@@ -259,7 +260,8 @@ def generate(
     lost = nfix - len(state.labels)
     state.info["features"] = {
         "count": len(features), "fixed_points": nfix, "lost": lost,
-        "by_dim": {int(f.dim): int(sum(len(g.points) for g in features if g.dim == f.dim)) for f in features},
+        "by_dim": {dim: sum(len(f.points) for f in features if f.dim == dim)
+                   for dim in sorted({int(f.dim) for f in features})},
     }
     if lost:
         log.warning("%d of %d feature points are not mesh vertices (dropped by the final "

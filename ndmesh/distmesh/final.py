@@ -72,17 +72,20 @@ def bisected(domain, p, t, mask, h0, steps=60):
     crosses the surface; halving it ``steps`` times puts the vertex on the
     inside end, within ``2**-steps`` of the cell's size from the surface.
     """
-    dist = domain.distance(p)
-    off = mask & (dist > 1e-9 * h0)  # outside: the segment to an inside centroid crosses
+    idx = np.flatnonzero(mask)
+    off = np.zeros(len(p), dtype=bool)
+    off[idx[domain.distance(p[idx]) > 1e-9 * h0]] = True  # outside: a segment inward crosses
     if not off.any():
         return p
-    centre = p[t].mean(axis=1)
-    inside = np.flatnonzero(domain.distance(centre) < 0)
+    near = np.flatnonzero(off[t].any(axis=1))  # the cells at those vertices, in order
+    centre = p[t[near]].mean(axis=1)
+    inside = near[domain.distance(centre) < 0]
     vert, first = np.unique(t[inside].ravel(), return_index=True)
     cell = np.full(len(p), -1)
     cell[vert] = inside[first // t.shape[1]]
     v = np.flatnonzero(off & (cell >= 0))
-    a, b = p[v], centre[cell[v]]  # outside, inside
+    centre = p[t[cell[v]]].mean(axis=1)
+    a, b = p[v], centre  # outside, inside
     for _ in range(steps):
         mid = 0.5 * (a + b)
         out = domain.distance(mid) > 0
