@@ -6,6 +6,7 @@ import itertools
 import numpy as np
 import pytest
 from scipy.spatial import Delaunay
+from stages import inverting_stage
 
 import ndmesh
 from ndmesh import io as nio
@@ -303,12 +304,7 @@ def test_generate_reports_non_convergence(tmp_path, capsys):
 def test_generate_refuses_an_invalid_mesh_unless_allowed(tmp_path, capsys, monkeypatch):
     from ndmesh.improve import STAGES
 
-    def invert(state, domain, h, settings):
-        cells = state.cells.copy()
-        cells[0, [0, 1]] = cells[0, [1, 0]]
-        return state.replace(cells=cells)
-
-    monkeypatch.setitem(STAGES, "polish2d", invert)
+    monkeypatch.setitem(STAGES, "polish2d", inverting_stage)
     out = tmp_path / "b.vtu"
     rc, _, err = run(capsys, "generate", "box", "--dim", 2, "--h", 0.3, "-o", out)
     assert rc == 2 and "oriented" in err and not out.exists()

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 from rich.console import Console
+from stages import inverting_stage
 
 from ndmesh import io as nio
 from ndmesh.cli import generate as generate_cmd
@@ -83,12 +84,7 @@ def test_a_convergence_warning_prints_once_even_with_quiet(tmp_path, capsys, qui
 def test_an_invalid_mesh_warning_prints_with_quiet(tmp_path, capsys, monkeypatch):
     from ndmesh.improve import STAGES
 
-    def invert(state, domain, h, settings):
-        cells = state.cells.copy()
-        cells[0, [0, 1]] = cells[0, [1, 0]]
-        return state.replace(cells=cells)
-
-    monkeypatch.setitem(STAGES, "polish2d", invert)
+    monkeypatch.setitem(STAGES, "polish2d", inverting_stage)
     argv = ["generate", "box", "--dim", 2, "--h", 0.3, "-q", "--allow-invalid", "-o", tmp_path / "b.npz"]
     rc, out, err = run(capsys, *argv)
     assert rc == 0 and out == ""

@@ -12,6 +12,7 @@ from ndmesh.distmesh import final as finish
 from ndmesh.distmesh.loop import l0mult
 from ndmesh.errors import ConvergenceWarning, GeometryError, NdmeshError, SizeError
 from ndmesh.settings import Settings
+from stages import inverting_stage
 from ndmesh.simplices import boundary_facets, open_ridges, signed_volumes
 
 
@@ -319,17 +320,10 @@ def test_4d_union_boundary_closed_across_its_concave_crease(slivers):
         assert union(mesh.points[mesh.cells].mean(axis=1)).max() < NOTCH * 0.25
 
 
-def _inverting_stage(state, domain, h, settings):
-    """A stage that breaks the mesh: the first cell turned inside out."""
-    cells = state.cells.copy()
-    cells[0, [0, 1]] = cells[0, [1, 0]]
-    return state.replace(cells=cells)
-
-
 def test_generate_refuses_an_invalid_result(monkeypatch):
     from ndmesh.improve import STAGES
 
-    monkeypatch.setitem(STAGES, "invert", _inverting_stage)
+    monkeypatch.setitem(STAGES, "invert", inverting_stage)
     settings = Settings.for_dim(2).replace(stages=("polish2d", "invert"))
     with pytest.raises(ndmesh.InvalidMeshError, match="oriented") as err:
         ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.3, settings=settings)
@@ -340,7 +334,7 @@ def test_generate_refuses_an_invalid_result(monkeypatch):
 def test_generate_returns_an_invalid_result_flagged_when_not_strict(monkeypatch):
     from ndmesh.improve import STAGES
 
-    monkeypatch.setitem(STAGES, "invert", _inverting_stage)
+    monkeypatch.setitem(STAGES, "invert", inverting_stage)
     settings = Settings.for_dim(3).replace(stages=("invert",))
     with pytest.warns(ndmesh.InvalidMeshWarning, match="oriented"):
         mesh = ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.4, settings=settings, strict=False)
