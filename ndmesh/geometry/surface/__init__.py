@@ -18,6 +18,8 @@ import numpy as np
 
 from ...errors import GeometryError
 from ..base import Geometry
+from ..features import _h_values
+from ..points import kd_tree
 from .distance import triangle_samples
 from .features import feature_curves, patches, polylines, resampled, sharp_edges
 from .read import read_triangles
@@ -30,6 +32,10 @@ _PAD = 0.02  # bbox margin, times the box size
 _GRID_PAD = 4  # grid cells beyond the bbox on each side
 _RESOLUTION = (64, 160)  # default range of grid cells along the longest side
 _THIN = (400, 2e7)  # a thin part's grid: cells along the longest side, nodes in all
+# A corner absorbs the feature points closer than MERGE times the local h
+# along the surface: the segment to them is within SAME_SIDE of its length
+# of the surface (the two sides of a thin wall keep their own features).
+MERGE, SAME_SIDE = 0.5, 0.1
 
 
 class Surface(Geometry):
@@ -105,6 +111,7 @@ class Surface(Geometry):
         self.normals = n / np.linalg.norm(n, axis=1)[:, None]
         self.winding = None if winding is None else bool(winding)
         self._cache = None
+        self._merge_memo = None  # (constant h, _merged at it)
 
     @classmethod
     def from_file(cls, path, *, repair=False, **options):
@@ -253,6 +260,9 @@ class Surface(Geometry):
     def feature_points(self, h):
         """Corners, plus points along every feature curve at spacing about ``h``.
 
+        A corner absorbs the feature points closer than ``MERGE`` times the
+        local ``h`` (see :meth:`point_features`).
+
         Parameters
         ----------
         h : float or callable
@@ -262,17 +272,57 @@ class Surface(Geometry):
         -------
         (k, 3) float
         """
-        pts = np.vstack([self.corners(), resampled(self.vertices, self.feature_curves, h)])
-        return self._distinct(pts)
+        return self._merged(h)[0]
 
     def sharp_curves(self, h):
         """The feature curves as polylines (:func:`.surface_features.polylines`)."""
         return polylines(self.vertices, self.feature_curves)
 
     def point_features(self, h):
-        """The corners and the end points of the open feature curves."""
+        """The corners and the end points of the open feature curves, merged at scale ``h``.
+
+        A scanned or finely tessellated surface has sharp edges between its
+        own triangles, far closer together than the mesh size; fixed points
+        that close would make flat cells. Greedily, in order, each kept corner
+        absorbs the feature points within ``MERGE`` times the local ``h`` along
+        the surface (not those across a thin wall, see ``SAME_SIDE``).
+        """
+        return self._merged(h)[1]
+
+    def _merged(self, h):
+        """``(feature points, point features)`` at spacing ``h``, merged (see MERGE)."""
+        key = None if callable(h) else float(h)
+        if key is not None and self._merge_memo is not None and self._merge_memo[0] == key:
+            return self._merge_memo[1]
         ends = [c.at(np.array([0.0, 1.0])) for c in self.sharp_curves(h) if not c.closed]
-        return self._distinct(np.vstack([self.corners(), *ends]))
+        corners = self._distinct(np.vstack([self._ranked_corners(), *ends]))
+        own = self._distinct(np.vstack([corners, resampled(self.vertices, self.feature_curves, h)]))
+        drop = np.zeros(len(own), dtype=bool)
+        if len(corners) > 1:
+            r = MERGE * _h_values(h, own)
+            pairs = kd_tree(own).query_pairs(float(r.max()), output_type="ndarray")
+            i, j = pairs.T if len(pairs) else (np.zeros(0, dtype=np.int64),) * 2
+            gap = np.linalg.norm(own[i] - own[j], axis=1)
+            # a corner absorbs a point along the surface, not one across a thin wall
+            mid = np.abs(self.distance(0.5 * (own[i] + own[j])))
+            near = (gap < np.minimum(r[i], r[j])) & (mid <= SAME_SIDE * gap) & (i < len(corners))
+            nbrs = [[] for _ in range(len(corners))]
+            for a, b in zip(i[near], j[near]):
+                nbrs[a].append(b)
+            for a in range(len(corners)):  # greedily, in order: a kept corner absorbs
+                if not drop[a]:
+                    drop[nbrs[a]] = True
+        keep = np.flatnonzero(~drop)
+        out = (own[keep], own[keep[keep < len(corners)]])
+        if key is not None:
+            self._merge_memo = (key, out)
+        return out
+
+    def _ranked_corners(self):
+        """The corners, those where more feature edges meet first (they absorb the others)."""
+        idx = self._features[2]
+        degree = np.bincount(self.feature_edges.ravel(), minlength=len(self.vertices))[idx]
+        return self.vertices[idx[np.argsort(-degree, kind="stable")]]
 
     def _distinct(self, pts):
         """``pts (k, 3)`` without repeats (to 1e-9 of the extent), in first-seen order."""
