@@ -17,11 +17,20 @@ from .points import kd_tree, on_boundary, spaced
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 # An operand's feature is one of the result only where the result's surface is
-# not smooth: probed PROBE·h around the point, the distance deviates from its
-# tangent plane by more than BENT times the probe radius (about a 10° turn of
+# not smooth: probed PROBE·h around the point, the distance's second difference
+# along some direction exceeds BENT times the probe radius (about a 6° turn of
 # the normal). Faces that coincide, an operand's edge lying on a face of the
 # result (boxes that overlap), make no feature.
 PROBE, BENT = 0.05, 0.1
+# A feature of dimension k is one of the result only where the result's
+# boundary is not flat along any direction out of the feature's k tangent
+# directions: the distance around it changes by more than FLAT times the
+# probe radius when shifted by a probe step out of the feature (an operand's
+# corner on the result's edge, a box edge inside a face of another box in
+# 4-D, a crease inside coplanar faces are not features).
+# OFF: a probe direction leaves the feature when its part outside the
+# feature's tangent space is at least sin 20°.
+FLAT, OFF = 0.01, np.sin(np.radians(20.0))
 # Feature points closer than TWINS·h (the operands' corners and curve samples
 # where faces nearly coincide) are one. A curve's own samples sit 0.4-0.5·h
 # from its end where a piece is short, so a larger radius would open gaps.
@@ -51,6 +60,7 @@ class _Binary(Geometry):
         self.a, self.b = a, b
         self.bbox = self._bbox(a.bbox, b.bbox)
         self._memo = None  # (constant size, _features of it)
+        self._candidate_memo = None  # (constant size, _candidates of it)
 
     def _bbox(self, A, B):
         return A.copy()
@@ -113,43 +123,122 @@ class _Binary(Geometry):
         return self._own(h)[1]
 
     def _bent(self, x, h):
-        """``(k,) bool``: where the boundary is not smooth at ``x (k, d)`` (see PROBE, BENT)."""
+        """``(k,) bool``: where the boundary is not smooth at ``x (k, d)`` (see PROBE, BENT).
+
+        The test is the second difference ``d(x + r u) + d(x - r u) - 2 d(x)``
+        over the probe directions, which needs no gradient: at an operand's
+        edge lying in a face of the result the gradient is that of either
+        face the edge bounds, and a tangent plane built from it would call
+        the flat face bent.
+        """
         if len(x) == 0:
             return np.zeros(0, dtype=bool)
-        u = _directions(self.dim)
+        u = _directions(self.dim)  # u[i] == -u[-1 - i]
         r = PROBE * _h_values(h, x)
-        g = self.gradient(x)
         d0 = self.distance(x)
         y = x[:, None, :] + r[:, None, None] * u[None]
         dy = self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
-        linear = d0[:, None] + r[:, None] * (u @ g.T).T
-        return np.abs(dy - linear).max(axis=1) > BENT * r
+        return np.abs(dy + dy[:, ::-1] - 2 * d0[:, None]).max(axis=1) > BENT * r
+
+    def _flat(self, x, tangents, h):
+        """``(k,) bool``: where the boundary at ``x (k, d)`` is flat along a probe direction
+        out of the tangent space spanned by the orthonormal ``tangents (k, d, m)`` (see FLAT).
+
+        A flat direction out of a feature's tangent space means the result's
+        boundary there is smoother than the feature says: its dimension is
+        higher, and the feature is not one of the result.
+        """
+        if len(x) == 0:
+            return np.zeros(0, dtype=bool)
+        u = _directions(self.dim)
+        along = np.einsum("kdm,ud->kum", tangents, u)
+        off = np.sqrt(np.maximum(1.0 - (along**2).sum(axis=2), 0.0)) >= OFF  # (k, U)
+        r = PROBE * _h_values(h, x)
+        d0 = self.distance(x)
+        y = x[:, None, :] + r[:, None, None] * u[None]
+        dy = self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
+        same = np.abs(dy - d0[:, None]) <= FLAT * r[:, None]
+        k, j = np.nonzero(off & same & same[:, ::-1])  # candidates: both probes stay on it
+        flat = np.zeros(len(x), dtype=bool)
+        if len(k) == 0:
+            return flat
+        # flat along u: the distance around x does not change when shifted by ±r u
+        rk = r[k][:, None, None]
+        ok = np.ones(len(k), dtype=bool)
+        for sign in (1.0, -1.0):
+            z = x[k][:, None, :] + rk * (u[None] + sign * u[j][:, None, :])
+            dz = self.distance(z.reshape(-1, self.dim)).reshape(len(k), len(u))
+            ok &= (np.abs(dz - dy[k]) <= FLAT * r[k][:, None]).all(axis=1)
+        flat[k[ok]] = True
+        return flat
+
+    def _corner(self, x, h):
+        """``(k,) bool``: where ``x (k, d)`` are corners of the result (bent, flat nowhere)."""
+        return self._bent(x, h) & ~self._flat(x, np.zeros((len(x), self.dim, 0)), h)
 
     def _on_bent(self, curve, h):
-        """Whether ``curve`` (an operand's, clipped) has a point where the boundary is not smooth."""
-        return bool(self._bent(curve.at(np.array([0.25, 0.5, 0.75])), h).any())
+        """Whether ``curve`` (an operand's, clipped) has a point where it is a sharp curve of
+        the result: the boundary is bent there and flat only along the curve."""
+        t = np.array([0.25, 0.5, 0.75])
+        x = curve.at(t)
+        tangent = curve.at(t + 1e-3) - curve.at(t - 1e-3)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1), 1e-300)[:, None]
+        return bool((self._bent(x, h) & ~self._flat(x, tangent[:, :, None], h)).any())
+
+    def _candidates(self, h):
+        """``(points, cuts, creases, curves)``: the operands' features on this boundary.
+
+        The operands' point features (``points``), the points where their
+        sharp curves leave this boundary (``cuts``), the samples of an operand
+        CSG's own crease (``creases``), and the pieces of the curves, all
+        before the test of whether this boundary bends there: a CSG operand
+        hands its candidates up untested, because an edge lying in one of its
+        faces (two boxes sharing a face plane) can be an edge of the parent
+        (the re-entrant edge of an L made of three boxes).
+        """
+        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        if key is not None and self._candidate_memo is not None and self._candidate_memo[0] == key:
+            return self._candidate_memo[1]
+        points, creases, curves = [], [np.empty((0, self.dim))], []
+        for op in (self.a, self.b):
+            if isinstance(op, _Binary) and op.crease_parts is not None:
+                p, cuts, _, c = op._candidates(h)
+                points += [p, cuts]
+                creases.append(op.crease_samples(h))
+                curves.append(c)
+            else:
+                points.append(op.point_features(h))
+                curves.append(op.sharp_curves(h))
+        tol = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
+        pieces, cuts = [], [np.empty((0, self.dim))]
+        for k, op in enumerate((self.a, self.b)):
+            other = lambda x, k=k: self._parts(x)[1 - k]
+            grad = lambda x, k=k: self._grads(x)[1 - k]
+            for c in curves[k]:
+                kept, ends = clipped(c, other, lambda v: self.side * v <= tol, h)
+                pieces += kept
+                cuts.append(ends)
+            for origin, span in op.sharp_faces():  # 4-D: where a 2-face crosses the other
+                pieces += face_curves(origin, span, other, grad, h)
+        out = (self._filter(np.vstack(points)), np.vstack(cuts),
+               self._filter(np.vstack(creases)), pieces)
+        if key is not None:
+            self._candidate_memo = (key, out)
+        return out
 
     def _own(self, h):
         """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces.
 
-        Only those where the result's boundary is not smooth (:meth:`_bent`).
+        Only those where the result's boundary is not smooth (:meth:`_bent`)
+        and, for corners and curves, not flat out of the feature
+        (:meth:`_flat`): an operand CSG's crease samples only need the bend.
         """
         if self.crease_parts is None:  # a blend: operand features near it are off the boundary
             return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), []
-        points = self._filter(np.vstack([self.a.point_features(h), self.b.point_features(h)]))
-        points = points[self._bent(points, h)]
-        tol = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
-        curves, cuts = [], [np.empty((0, self.dim))]
-        for k, op in enumerate((self.a, self.b)):
-            other = lambda x, k=k: self._parts(x)[1 - k]
-            grad = lambda x, k=k: self._grads(x)[1 - k]
-            for c in op.sharp_curves(h):
-                kept, ends = clipped(c, other, lambda v: self.side * v <= tol, h)
-                curves += [piece for piece in kept if self._on_bent(piece, h)]
-                cuts.append(ends[self._bent(ends, h)] if len(ends) else ends)
-            for origin, span in op.sharp_faces():  # 4-D: where a 2-face crosses the other
-                curves += [c for c in face_curves(origin, span, other, grad, h) if self._on_bent(c, h)]
-        cuts = np.vstack(cuts)
+        points, cuts, creases, curves = self._candidates(h)
+        points = np.vstack([points[self._corner(points, h)], creases[self._bent(creases, h)]])
+        cuts = cuts[self._corner(cuts, h)] if len(cuts) else cuts
+        curves = [c for c in curves if self._on_bent(c, h)]
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
             near = kd_tree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
             cuts = cuts[~near]
@@ -164,8 +253,15 @@ class _Binary(Geometry):
         return (*self._parts(x), *self._grads(x))
 
     def _crease(self, h, own):
-        """Points along the crease where the two operand surfaces cross (see :mod:`.creases`)."""
-        return crease_points(self.bbox, self.crease_parts, h, keep_away=own)
+        """Points along the crease where the two operand surfaces cross (see :mod:`.creases`),
+        where it is a sharp feature of the result (not inside faces that coincide)."""
+        x = crease_points(self.bbox, self.crease_parts, h, keep_away=own)
+        if len(x) == 0:
+            return x
+        _, _, ga, gb = self.crease_parts(x)
+        # the crease's tangent space: the last d - 2 right singular vectors of [ga; gb]
+        tangents = np.linalg.svd(np.stack([ga, gb], axis=1))[2][:, 2:].transpose(0, 2, 1)
+        return x[~self._flat(x, tangents, h)]
 
     def __repr__(self):
         return f"{type(self).__name__}({self.a!r}, {self.b!r})"
