@@ -164,7 +164,15 @@ def finished(domain, p, t, labels, geps, h0):
     grown = False  # surface points added: the 2-D repair of ``t`` cannot place them
     for attempt in range(TRIES):
         move[:nfix] = False  # fixed points stay exactly where they are
+        start = p.copy()
         p = onto_surface(domain, p, move, h0)
+        # A point whose distance only looks small is not on the boundary: near a
+        # face of one operand inside a union (the minimum of the operands'
+        # distances is the depth in one of them) the loop dropped its cells,
+        # and Newton's steps go back and forth between the operands' faces
+        # without reaching the surface. It stays; the triangulation decides.
+        stuck = move & (domain.distance(p) < -SNAP * h0)
+        p[stuck], move[stuck] = start[stuck], False
         p, _ = onto_features(domain, p, move, h0)
         # 2-D: flips of the loop's triangulation (None if they cannot repair it).
         repair = p.shape[1] == 2 and not grown
