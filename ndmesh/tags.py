@@ -10,12 +10,14 @@ facet of ``mesh.boundary_facets()`` an integer id:
   the leaf being the one whose ``|distance|`` is smallest at the centroid;
 * a :class:`~ndmesh.Box` has one id per face (``2k`` for the lower face
   normal to axis ``k``, ``2k + 1`` for the upper one), a
-  :class:`~ndmesh.Cylinder` three (side, bottom cap, top cap); any other
-  primitive one.
+  :class:`~ndmesh.Cylinder` three (side, bottom cap, top cap), and so has an
+  :class:`~ndmesh.Extrusion` (side, the cap at ``z0``, the cap at ``z1``);
+  any other primitive one.
 
 :func:`group_names` names the ids in the same order: a box's faces ``x-``,
 ``x+``, ``y-``, ... (``2k`` and ``2k + 1``), a cylinder's ``cylinder side``,
-``cylinder bottom`` and ``cylinder top``, a surface's ``surface patch <k>``,
+``cylinder bottom`` and ``cylinder top`` (an extrusion's ``extrusion side``,
+``extrusion bottom``, ``extrusion top``), a surface's ``surface patch <k>``,
 any other primitive its class name in lower case (``ball``). A name given
 with :meth:`Geometry.named <ndmesh.geometry.base.Geometry.named>` replaces
 these; naming changes no id. :func:`boundary_groups` gathers the facets by
@@ -30,6 +32,7 @@ from .geometry.base import Geometry
 from .geometry.csg import _Binary
 from .geometry.primitives import Box, Cylinder
 from .geometry.surface import Surface
+from .geometry.sweeps import Extrusion
 from .geometry.transform import Transformed
 from .mesh import grouped
 
@@ -67,6 +70,8 @@ def _local_patches(leaf, p):
         r = np.linalg.norm(v - z[:, None] * leaf.axis, axis=1)
         cap = np.abs(z) - 0.5 * leaf.height > r - leaf.radius
         return np.where(cap, np.where(z > 0, 2, 1), 0), 3
+    if isinstance(leaf, Extrusion):
+        return leaf.patch_ids(p), 3
     return np.zeros(len(p), dtype=np.int64), 1
 
 
@@ -78,6 +83,8 @@ def _leaf_names(leaf, described=False):
         return [f"box {f}" for f in faces] if described else faces
     if isinstance(leaf, Cylinder):
         return ["cylinder side", "cylinder bottom", "cylinder top"]
+    if isinstance(leaf, Extrusion):
+        return ["extrusion side", "extrusion bottom", "extrusion top"]
     return [type(leaf).__name__.lower()]
 
 

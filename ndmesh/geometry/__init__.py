@@ -12,6 +12,7 @@ from .csg import (
 from .implicit import Implicit
 from .polygon import Polygon
 from .primitives import Ball, Box, Cylinder, Ellipsoid, HalfSpace, Torus
+from .sweeps import Extrusion, Revolution
 from .transform import Transformed
 
 
@@ -33,12 +34,14 @@ __all__ = [
     "Cylinder",
     "Difference",
     "Ellipsoid",
+    "Extrusion",
     "Geometry",
     "Grid",
     "HalfSpace",
     "Implicit",
     "Intersection",
     "Polygon",
+    "Revolution",
     "SmoothDifference",
     "SmoothIntersection",
     "SmoothUnion",
