@@ -12,7 +12,11 @@ inside the domain within 0.1·h, every boundary vertex on the surface within
 1e-3·h), the minimum dihedral angle, the mean radius ratio, the relative
 volume error and the issue's targets: 100 % valid; in 3-D a minimum dihedral
 of 25° where every input angle is at least 60°, else min(25°, 0.4 × the
-smallest input angle); in 4-D 10°; mean q ≥ 0.90.
+smallest input angle); in 4-D 10°; mean q ≥ 0.90. Where a family knows its
+input's corners and sharp edges (``facts["corners"]``, ``facts["edges"]``:
+the extrusions and revolutions of :mod:`benchmarks.families_sweeps`), every
+corner must be a mesh vertex and every edge sample within 0.05·h of a
+boundary edge of the mesh (the corner and edge gaps).
 
     PYTHONPATH=. python -m benchmarks.families [CORPUS_FOLDER] [--seeds 0 1 2 3]
         [--families slanted csg3 ...] [--quick] [--timeout 240]
@@ -32,12 +36,14 @@ import time
 import warnings
 from functools import partial
 
-import ndmesh
 import numpy as np
-from ndmesh import quality
-from ndmesh.simplices import boundary_facets, open_ridges, signed_volumes
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+import ndmesh
+from benchmarks import families_sweeps
+from ndmesh import quality
+from ndmesh.simplices import boundary_facets, open_ridges, signed_volumes
 
 CELLS = {3: (5_000, 20_000), 4: (5_000, 15_000)}  # the range a member's size is drawn from
 QUICK = 1_500
@@ -417,6 +423,16 @@ def cusp(rng, cells=None, *, kinds=(0, 1, 2, 3)):
     return ndmesh.Implicit(f, bbox), h, {"angle": angle, "volume": volume, "member": name}
 
 
+def extrusion(rng, cells=None):
+    n = cells or rng.uniform(*CELLS[3])
+    return families_sweeps.extrusion(rng, lambda v: _h(v, 3, n))
+
+
+def revolution(rng, cells=None):
+    n = cells or rng.uniform(*CELLS[3])
+    return families_sweeps.revolution(rng, lambda v: _h(v, 3, n))
+
+
 # -- 4-D families ----------------------------------------------------------------------------
 def st_lblock(rng, cells=None):
     """The L-block times an interval (space-time, 4-D boxes)."""
@@ -476,6 +492,8 @@ FAMILIES = {  # name: (dimension, family)
     "cusp-point": (3, partial(cusp, kinds=(0,))),
     "cusp-edge": (3, partial(cusp, kinds=(1, 2))),
     "cone": (3, partial(cusp, kinds=(3,))),
+    "extrusion": (3, extrusion),
+    "revolution": (3, revolution),
     "st-lblock": (4, st_lblock),
     "st-slanted": (4, st_slanted),
     "st-holes": (4, st_holes),
@@ -507,6 +525,9 @@ def measure(name, seed, quick=False):
     dist = geom.distance(p)
     on = np.unique(boundary_facets(c))
     lo, _ = quality.min_max_dihedral(p, c)
+    gaps = (None, None)
+    if "corners" in facts:  # the input's corners and sharp edges are known (families_sweeps)
+        gaps = tuple(g / h for g in families_sweeps.feature_gaps(p, c, facts["corners"], facts["edges"]))
     return {
         "member": facts.get("member", ""), "h": h, "angle": facts.get("angle"), "setup": setup,
         "seconds": seconds, "cells": len(c), "warnings": len(caught),
@@ -515,6 +536,7 @@ def measure(name, seed, quick=False):
         "min_dihedral": float(lo.min()), "q": float(quality.radius_ratio(p, c).mean()),
         "volume_error": None if facts.get("volume") is None else float(vol.sum() / facts["volume"] - 1),
         "lost": int(mesh.info.get("features", {}).get("lost", 0)),
+        "corner_gap": gaps[0], "edge_gap": gaps[1],
     }
 
 
@@ -568,6 +590,10 @@ def verdict(d, r):
         bad.append(f"q {r['q']:.3f}")
     if r.get("lost"):  # the input's corners and edge samples must be mesh vertices
         bad.append(f"{r['lost']} feature points lost")
+    if (r.get("corner_gap") or 0) > families_sweeps.CORNER_GAP:
+        bad.append(f"a corner {r['corner_gap']:.1e}·h from a vertex")
+    if (r.get("edge_gap") or 0) > families_sweeps.EDGE_GAP:
+        bad.append(f"sharp edges {r['edge_gap']:.3f}·h from the boundary edges")
     return bad
 
 
@@ -588,6 +614,8 @@ def row(name, seed, d, r):
     vol = "—" if r["volume_error"] is None else f"{r['volume_error']:+.1e}"
     angle = "?" if r["angle"] is None else f"{r['angle']:.0f}°"
     warned = f" ({r['warnings']} warnings)" if r["warnings"] else ""
+    if r.get("edge_gap") is not None:
+        angle += f"; corner gap {r['corner_gap']:.0e}·h, edge gap {r['edge_gap']:.3f}·h"
     return (
         f"| {name} | {seed} | {r['member']}; h {r['h']:.3g}; input {angle} | ok{warned} | {r['cells']} "
         f"| {'✓' if valid(r) else '✗'} | {r['min_dihedral']:.1f}° ({target_angle(d, r['angle']):.0f}°) "
