@@ -17,6 +17,8 @@ SHAPES = {
     "ball-and-box": ndmesh.Ball([0, 0, 0], 1.0) & ndmesh.Box([-2, -2, -0.5], [2, 2, 0.5]),
     "polygon": ndmesh.Polygon([[0, 0], [1, 0], [1, 1], [0.5, 0.4], [0, 1]]),
     "ball": ndmesh.Ball([0, 0, 0], 1.0),
+    "extrusion": ndmesh.Extrusion(ndmesh.Box([0, 0], [1, 1]) - ndmesh.Ball([1, 1], 0.5), 0.5),
+    "revolution": ndmesh.Revolution(ndmesh.Polygon([[0, 0], [1, 0], [0.5, 1]])),
 }
 
 

@@ -26,6 +26,10 @@ MATCH = 0.5  # times h: a corner this close to a traced contour cuts it there
 AXIS_TOL = 1e-9  # times the profile's size: a corner or an edge this close to r = 0 is on the axis
 TRACE = 256  # marching-squares cells across a profile traced without an h (Revolution's walls)
 _BLOCK = 1 << 20  # point-segment pairs handled per vectorised block
+# A Revolution's rim of radius R is sampled at most √(8·SAG·h·R) apart, so that its
+# chords (the mesh's edges along it) sag by at most SAG·h; rims of R ≥ h / (8·SAG)
+# keep the spacing h.
+SAG = 0.04
 
 
 def _profile_of(profile, dims, who):
@@ -111,6 +115,13 @@ def _segment_distance(x, a, b):
         dist[s:s + rows] = np.sqrt(d2[r, j])
         unit[s:s + rows] = _normalized(off[r, j], dist[s:s + rows], [1.0, 0.0])
     return dist, unit
+
+
+def _tightened(h, radius):
+    """``h`` capped at ``√(8·SAG·h·radius)``: the spacing at which a circle's chords sag by ``SAG·h``."""
+    if callable(h):
+        return lambda x: np.minimum(_h_values(h, x), np.sqrt(8 * SAG * radius * _h_values(h, x)))
+    return min(float(h), float(np.sqrt(8 * SAG * radius * float(h))))
 
 
 class Extrusion(Geometry):
@@ -321,7 +332,9 @@ class Revolution(Geometry):
         return self._on_axis(self._split(profile_corners(self.profile, self._h_profile(h)))[0])
 
     def feature_points(self, h):
-        return np.vstack([self.point_features(h), samples(self.sharp_curves(h), h, 3)])
+        """The corners on the axis and the rims' samples, closer than ``h`` on tight rims (see SAG)."""
+        rims = [samples([c], _tightened(h, c.length / (2 * np.pi)), 3) for c in self.sharp_curves(h)]
+        return np.vstack([self.point_features(h), *rims])
 
     def sharp_curves(self, h):
         """A closed circle through each profile corner off the axis."""
