@@ -3,7 +3,7 @@
 import ndmesh
 import numpy as np
 import pytest
-from benchmarks import families
+from benchmarks import families, families_sweeps
 
 
 def test_crease_angle_of_a_wedge():
@@ -45,3 +45,26 @@ def test_quick_run(tmp_path, capsys):
     rows = [ln for ln in text.splitlines() if ln.startswith(("| slanted |", "| lblock |"))]
     assert len(rows) == 4  # one run and one summary row each
     assert all("| ok" in ln for ln in rows[:2])
+
+
+@pytest.mark.parametrize("name", ["extrusion", "revolution"])
+def test_sweep_members_know_their_features_and_volume(name):
+    for seed in range(4):
+        geom, h, facts = families.family(name)[1](np.random.default_rng(seed), 5000)
+        assert np.abs(geom(facts["corners"])).max(initial=0.0) < 1e-12
+        assert np.abs(geom(facts["edges"])).max() < 1e-12
+        lo, hi = geom.bbox
+        x = lo + np.random.default_rng(seed).random((100_000, 3)) * (hi - lo)
+        estimate = (geom(x) < 0).mean() * np.prod(hi - lo)
+        assert facts["volume"] == pytest.approx(estimate, rel=0.03)
+        assert families.target_angle(3, facts["angle"]) >= 0.4 * families_sweeps.MIN_ANGLE
+
+
+def test_feature_gaps_measure_the_distance_to_boundary_edges():
+    box = ndmesh.Box([0, 0, 0], [1, 1, 1])
+    mesh = ndmesh.generate(box, 0.5, seed=0)
+    edge = np.linspace([0, 0, 0], [1, 0, 0], 50)
+    assert families_sweeps.feature_gaps(mesh.points, mesh.cells, box.corners(), edge) == (0.0, 0.0)
+    corner_gap, edge_gap = families_sweeps.feature_gaps(
+        mesh.points, mesh.cells, box.corners() + [0.01, 0, 0], edge + [0, -0.02, 0.0])  # outside: the box edge is nearest
+    assert corner_gap == pytest.approx(0.01) and edge_gap == pytest.approx(0.02)
