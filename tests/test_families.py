@@ -50,7 +50,7 @@ def test_quick_run(tmp_path, capsys):
 @pytest.mark.parametrize("name", ["extrusion", "revolution"])
 def test_sweep_members_know_their_features_and_volume(name):
     for seed in range(4):
-        geom, h, facts = families.family(name)[1](np.random.default_rng(seed), 5000)
+        geom, _, facts = families.family(name)[1](np.random.default_rng(seed), 5000)
         assert np.abs(geom(facts["corners"])).max(initial=0.0) < 1e-12
         assert np.abs(geom(facts["edges"])).max() < 1e-12
         lo, hi = geom.bbox
