@@ -19,6 +19,7 @@ SHAPES = {
     "ball": ndmesh.Ball([0, 0, 0], 1.0),
     "extrusion": ndmesh.Extrusion(ndmesh.Box([0, 0], [1, 1]) - ndmesh.Ball([1, 1], 0.5), 0.5),
     "revolution": ndmesh.Revolution(ndmesh.Polygon([[0, 0], [1, 0], [0.5, 1]])),
+    "extrusion-4d": ndmesh.Extrusion(ndmesh.Ball([0, 0, 0], 1.0), 1.0),
 }
 
 
@@ -44,11 +45,11 @@ def test_a_smooth_shape_has_no_features():
     assert SHAPES["ball"].features(0.2) == []
 
 
-@pytest.mark.parametrize("name", ["box-minus-ball", "moved-cut", "ball-and-box"])
+@pytest.mark.parametrize("name", ["box-minus-ball", "moved-cut", "ball-and-box", "extrusion-4d"])
 def test_the_crease_projects_onto_both_operand_surfaces(name):
     g = SHAPES[name]
     crease = [f for f in g.features(0.25) if f.project is not None]
-    assert len(crease) == 1 and crease[0].dim == 1
+    assert len(crease) == 1 and crease[0].dim == g.dim - 2
     x = crease[0].points
     rng = np.random.default_rng(0)
     y = crease[0].project(x + 0.02 * rng.standard_normal(x.shape))

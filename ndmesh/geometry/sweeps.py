@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
+from .creases import crease_points
 from .features import Curve, _h_values, face_curves, polyline, samples
 from .points import as_vector
 from .polygon import Polygon
@@ -135,8 +136,9 @@ class Extrusion(Geometry):
     through them along the axis are sharp curves, and so are the two rims:
     the profile's boundary at each cap (a polygon's edges, or the traced
     contour of any other 2-D profile, see :func:`boundary_pieces`). A 3-D
-    profile's sharp curves at the caps are sharp curves of the 4-D result;
-    its rims, 2-D surfaces, are not sampled.
+    profile's sharp curves at the caps are sharp curves of the 4-D result,
+    and its rims, 2-D surfaces there, are the crease of the prism and the
+    slab (:attr:`crease_parts`): sampled as a CSG's crease, they slide along it.
 
     Parameters
     ----------
@@ -209,7 +211,33 @@ class Extrusion(Geometry):
         return self._capped(profile_corners(self.profile, self._h_profile(h)))
 
     def feature_points(self, h):
-        return np.vstack([self.point_features(h), samples(self.sharp_curves(h), h, self.dim)])
+        own = np.vstack([self.point_features(h), samples(self.sharp_curves(h), h, self.dim)])
+        return np.vstack([own, self._crease(h, own)])
+
+    @property
+    def crease_parts(self):
+        """In 4-D, the prism's and the slab's distances and gradients (their crease is the
+        rims, the profile's surface at both ends: ``crease_samples`` samples it); None in 3-D,
+        where the rims are sharp curves."""
+        if self.profile.dim == 2:
+            return None
+
+        def parts(x):
+            q, z, st = self._parts(x)
+            zero = np.zeros(len(x))
+            up = np.where(z >= self._mid, 1.0, -1.0)
+            return st[:, 0], st[:, 1], self._embed(self.profile.gradient(q), zero), self._embed(0 * q, up)
+
+        return parts
+
+    def _crease(self, h, own):
+        if self.crease_parts is None:
+            return np.empty((0, self.dim))
+        return crease_points(self.bbox, self.crease_parts, h, keep_away=own)
+
+    def crease_samples(self, h):
+        own = np.vstack([self.point_features(h), samples(self.sharp_curves(h), h, self.dim)])
+        return self._crease(h, own)
 
     def sharp_curves(self, h):
         """The lines through the profile's corners along the axis, and the rims at both caps."""
@@ -293,11 +321,14 @@ class Revolution(Geometry):
         x = [c for c in x if c[:, 0].max() > 1e3 * self._tol]
         return np.vstack([c[:-1] for c in x]), np.vstack([c[1:] for c in x])
 
-    def _parts(self, p):
+    def _parts(self, p, gradient=True):
+        """``w (n, 2)``, ``r (n,)``, and the profile's distance ``(n,)`` and gradient ``(n, 2)`` at ``(r, z)``
+        (the gradient None when not asked for and not needed)."""
         w = p[:, self._others]
         r = np.sqrt(np.einsum("ij,ij->i", w, w))
         rz = np.column_stack([r, p[:, self.axis]])
-        d, g = self.profile.distance(rz), self.profile.gradient(rz)
+        d = self.profile.distance(rz)
+        g = self.profile.gradient(rz) if gradient or self._walls is not None else None
         if self._walls is not None:  # inside, nearest the axis: the distance to the other walls
             fix = np.flatnonzero((d <= self._tol) & (rz[:, 0] - d * g[:, 0] <= 1e3 * self._tol))
             if len(fix):
@@ -306,7 +337,7 @@ class Revolution(Geometry):
         return w, r, d, g
 
     def distance(self, p):
-        return self._parts(p)[2]
+        return self._parts(p, gradient=False)[2]
 
     def gradient(self, p):
         w, r, _, g = self._parts(p)
