@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
+from surface_shapes import cube, icosphere
 
 import ndmesh
 from ndmesh.distmesh import lattice
@@ -109,3 +111,48 @@ def test_the_corners_where_a_ball_cuts_box_edges_are_mesh_vertices(seed):
     assert mesh.info["features"]["lost"] == 0
     corners = [f.points for f in dom.features(h) if f.dim == 0][0]
     assert cKDTree(mesh.points).query(corners)[0].max() < 1e-12
+
+
+def _noisy_sphere(seed, amplitude=0.02):
+    """A tessellated sphere with radial noise: sharp edges between its own triangles."""
+    v, f = icosphere(4)
+    rng = np.random.default_rng(seed)
+    return ndmesh.Surface(v * (1 + amplitude * rng.uniform(-1, 1, len(v)))[:, None], f)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_scan_s_corners_closer_than_h_merge_into_one(seed):
+    """Scanned surfaces have corners 0.2 h apart (1183 here): fixed points that close made flat
+    cells and were lost. A corner absorbs the feature points within MERGE·h, none is dropped."""
+    from ndmesh.geometry.surface import MERGE
+
+    surface, h = _noisy_sphere(seed), 0.25
+    raw, corners, points = surface.corners(), surface.point_features(h), surface.feature_points(h)
+    assert len(raw) > 1000 and rows(corners) <= rows(points)
+    gap = cKDTree(points).query(corners, k=2)[0][:, 1]
+    assert gap.min() >= MERGE * h - 1e-12  # none left near a corner (no thin wall here)
+    assert cKDTree(points).query(raw)[0].max() < MERGE * h  # every corner is merged, not lost
+    mesh = ndmesh.generate(surface, h, seed=seed)
+    assert mesh.info["valid"] and mesh.info["features"]["lost"] == 0
+
+
+def test_the_two_sides_of_a_thin_wall_keep_their_corners():
+    """Corners 0.1 apart across a plate are not merged at h = 0.4 (their midpoint is inside)."""
+    v, f = cube()
+    plate = ndmesh.Surface(v * [1.0, 1.0, 0.1], f)
+    box = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 0.1)])
+    assert cKDTree(plate.point_features(0.4)).query(box)[0].max() < 1e-9
+
+
+def test_boxes_sharing_face_planes_in_4d_have_no_feature_inside_a_face():
+    """An L of three 4-D boxes overlapping by 0.1·h: the overlap faces x = t - o, y = t - o
+    hold no feature point (operand edges in the union's faces, corners on its edges,
+    the crease inside coplanar faces are no features), and the re-entrant face is kept."""
+    t, o, h = 0.5, 0.024, 0.24
+    lo, hi = np.zeros(4), np.array([t, t, 1.0, 0.7])
+    union = (ndmesh.Box(lo, hi) | ndmesh.Box([t - o, 0, 0, 0], [1.5, t, 1.0, 0.7])
+             | ndmesh.Box([0, t - o, 0, 0], [t, 1.1, 1.0, 0.7]))
+    x = np.vstack([f.points for f in union.features(h)])
+    assert not np.isclose(x[:, :2], t - o).any()
+    on_reentrant = np.isclose(x[:, :2], t).all(axis=1)
+    assert on_reentrant.sum() >= 4  # the corners of the re-entrant 2-face at least

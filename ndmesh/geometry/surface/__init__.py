@@ -34,8 +34,9 @@ _RESOLUTION = (64, 160)  # default range of grid cells along the longest side
 _THIN = (400, 2e7)  # a thin part's grid: cells along the longest side, nodes in all
 # A corner absorbs the feature points closer than MERGE times the local h
 # along the surface: the segment to them is within SAME_SIDE of its length
-# of the surface (the two sides of a thin wall keep their own features).
-MERGE, SAME_SIDE = 0.5, 0.1
+# of the surface and their normals (round a vertex: the faces' mean) agree
+# within 60°, so that the two sides of a thin wall keep their own features.
+MERGE, SAME_SIDE, SAME_NORMAL = 0.5, 0.25, 0.5
 
 
 class Surface(Geometry):
@@ -305,7 +306,9 @@ class Surface(Geometry):
             gap = np.linalg.norm(own[i] - own[j], axis=1)
             # a corner absorbs a point along the surface, not one across a thin wall
             mid = np.abs(self.distance(0.5 * (own[i] + own[j])))
-            near = (gap < np.minimum(r[i], r[j])) & (mid <= SAME_SIDE * gap) & (i < len(corners))
+            n = self._normals_at(own)
+            near = ((gap < np.minimum(r[i], r[j])) & (mid <= SAME_SIDE * gap) & (i < len(corners))
+                    & ((n[i] * n[j]).sum(axis=1) >= SAME_NORMAL))
             nbrs = [[] for _ in range(len(corners))]
             for a, b in zip(i[near], j[near]):
                 nbrs[a].append(b)
@@ -317,6 +320,19 @@ class Surface(Geometry):
         if key is not None:
             self._merge_memo = (key, out)
         return out
+
+    def _normals_at(self, x):
+        """Unit normals at surface points ``x (k, 3)``: the area-weighted mean of the faces
+        round a vertex, else the normal of the nearest face, ``(k, 3)``."""
+        faces, normals = self._solid[:2]
+        area = np.linalg.norm(np.cross(*(self.vertices[faces[:, 1:]] - self.vertices[faces[:, :1]])
+                                       .transpose(1, 0, 2)), axis=1)
+        at_vertex = np.zeros((len(self.vertices), 3))
+        for k in range(3):
+            np.add.at(at_vertex, faces[:, k], area[:, None] * normals)
+        dist, v = kd_tree(self.vertices).query(x)
+        n = np.where((dist <= 1e-12 * self.spacing)[:, None], at_vertex[v], normals[self.closest_points(x)[1]])
+        return n / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
 
     def _ranked_corners(self):
         """The corners, those where more feature edges meet first (they absorb the others)."""
