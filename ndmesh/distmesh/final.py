@@ -32,6 +32,7 @@ GEPS_FINAL = 1e-3
 SPACING = 0.25
 PLAIN, TRIES = 3, 10  # final triangulations without surface points added, and in all
 LATE = 40  # more Newton steps for boundary points still off the surface (see onto_surface)
+STUCK = 1e-4  # times h: a boundary vertex farther from the surface after them is stuck
 
 
 def project(domain, p, mask, steps=1):
@@ -197,14 +198,18 @@ def finished(domain, p, t, labels, geps, h0):
         # can end up outside the domain (in 4-D, 12 cells on a ball minus ball);
         # one across a concave crease may be a hair out (NOTCH).
         out = domain.distance(p[t].mean(axis=1)) >= NOTCH * h0
-        if (v > 0).all() and not out.any():
+        # Newton may not reach the surface from a vertex exposed across a
+        # concave crease whose distance is the depth in one operand of a union
+        # (it goes back and forth between the operands' faces).
+        stuck = move & (np.abs(domain.distance(p)) > STUCK * h0)
+        if (v > 0).all() and not out.any() and not stuck.any():
             break
         log.debug(
-            "final projection inverted %d cells and moved %d outside; retriangulating",
-            int((v <= 0).sum()), int(out.sum()),
+            "final projection inverted %d cells, moved %d outside and left %d off the "
+            "surface; retriangulating", int((v <= 0).sum()), int(out.sum()), int(stuck.sum()),
         )
         # A feature the loop's points missed: give it surface points instead.
-        deep = move & (depth > DEEP * h0)
+        deep = move & ((depth > DEEP * h0) | stuck)
         plain = attempt < PLAIN - 1 or attempt == TRIES - 1
         new = before[:0] if plain else _surface_points(domain, before, t, deep, h0)
         if len(new):
