@@ -73,18 +73,15 @@ def classify(points, cells, domain, fixed, size):
     x = points[verts]
     normal = np.zeros((n, d))
     normal[verts] = unit_gradient(domain, x)
-    # The normal must turn smoothly: probe it a little way along the surface.
-    frames = tangent_frames(normal[verts])
+    # The normal must turn smoothly: probe it a little way along the surface, and inward (on a
+    # sharp feature the gradient picks one face; only that probe lands on another: a 4-D 2-face).
+    frames = np.concatenate([tangent_frames(normal[verts]), normal[verts][:, None]], axis=1)
     step = (PROBE * size(x))[:, None, None]
-    probes = np.concatenate(
-        [x[:, None] + step * frames, x[:, None] - step * frames], axis=1
-    )
+    probes = np.concatenate([x[:, None] + step * frames[:, :-1], x[:, None] - step * frames], axis=1)
     probes = domain.project(probes.reshape(-1, d), steps=PROJECTION_STEPS).reshape(probes.shape)
     turn = unit_gradient(domain, probes.reshape(-1, d)).reshape(probes.shape)
     smooth = np.zeros(n, dtype=bool)
-    smooth[verts] = (np.einsum("skd,sd->sk", turn, normal[verts]) > SMOOTH_COS).all(
-        axis=1
-    )
+    smooth[verts] = (np.einsum("skd,sd->sk", turn, normal[verts]) > SMOOTH_COS).all(axis=1)
     fn = facet_normals(points, bf)
     worst = np.ones(n)
     for k in range(bf.shape[1]):
@@ -227,10 +224,9 @@ HUG = 0.1  # times h: a boundary vertex on one operand surface this close to a C
 def hugging(p, cand, domain, size):
     """``(n,)`` bool: the ``cand`` vertices within ``HUG · h`` of a CSG crease (off it).
 
-    For a loop point a hair off the crease (on one operand's smooth surface)
-    the probe of :func:`classify` reaches over the crease, so it does
-    not count as in a smooth spot; sliding along its own surface (each trial
-    keeps its normal) frees it.
+    For a loop point a hair off the crease (on one operand's smooth surface) the probe
+    of :func:`classify` reaches over the crease, so it does not count as in a smooth
+    spot; sliding along its own surface (each trial keeps its normal) frees it.
     """
     out = np.zeros(len(p), dtype=bool)
     parts = getattr(domain, "crease_parts", None)
@@ -326,7 +322,7 @@ class Constraint(NamedTuple):
         return self.kind == kind
 
 
-def classified(points, cells, domain, pinned, size, *, sliders=None):
+def classified(points, cells, domain, pinned, size, *, sliders=None, along=None):
     """The :class:`Constraint` of the mesh's vertices.
 
     Parameters
@@ -341,10 +337,13 @@ def classified(points, cells, domain, pinned, size, *, sliders=None):
     sliders : (n,) bool, optional
         Those pinned points that may slide along their CSG crease
         (:func:`crease_sliders`); none by default.
+    along : (n,) bool, optional
+        Pinned points on a sharp edge: they move along it where it is
+        straight (``FRAME``, ``dim == 1``), else stay; none by default.
     """
     n, d = points.shape
-    sliders = np.zeros(n, dtype=bool) if sliders is None else sliders
-    fixed = pinned & ~sliders
+    sliders, along = (np.zeros(n, dtype=bool) if m is None else m for m in (sliders, along))
+    fixed = pinned & ~sliders & ~along
     boundary, untilted, smooth = classify(points, cells, domain, pinned, size)  # crease samples: not smooth
     slide = smooth | hugging(points, boundary & ~smooth & ~pinned, domain, size)
     # Frames also for sliding vertices with tilted facets (where the surface is
@@ -359,7 +358,9 @@ def classified(points, cells, domain, pinned, size, *, sliders=None):
     dim[kind == FREE], dim[kind == SLIDE] = d, d - 1
     framed = (kind == FRAME) | (kind == CREASE)
     dim[framed] = (np.abs(flat.frames[framed]).sum(axis=2) > 0).sum(axis=1)
-    return Constraint(kind, dim, flat.frames, flat.mask, boundary, smooth, untilted, pinned, flat.parts)
+    stay = along & ~((kind == FRAME) & (dim == 1))  # a curved edge, a corner's facets: fixed
+    kind[stay], dim[stay] = FIXED, 0
+    return Constraint(kind, dim, flat.frames, flat.mask & ~stay, boundary, smooth, untilted, pinned, flat.parts)
 
 
 def moved(points, verts, step, constraint, domain):

@@ -84,6 +84,16 @@ class Settings:
     #: Relaxation: the fraction of the way to the ODT point taken in one sweep.
     odt_omega: float = 0.7
 
+    # --- the vertices on sharp features, in the ODT sweeps and sliver removal ---
+    #: The samples of a straight sharp edge (a box's) move along it, as the
+    #: vertices on flat faces move within them; corners and samples of curved
+    #: edges stay. Off by default: on the 4-D box [0,1]^4 at h=0.25 (seeds
+    #: 0-3) it lifts the mean radius ratio from 0.774 to 0.781 at the same 15°
+    #: minimum, and 0.7713 -> 0.7751 on a 2x1x1x0.5 box, but the changed
+    #: meshes left (3-D box - ball) x [0, 1] at h=0.35, seed 0, at 11.3°
+    #: (15.0° without; measured, issue 24).
+    slide_edges: bool = False
+
     # --- sliver removal (:mod:`ndmesh.improve.slivers`) ---
     #: The default target score (``min_dihedral``).
     sliver_target: float = 30.0

@@ -8,7 +8,7 @@ from scipy.spatial import Delaunay
 
 import ndmesh
 from ndmesh import quality
-from ndmesh.constraints import FIXED, FREE, SLIDE, classified
+from ndmesh.constraints import FIXED, FRAME, FREE, SLIDE, classified
 from ndmesh.improve import odt
 from ndmesh.simplices import boundary_facets, oriented, signed_volumes
 
@@ -106,3 +106,48 @@ def test_three_d_pipeline_runs_fixed_triangulation_odt():
     mesh = ndmesh.generate(ball, 0.3, seed=0)
     assert mesh.info["odt"]["sweeps"] >= 1 and not mesh.info["odt"]["retriangulated"]
     assert (mesh.volumes() > 0).all()
+
+
+def _faces_through(p, lo, hi):
+    """``(n,) int``: how many of the box's faces each point lies on."""
+    return ((np.abs(p - lo) < 1e-9) | (np.abs(p - hi) < 1e-9)).sum(axis=1)
+
+
+def test_four_d_box_vertices_move_within_their_2_face_and_edge_samples_along_the_edge():
+    # At a 2-face the box's gradient picks one of its two faces, so the tangent
+    # probes alone called such a vertex smooth (SLIDE); the inward probe finds
+    # the other face. Edge samples given as ``along`` move along their edge.
+    box = ndmesh.Box([0, 0, 0, 0], [1, 1, 1, 1])
+    mesh = ndmesh.generate(box, 0.25, slivers=False)
+    p, t = mesh.points, mesh.cells
+    pinned = np.arange(len(p)) < mesh.info["n_fixed"]
+    on = _faces_through(p, 0, 1)
+    size = lambda x: np.full(len(x), 0.25)
+    c = classified(p, t, box, pinned, size, along=pinned & (on == 3))
+    assert (on == 2).any() and (c.kind[on == 2] == FRAME).all() and (c.dim[on == 2] == 2).all()
+    edge = pinned & (on == 3)
+    assert (c.kind[edge] == FRAME).mean() > 0.9 and (c.dim[edge & (c.kind == FRAME)] == 1).all()
+    assert (c.kind[on == 4] == FIXED).all()
+    fixed = classified(p, t, box, pinned, size)  # without ``along`` the samples stay
+    assert (fixed.kind[edge] == FIXED).all()
+    step = np.random.default_rng(0).normal(size=(int(edge.sum()), 4)) * 0.01
+    q = ndmesh.constraints.moved(p, np.flatnonzero(edge), step, c, box)
+    assert (_faces_through(q[edge], 0, 1) == 3).all()  # still on their edges
+    along_edge = np.abs(p[edge] - 0.5) < 0.5  # the one coordinate that varies on the edge
+    assert np.abs(q[edge] - p[edge])[~along_edge].max() < 1e-12
+    assert (np.abs(q[edge] - p[edge])[along_edge] > 0).mean() > 0.9
+
+
+def test_four_d_box_edge_samples_sliding_lifts_the_mean_quality():
+    # The space-time slab [0, 1]^4 (issue 24): with its edge samples sliding
+    # along the edges (Settings.slide_edges, off by default) the mean radius
+    # ratio goes up at the same 15° minimum dihedral angle.
+    box = ndmesh.Box([0, 0, 0, 0], [1, 1, 1, 1])
+    fixed = ndmesh.generate(box, 0.25, seed=0)
+    mesh = ndmesh.generate(box, 0.25, seed=0, settings=ndmesh.Settings.for_dim(4).replace(slide_edges=True))
+    q, q_fixed = quality.radius_ratio(mesh).mean(), quality.radius_ratio(fixed).mean()
+    assert q > q_fixed >= 0.757  # issue 24 measured 0.757
+    assert quality.min_max_dihedral(fixed)[0].min() >= 15.0
+    assert quality.min_max_dihedral(mesh)[0].min() >= 15.0
+    assert mesh.info["valid"] and mesh.info["features"]["lost"] == 0
+    assert abs(mesh.volumes().sum() - 1.0) < 1e-9  # the samples stay on the edges

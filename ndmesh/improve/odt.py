@@ -7,8 +7,9 @@ retriangulation after each sweep (the caller's) the iteration lifts the mean
 cell quality. Each vertex moves as its :class:`~ndmesh.constraints.Constraint`
 allows: interior vertices relax toward ``x*``; boundary vertices on a smooth
 part of the surface move by the tangential part of the same update and are
-projected back, those beside flat features within their faces; crease and
-fixed vertices stay.
+projected back, those beside flat features within their faces (and, with
+``Settings.slide_edges``, the samples of straight sharp edges along them);
+crease and fixed vertices stay.
 :func:`rounds` is what ``generate`` runs after the loop: rounds of sweeps,
 each round ending with the final triangulation again (4-D) or not (3-D).
 """
@@ -101,7 +102,7 @@ def without_inversions(old, new, cells):
         p[back] = old[back]
 
 
-def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None):
+def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None, edges=None):
     """ODT smoothing after the loop: ``settings.odt_rounds`` rounds of :func:`sweep`.
 
     Within a round the triangulation stays fixed; after it the points are
@@ -112,7 +113,9 @@ def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None):
     The sliding changes the volume error a little; sliver removal, told the
     volume from before, wins it back first. No round starts after
     ``deadline`` (a ``time.perf_counter()`` value). ``p`` starts with the
-    ``len(labels)`` fixed points; returns ``(p, t, labels, rounds done)``.
+    ``len(labels)`` fixed points; those whose label is marked in ``edges``
+    (``(f,) bool`` by feature id: samples of sharp curves) move along their
+    edge where it is straight. Returns ``(p, t, labels, rounds done)``.
     """
     count, sweeps, again = settings.odt_rounds, settings.odt_sweeps, settings.odt_retriangulate
     done = 0
@@ -120,7 +123,10 @@ def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None):
         if deadline is not None and time.perf_counter() > deadline:
             break
         done += 1
-        c = classified(p, t, domain, np.arange(len(p)) < len(labels), size)
+        along = np.zeros(len(p), dtype=bool)
+        if edges is not None:
+            along[: len(labels)] = edges[labels]
+        c = classified(p, t, domain, np.arange(len(p)) < len(labels), size, along=along)
         for _ in range(sweeps):
             new = sweep(p, t, domain, c, omega=settings.odt_omega)
             p = new if again else without_inversions(p, new, t)
@@ -139,8 +145,10 @@ def stage(state, domain, h, settings):
     size, h0 = state.size, state.h0
     if size is None:
         size, h0, _ = as_size_function(h, domain, geps=settings.geps)
+    edges = state.edge_ids() if settings.slide_edges else None
     p, t, labels, done = rounds(
-        domain, p, t, state.labels, size, settings.geps * h0, h0, settings, deadline=state.deadline
+        domain, p, t, state.labels, size, settings.geps * h0, h0, settings, deadline=state.deadline,
+        edges=edges,
     )
     seconds = time.perf_counter() - tic
     info = {**state.info, "n_fixed": len(labels)}

@@ -61,6 +61,16 @@ class State:
         out[: len(self.labels)] = slides[self.labels]
         return out
 
+    def edge_ids(self):
+        """``(f + 1,) bool`` by feature id: the features that sample a sharp curve (not a crease)."""
+        return np.array([f.dim == 1 and f.project is None for f in self.features] + [False], dtype=bool)
+
+    def on_edges(self):
+        """``(n,) bool``: the fixed points that sample a sharp curve (``edge_ids``)."""
+        out = np.zeros(len(self.points), dtype=bool)
+        out[: len(self.labels)] = self.edge_ids()[self.labels]
+        return out
+
     def out_of_time(self):
         """True when the deadline has passed."""
         return self.deadline is not None and time.perf_counter() > self.deadline

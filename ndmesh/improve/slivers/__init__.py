@@ -85,6 +85,7 @@ def remove(
     settings=None,
     deadline=None,
     sliders=None,
+    along=None,
 ):
     """Raise the worst dihedral angles of ``mesh``; returns a new Mesh.
 
@@ -126,6 +127,9 @@ def remove(
     sliders : (n,) bool, optional
         The fixed points that sample a CSG crease (default: those equal to
         the crease samples of ``domain.features(h)``).
+    along : (n,) bool, optional
+        The fixed points that sample a sharp curve: they move along it where
+        it is straight (``Settings.slide_edges``); none by default.
 
     Returns
     -------
@@ -147,11 +151,12 @@ def remove(
     >>> mesh.info["slivers"]["min_dihedral_after"] >= 30
     True
     """
-    args = (min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders)
+    args = (min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders, along)
     return _removed(mesh, domain, h, *args)[0]
 
 
-def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders):
+def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, settings, deadline, sliders,
+             along=None):
     """:func:`remove`, and ``(n_fixed,) bool``: the fixed points still in the mesh."""
     tic = time.perf_counter()
     target, cfg = _checked(mesh, domain, min_dihedral, settings)
@@ -172,7 +177,7 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
     # surface with its normal and within the volume budget, and the tilted facet
     # is often the sliver itself (4-D box minus ball, h=0.25: 2.3° -> 15.0°).
     sliders = constraints.crease_sliders(p, n_fixed, domain, h, size, candidates=sliders)
-    c = constraints.classified(p, t, domain, pinned, size, sliders=sliders)
+    c = constraints.classified(p, t, domain, pinned, size, sliders=sliders, along=along)
     boundary, smooth, flat = c.boundary, c.smooth, c.flat
     interior, slide = c.of(constraints.FREE), c.of(constraints.SLIDE)
     ctx = {
@@ -188,7 +193,7 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
-    t, s, stats["peeled"] = _peel(p, t, s, target, smooth, domain, pinned)
+    t, s, stats["peeled"] = surface.peel(p, t, s, target, smooth, domain, pinned)
     for _ in range(cfg.relax_sweeps):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
@@ -286,7 +291,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO, max_ring=cfg.max_ring)
         stats["flips"] += n_flip
-        t, s, n_peel = _peel(p, t, s, target, smooth, ctx["domain"], pinned)
+        t, s, n_peel = surface.peel(p, t, s, target, smooth, ctx["domain"], pinned)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         p, moved, _ = smoothing.improve(
@@ -378,22 +383,12 @@ def _repaid(p, t, s, target, slide, vol, ctx, stats, sweeps=3, margin=0.0):
     return p, s
 
 
-def _peel(p, t, s, target, smooth, domain, pinned, rounds=200):
-    """Peel flat surface cells round by round; returns cells, scores and the number removed."""
-    m = len(t)
-    for _ in range(rounds):
-        keep = surface.peeled(p, t, s < target, smooth=smooth, domain=domain, pinned=pinned)
-        if keep.all():
-            break
-        t, s = t[keep], s[keep]
-    return t, s, m - len(t)
-
-
 def stage(state, domain, h, settings):
     """The improvement stage: :func:`remove`, keeping the volume error of ``state.volume``."""
     tic = time.perf_counter()
     mesh = Mesh(state.points, state.cells, state.info)
+    along = state.on_edges() if settings.slide_edges else None
     mesh, kept = _removed(mesh, domain, h, None, None, None, seed=state.seed, volume=state.volume,
-                          settings=settings, deadline=state.deadline, sliders=state.sliders())
+                          settings=settings, deadline=state.deadline, sliders=state.sliders(), along=along)
     mesh.info["timings"]["slivers"] = time.perf_counter() - tic
     return state.replace(points=mesh.points, cells=mesh.cells, labels=state.labels[kept], info=mesh.info)

@@ -102,3 +102,15 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     won = cand[(claim[cells[cand]] == np.arange(len(cand))[:, None]).all(axis=1)]
     out[won] = False
     return out
+
+
+def peel(p, t, s, target, smooth, domain, pinned, rounds=200):
+    """Peel flat surface cells (scores ``s`` below ``target``) round by round with
+    :func:`peeled`; returns the cells, their scores and the number removed."""
+    m = len(t)
+    for _ in range(rounds):
+        keep = peeled(p, t, s < target, smooth=smooth, domain=domain, pinned=pinned)
+        if keep.all():
+            break
+        t, s = t[keep], s[keep]
+    return t, s, m - len(t)
