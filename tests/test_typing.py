@@ -66,3 +66,29 @@ def test_py_typed_is_shipped_as_package_data():
     text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
     section = text.split("[tool.setuptools.package-data]", 1)[1].split("\n[", 1)[0]
     assert '"py.typed"' in section
+
+
+def _geometry_api():
+    from ndmesh.geometry.base import Geometry
+
+    classes = [ndmesh.Ball, ndmesh.Box, ndmesh.HalfSpace, ndmesh.Ellipsoid, ndmesh.Cylinder,
+               ndmesh.Torus, ndmesh.Polygon, ndmesh.Grid, ndmesh.Surface, ndmesh.Extrusion,
+               ndmesh.Revolution]
+    out = [f for n, f in vars(Geometry).items() if inspect.isfunction(f) and not n.startswith("_")]
+    out += [Geometry.__call__, Geometry.__or__, Geometry.__and__, Geometry.__sub__]
+    out += [c.__init__ for c in classes] + [ndmesh.Grid.from_geometry, ndmesh.Surface.from_file]
+    out += [getattr(c, m) for c in classes for m in ("distance", "gradient") if m in vars(c)]
+    return out
+
+
+@pytest.mark.parametrize("f", _geometry_api(), ids=lambda f: f.__qualname__)
+def test_the_geometry_api_is_annotated_and_the_hints_resolve(f):
+    from ndmesh.geometry import csg, features, transform
+
+    sig = inspect.signature(f)
+    bare = [n for n, p in sig.parameters.items()
+            if n not in ("self", "cls") and p.kind is not p.VAR_KEYWORD and p.annotation is p.empty]
+    assert bare == [], f"{f.__qualname__}: parameters without a type hint: {bare}"
+    assert sig.return_annotation is not sig.empty, f"{f.__qualname__} has no return type"
+    lazy = {**vars(csg), **vars(features), **vars(transform)}
+    assert "return" in typing.get_type_hints(f, localns=lazy)

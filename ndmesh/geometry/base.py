@@ -6,10 +6,32 @@ they can, an exact :meth:`Geometry.gradient`); everything else, including
 CSG with ``|``, ``&`` and ``-`` and the rigid transforms, comes from here.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .points import as_points
+
+if TYPE_CHECKING:
+    from .csg import (
+        Difference,
+        Intersection,
+        SmoothDifference,
+        SmoothIntersection,
+        SmoothUnion,
+        Union,
+    )
+    from .features import Curve, Feature
+    from .transform import Transformed
+
+Points = NDArray[np.float64]
+# The mesh size: a number, or h(points (n, d)) -> (n,) (as in ndmesh.generate).
+Size = float | Callable[[NDArray[np.float64]], ArrayLike]
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
 
@@ -25,15 +47,15 @@ class Geometry:
         ``[lower, upper]`` corners of a box that contains the domain.
     """
 
-    dim = None
-    bbox = None
+    dim: int | None = None  # set by every subclass
+    bbox: NDArray[np.float64] | None = None
 
     # -- what subclasses provide -------------------------------------------
-    def distance(self, p):
+    def distance(self, p: Points) -> NDArray[np.float64]:
         """Signed distance of ``p (n, d) float64`` (no validation), ``(n,)``."""
         raise NotImplementedError
 
-    def gradient(self, p):
+    def gradient(self, p: Points) -> NDArray[np.float64]:
         """Gradient of the distance, ``(n, d)``; central differences by default."""
         p = np.asarray(p, dtype=float)
         step = _FD_STEP * max(float(np.ptp(self.bbox, axis=0).max()), 1e-300)
@@ -44,7 +66,7 @@ class Geometry:
             g[:, k] = (self.distance(p + e) - self.distance(p - e)) / (2 * step)
         return g
 
-    def features(self, h):
+    def features(self, h: Size) -> list[Feature]:
         """The sharp features at spacing ``h``: a list of :class:`~ndmesh.geometry.features.Feature`.
 
         Corners (0-D), the samples of sharp curves (1-D) and the crease where
@@ -62,11 +84,11 @@ class Geometry:
 
         return grouped(self, h)
 
-    def corners(self):
+    def corners(self) -> NDArray[np.float64]:
         """Feature points that must stay fixed in the mesh, ``(k, d)``."""
         return np.empty((0, self.dim))
 
-    def feature_points(self, h):
+    def feature_points(self, h: Size) -> NDArray[np.float64]:
         """Fixed points for sharp features at spacing ``h`` (corners by default).
 
         Parameters
@@ -76,7 +98,7 @@ class Geometry:
         """
         return self.corners()
 
-    def sharp_curves(self, h):
+    def sharp_curves(self, h: Size) -> list[Curve]:
         """The sharp 1-D features as parametric curves (``features.Curve``), none by default.
 
         Where a geometry lists them, its :meth:`feature_points` are its
@@ -85,7 +107,7 @@ class Geometry:
         """
         return []
 
-    def sharp_faces(self):
+    def sharp_faces(self) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
         """The sharp flat 2-D features of a shape in 4-D and up, none by default.
 
         A list of ``(origin (d,), span (2, d))`` parallelograms ``origin + u
@@ -94,18 +116,18 @@ class Geometry:
         """
         return []
 
-    def point_features(self, h):
+    def point_features(self, h: Size) -> NDArray[np.float64]:
         """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
         return self.feature_points(h)
 
-    def crease_samples(self, h):
+    def crease_samples(self, h: Size) -> NDArray[np.float64]:
         """The feature points ``(k, d)`` that sample this shape's own CSG crease
         (where its two operands' surfaces cross), none by default. The DistMesh
         loop keeps them fixed; sliver removal slides them along the crease."""
         return np.empty((0, self.dim))
 
     # -- checked public evaluation -----------------------------------------
-    def __call__(self, p):
+    def __call__(self, p: ArrayLike) -> NDArray[np.float64]:
         """Signed distance, negative inside.
 
         Parameters
@@ -131,7 +153,7 @@ class Geometry:
             )
         return d
 
-    def project(self, p, *, steps=5):
+    def project(self, p: ArrayLike, *, steps: int = 5) -> NDArray[np.float64]:
         """Newton-project points onto the zero level set, ``(n, d)``.
 
         Uses ``p -= d ∇d / |∇d|²``, which is exact in one step for an exact
@@ -148,59 +170,59 @@ class Geometry:
         return p
 
     # -- CSG and transforms --------------------------------------------------
-    def __or__(self, other):
+    def __or__(self, other: Geometry) -> Union:
         from .csg import Union
 
         return Union(self, other)
 
-    def __and__(self, other):
+    def __and__(self, other: Geometry) -> Intersection:
         from .csg import Intersection
 
         return Intersection(self, other)
 
-    def __sub__(self, other):
+    def __sub__(self, other: Geometry) -> Difference:
         from .csg import Difference
 
         return Difference(self, other)
 
-    def smooth_union(self, other, radius):
+    def smooth_union(self, other: Geometry, radius: float) -> SmoothUnion:
         """Union blended over ``radius`` (polynomial smooth minimum)."""
         from .csg import SmoothUnion
 
         return SmoothUnion(self, other, radius)
 
-    def smooth_intersection(self, other, radius):
+    def smooth_intersection(self, other: Geometry, radius: float) -> SmoothIntersection:
         """Intersection blended over ``radius``."""
         from .csg import SmoothIntersection
 
         return SmoothIntersection(self, other, radius)
 
-    def smooth_difference(self, other, radius):
+    def smooth_difference(self, other: Geometry, radius: float) -> SmoothDifference:
         """Difference blended over ``radius``."""
         from .csg import SmoothDifference
 
         return SmoothDifference(self, other, radius)
 
-    def translated(self, v):
+    def translated(self, v: ArrayLike) -> Transformed:
         """This geometry moved by the vector ``v (d,)``."""
         from .transform import Transformed
 
         return Transformed(self, offset=v)
 
-    def rotated(self, matrix):
+    def rotated(self, matrix: ArrayLike) -> Transformed:
         """This geometry rotated about the origin by an orthogonal ``(d, d)`` matrix."""
         from .transform import Transformed
 
         return Transformed(self, matrix=matrix)
 
-    def scaled(self, s):
+    def scaled(self, s: float) -> Transformed:
         """This geometry scaled about the origin by the positive factor ``s``."""
         from .transform import Transformed
 
         return Transformed(self, scale=s)
 
     # -- boundary names -------------------------------------------------------
-    def named(self, names):
+    def named(self, names: str | Mapping[str, str]) -> Geometry:
         """This geometry with its boundary patches named (for the mesh's boundary groups).
 
         The copy has the same class and data, so it meshes bit-identically;

@@ -5,9 +5,12 @@ outside, intersection and difference inside) and bounds elsewhere; the
 engine's Newton projection ``p -= d ∇d/|∇d|²`` copes with that.
 """
 
+from __future__ import annotations
+
 import itertools
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
@@ -55,7 +58,7 @@ def _same_dim(a, b):
 class _Binary(Geometry):
     """Common part of the two-operand combinations."""
 
-    def __init__(self, a, b):
+    def __init__(self, a: Geometry, b: Geometry) -> None:
         self.dim = _same_dim(a, b)
         self.a, self.b = a, b
         self.bbox = self._bbox(a.bbox, b.bbox)
@@ -275,10 +278,10 @@ class Union(_Binary):
     def _bbox(self, A, B):
         return np.array([np.minimum(A[0], B[0]), np.maximum(A[1], B[1])])
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.minimum(*self._parts(p))
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         da, db = self._parts(p)
         ga, gb = self._grads(p)
         return np.where((da <= db)[:, None], ga, gb)
@@ -293,10 +296,10 @@ class Intersection(_Binary):
             raise GeometryError("the intersection is empty: the two bounding boxes do not overlap")
         return box
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.maximum(*self._parts(p))
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         da, db = self._parts(p)
         ga, gb = self._grads(p)
         return np.where((da >= db)[:, None], ga, gb)
@@ -324,7 +327,7 @@ def _blend(da, db, radius):
 class _Smooth(_Binary):
     sign = 1.0  # +1 blends a minimum (union), -1 a maximum
 
-    def __init__(self, a, b, radius):
+    def __init__(self, a: Geometry, b: Geometry, radius: float) -> None:
         super().__init__(a, b)
         if not np.isfinite(radius) or radius <= 0:
             raise GeometryError(f"blend radius must be positive and finite, got {radius}")
@@ -332,12 +335,12 @@ class _Smooth(_Binary):
         if self.sign > 0:  # the blend adds material (up to radius/4 deep) around the seam
             self.bbox = self.bbox + np.array([[-self.radius], [self.radius]])
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         s = self.sign
         da, db = self._parts(p)
         return s * _blend(s * da, s * db, self.radius)[0]
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         # d/dw of the blend vanishes inside the blend band, so the gradient is
         # the weighted mix of the two operand gradients.
         s = self.sign

@@ -8,9 +8,13 @@ coefficients around each point and contracts them axis by axis, vectorised
 over blocks of points.
 """
 
+from __future__ import annotations
+
 import itertools
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from ..errors import GeometryError
@@ -96,7 +100,7 @@ class Grid(Geometry):
     True
     """
 
-    def __init__(self, values, bbox):
+    def __init__(self, values: ArrayLike, bbox: ArrayLike) -> None:
         try:
             v = np.array(values, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -128,7 +132,8 @@ class Grid(Geometry):
         self.bbox = self.grid_bbox[0] + np.array([lo, hi]) * self.spacing
 
     @classmethod
-    def from_geometry(cls, geom, shape_or_spacing, *, pad=3):
+    def from_geometry(cls, geom: Geometry, shape_or_spacing: float | Sequence[int],
+                      *, pad: int = 3) -> Grid:
         """Sample ``geom`` on a grid covering its bbox plus ``pad`` cells per side.
 
         Parameters
@@ -201,14 +206,14 @@ class Grid(Geometry):
         off = p - q
         return q, off, np.sqrt(np.einsum("ij,ij->i", off, off))
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         q, _, out = self._clamped(p)
         d = self._interpolate(q, False)[0]
         o = out > 0
         d[o] = np.maximum(d[o], 0) + out[o]
         return d
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         q, off, out = self._clamped(p)
         d, g = self._interpolate(q, True)
         o = np.flatnonzero(out > 0)

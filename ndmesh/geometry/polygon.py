@@ -1,6 +1,9 @@
 """A simple polygon in 2-D with an exact signed distance."""
 
+from __future__ import annotations
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
@@ -68,7 +71,7 @@ class Polygon(Geometry):
     array([-0.5,  1. ])
     """
 
-    def __init__(self, vertices):
+    def __init__(self, vertices: ArrayLike) -> None:
         try:
             v = np.array(vertices, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -120,11 +123,11 @@ class Polygon(Geometry):
             inside[s : s + rows] = up.sum(axis=1) != down.sum(axis=1)
         return diff, edge, inside
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         diff, _, inside = self._closest(p)
         return np.where(inside, -1.0, 1.0) * np.sqrt(np.einsum("ij,ij->i", diff, diff))
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         diff, edge, inside = self._closest(p)
         n = np.sqrt(np.einsum("ij,ij->i", diff, diff))
         g = np.divide(diff, n[:, None], out=np.zeros_like(diff), where=n[:, None] > 0)

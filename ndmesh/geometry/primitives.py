@@ -4,9 +4,12 @@ Ball, Box, HalfSpace and Ellipsoid work in any dimension; Cylinder and Torus
 are 3-D. All are negative inside and give analytic gradients.
 """
 
+from __future__ import annotations
+
 import itertools
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
@@ -63,16 +66,16 @@ class Ball(Geometry):
     array([-1.])
     """
 
-    def __init__(self, center, radius):
+    def __init__(self, center: ArrayLike, radius: float) -> None:
         self.center = as_vector(center, "center")
         self.radius = as_positive(radius, "radius")
         self.dim = self.center.size
         self.bbox = np.array([self.center - self.radius, self.center + self.radius])
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return _norm(p - self.center) - self.radius
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         v = p - self.center
         return _normalized(v, _norm(v), np.eye(self.dim)[0])
 
@@ -84,7 +87,7 @@ class Box(Geometry):
     features sampled by :meth:`feature_points`.
     """
 
-    def __init__(self, lower, upper):
+    def __init__(self, lower: ArrayLike, upper: ArrayLike) -> None:
         lo = as_vector(lower, "lower")
         hi = as_vector(upper, "upper", lo.size)
         if not (hi > lo).all():
@@ -93,10 +96,10 @@ class Box(Geometry):
         self.bbox = np.array([lo, hi])
         self._c, self._r = (lo + hi) / 2, (hi - lo) / 2
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return _box_distance(np.abs(p - self._c) - self._r)
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         g = _box_gradient(np.abs(p - self._c) - self._r)
         return g * np.where(p >= self._c, 1.0, -1.0)
 
@@ -167,7 +170,7 @@ class HalfSpace(Geometry):
     then uses.
     """
 
-    def __init__(self, normal, offset):
+    def __init__(self, normal: ArrayLike, offset: float) -> None:
         n = as_vector(normal, "normal")
         scale = float(np.linalg.norm(n))
         if scale == 0:
@@ -182,10 +185,10 @@ class HalfSpace(Geometry):
             box[0 if self.normal[k] < 0 else 1, k] = self.offset * self.normal[k]
         self.bbox = box
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return p @ self.normal - self.offset
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.broadcast_to(self.normal, p.shape).copy()
 
 
@@ -239,7 +242,7 @@ class Ellipsoid(Geometry):
     lands on the surface.
     """
 
-    def __init__(self, center, semi_axes):
+    def __init__(self, center: ArrayLike, semi_axes: ArrayLike) -> None:
         self.center = as_vector(center, "center")
         self.dim = self.center.size
         self.semi_axes = as_vector(semi_axes, "semi_axes", self.dim)
@@ -255,11 +258,11 @@ class Ellipsoid(Geometry):
         sign = np.where(inside, -1.0, 1.0)
         return v, y, x, sign
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         _, y, x, sign = self._parts(p)
         return sign * _norm(y - x)
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         v, y, x, sign = self._parts(p)
         off = y - x
         normal = x / self.semi_axes**2
@@ -288,7 +291,7 @@ class Cylinder(Geometry):
     two rim circles are sharp features sampled by :meth:`feature_points`.
     """
 
-    def __init__(self, center, axis, radius, height):
+    def __init__(self, center: ArrayLike, axis: ArrayLike, radius: float, height: float) -> None:
         self.center = as_vector(center, "center", 3)
         self.axis = as_unit(axis, "axis", 3)
         self.radius = as_positive(radius, "radius")
@@ -308,10 +311,10 @@ class Cylinder(Geometry):
         q = np.column_stack([r - self.radius, np.abs(z) - 0.5 * self.height])
         return z, w, r, q
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return _box_distance(self._parts(p)[3])
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         z, w, r, q = self._parts(p)
         gq = _box_gradient(q)
         e_r = _normalized(w, r, self._frame[0])
@@ -352,7 +355,7 @@ class Torus(Geometry):
         Tube radius, smaller than ``major_radius``.
     """
 
-    def __init__(self, center, major_radius, minor_radius):
+    def __init__(self, center: ArrayLike, major_radius: float, minor_radius: float) -> None:
         self.center = as_vector(center, "center", 3)
         self.major_radius = as_positive(major_radius, "major_radius")
         self.minor_radius = as_positive(minor_radius, "minor_radius")
@@ -372,10 +375,10 @@ class Torus(Geometry):
         q = np.column_stack([rho - self.major_radius, v[:, 2]])
         return v, rho, q, _norm(q)
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._parts(p)[3] - self.minor_radius
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         v, rho, q, n = self._parts(p)
         e_r = np.zeros_like(v)
         e_r[:, :2] = _normalized(v[:, :2], rho, [1.0, 0.0])

@@ -11,9 +11,12 @@ edges, or the zero contour traced by marching squares
 (:func:`~.features.face_curves`) and cut at the corners.
 """
 
+from __future__ import annotations
+
 import itertools
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
@@ -157,7 +160,8 @@ class Extrusion(Geometry):
     array([-0.25,  1.  ])
     """
 
-    def __init__(self, profile, height, *, axis=None):
+    def __init__(self, profile: Geometry, height: float | tuple[float, float], *,
+                 axis: int | None = None) -> None:
         self.profile = _profile_of(profile, (2, 3), "Extrusion")
         self.dim = profile.dim + 1
         self.axis = _axis_of(self.dim - 1 if axis is None else axis, self.dim, "Extrusion")
@@ -181,10 +185,10 @@ class Extrusion(Geometry):
         q, z = p[:, self._others], p[:, self.axis]
         return q, z, np.column_stack([self.profile.distance(q), np.abs(z - self._mid) - self._half])
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return _box_distance(self._parts(p)[2])
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         q, z, st = self._parts(p)
         g = _box_gradient(st)
         return self._embed(g[:, :1] * self.profile.gradient(q), g[:, 1] * np.where(z >= self._mid, 1.0, -1.0))
@@ -290,7 +294,7 @@ class Revolution(Geometry):
     array([-1.,  2.])
     """
 
-    def __init__(self, profile, *, axis=2):
+    def __init__(self, profile: Geometry, *, axis: int = 2) -> None:
         self.profile = _profile_of(profile, (2,), "Revolution")
         self.dim, self.axis = 3, _axis_of(axis, 3, "Revolution")
         (r0, z0), (r1, z1) = profile.bbox
@@ -336,10 +340,10 @@ class Revolution(Geometry):
                 d[fix], g[fix] = -dist, -unit
         return w, r, d, g
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._parts(p, gradient=False)[2]
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         w, r, _, g = self._parts(p)
         return self._embed(g, _normalized(w, r, [1.0, 0.0]))
 

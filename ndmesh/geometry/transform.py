@@ -5,9 +5,12 @@ the original; distances scale by ``s`` and gradients rotate by ``Q``, so an
 exact signed distance stays exact.
 """
 
+from __future__ import annotations
+
 import itertools
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
@@ -17,7 +20,8 @@ from .features import Curve
 class Transformed(Geometry):
     """``x = s Q y + t`` applied to a geometry (rotation Q, scale s, offset t)."""
 
-    def __init__(self, base, *, matrix=None, scale=1.0, offset=None):
+    def __init__(self, base: Geometry, *, matrix: ArrayLike | None = None, scale: float = 1.0,
+                 offset: ArrayLike | None = None) -> None:
         d = base.dim
         Q = np.eye(d) if matrix is None else np.array(matrix, dtype=float)
         t = np.zeros(d) if offset is None else np.array(offset, dtype=float).reshape(-1)
@@ -43,10 +47,10 @@ class Transformed(Geometry):
     def _back(self, x):
         return (x - self.t) @ self.Q / self.s
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.s * self.base.distance(self._back(p))
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.base.gradient(self._back(p)) @ self.Q.T
 
     def corners(self):

@@ -11,10 +11,15 @@ triangles instead, so the engine's Newton projection lands on the true
 surface and the final boundary vertices lie on the input triangles.
 """
 
+from __future__ import annotations
+
 import logging
+import os
 from functools import cached_property
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ...errors import GeometryError
 from ..base import Geometry
@@ -85,8 +90,9 @@ class Surface(Geometry):
 
     dim = 3
 
-    def __init__(self, vertices, faces, *, feature_angle=30.0, repair=False, tol=None,
-                 resolution=None, winding=None):
+    def __init__(self, vertices: ArrayLike, faces: ArrayLike, *, feature_angle: float = 30.0,
+                 repair: bool = False, tol: float | None = None, resolution: int | None = None,
+                 winding: bool | None = None) -> None:
         v, f = _arrays(vertices, faces)
         self.vertices, self.faces, self._checks = checked(v, f, repair=repair, tol=tol)
         self.n_shells = self._checks["shells"]
@@ -115,7 +121,7 @@ class Surface(Geometry):
         self._merge_memo = None  # (constant h, _merged at it)
 
     @classmethod
-    def from_file(cls, path, *, repair=False, **options):
+    def from_file(cls, path: str | os.PathLike, *, repair: bool = False, **options: Any) -> Surface:
         """Read a triangle surface: .stl (ASCII or binary), .ply, .obj, .off, .vtk, .vtp.
 
         Parameters
@@ -198,10 +204,10 @@ class Surface(Geometry):
         self._cache = (p.copy(), out)
         return out
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._near(p)[0].copy()
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         _, near, far, dist, q, sign, normal = self._near(p)
         g = np.empty_like(p)
         g[far] = self._grid.grid.gradient(p[far])
