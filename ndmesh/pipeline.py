@@ -204,14 +204,15 @@ def generate(
     lattice.contained(domain, geps)
     pfix, labels, features = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
-    p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, a["max_points"])
+    covered = domain.fixed_cover(size)
+    p = lattice.initial_points(domain, size, h0, uniform, pfix, geps, rng, a["max_points"], covered)
     timings["lattice"] = time.perf_counter() - t_start
     log.debug("lattice: %d points (%d fixed) in %.3fs", len(p), nfix, timings["lattice"])
 
     # 3-8. The DistMesh loop.
     started("loop")
     run = loop(domain, size, h0, uniform, p, nfix, s, geps=geps, callback=callback,
-               time_limit=time_limit, t_start=t_start, timings=timings)
+               time_limit=time_limit, t_start=t_start, timings=timings, covered=covered)
     if not (run.converged or run.stopped):
         msg = (f"DistMesh loop stopped after {run.iterations} iterations without converging "
                f"(max move {run.max_move:.2e}·h)")

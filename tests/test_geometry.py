@@ -159,9 +159,11 @@ def test_polygon_matches_brute_force(name, reverse):
     assert (truth < 0).sum() > 300
     np.testing.assert_allclose(poly(p), truth, atol=1e-13)
     np.testing.assert_array_equal(poly.corners(), v)
-    fp = poly.feature_points(0.1)  # the corners, then the fans of corners under 60 deg
+    fp = poly.feature_points(0.1)  # the corners, then the fans and strips of corners under 60 deg
     np.testing.assert_array_equal(fp[: len(v)], v)
-    assert np.abs(poly(fp)).max() < 1e-12
+    d = poly(fp)
+    assert d.max() < 1e-12  # on the edges, or inside: a strip's points on the bisector
+    assert np.abs(d[: len(v)]).max() < 1e-12
 
 
 def test_polygon_drops_closing_vertex_and_works_in_blocks(monkeypatch):

@@ -84,7 +84,28 @@ def test_a_sharp_tip_is_split_by_a_fan(alpha, h):
     at_tip = (np.linalg.norm(p[t], axis=2) < 1e-12).any(axis=1)
     q = radius_ratio(p, t)
     assert at_tip.sum() == 1 and q[at_tip].min() >= 0.8 * _isosceles_q(alpha)
-    assert min_angles(p, t)[~at_tip].min() >= (30 if alpha >= 15 else 20)
+    assert min_angles(p, t)[~at_tip].min() >= 30
+
+
+@pytest.mark.parametrize("alpha, h, seed", [(15, 0.1, 0), (8, 0.05, 1), (5, 0.07, 2)])
+def test_the_wedge_beyond_a_fan_keeps_30_degrees(alpha, h, seed):
+    # Where the wedge is one to two sizes wide, the free points went onto the
+    # edges and left one row of triangles across it: 26.8, 26.6 and 22.0 deg
+    # before the strip (a row of fixed points on the bisector).
+    m = ndmesh.generate(_wedge(alpha), h, seed=seed)
+    p, t = m.points, m.cells
+    at_tip = (np.linalg.norm(p[t], axis=2) < 1e-12).any(axis=1)
+    assert min_angles(p, t)[~at_tip].min() >= 30
+
+
+def test_no_free_point_inside_a_tips_fixed_points():
+    wedge = _wedge(8)
+    m = ndmesh.generate(wedge, 0.05)
+    covered = wedge.fixed_cover(0.05)
+    free = np.arange(len(m.points)) >= m.info["n_fixed"]
+    assert covered is not None and not covered(m.points[free]).any()
+    assert covered(np.array([[0.3, 0.0]]))[0] and not covered(np.array([[0.99, 0.0]]))[0]
+    assert ndmesh.Box([0, 0], [1, 1]).fixed_cover(0.05) is None
 
 
 FAMILIES = {

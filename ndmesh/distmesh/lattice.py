@@ -133,12 +133,14 @@ def fixed_points(domain, h, fixed_points, geps):
     return pf[keep], labels[keep], features
 
 
-def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
+def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, covered=None):
     """Steps 1 and 2: the staggered lattice, kept inside, thinned by size.
 
     Thinning keeps whole coarser sub-lattices where h is large (see
     :func:`thinned`) instead of the paper's independent random rejection, so
-    graded meshes start locally regular and settle in fewer iterations.
+    graded meshes start locally regular and settle in fewer iterations. The
+    points within ``h0 / 2`` of a fixed point go, and those ``covered(p)``
+    marks (:meth:`~ndmesh.geometry.base.Geometry.fixed_cover`).
     """
     p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
     dist = domain(p)  # the checked call: finite values of the right shape
@@ -150,6 +152,8 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points):
     if len(pfix):
         near = cKDTree(pfix).query(p, distance_upper_bound=0.5 * h0)[0]
         p = p[~np.isfinite(near)]
+    if covered is not None:
+        p = p[~covered(p)]
     if len(p) + len(pfix) < domain.dim + 1:
         raise GeometryError(
             f"the domain is empty at h = {h0:.4g}: fewer than {domain.dim + 1} lattice "

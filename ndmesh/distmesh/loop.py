@@ -76,13 +76,16 @@ def bar_forces(p, bars, size, h0, uniform):
 
 
 def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_limit=None,
-         t_start=None, timings=None):
+         t_start=None, timings=None, covered=None):
     """Steps 3-8 from the starting points ``p (n, d)``; the first ``nfix`` are fixed.
 
     ``size`` is the size function (``h0`` its smallest value, ``uniform`` if
     constant), ``s`` the :class:`~ndmesh.settings.Settings`. ``timings``
     (a dict) receives the seconds of the ``delaunay``, ``forces`` and
-    ``projection`` steps. Returns a :class:`LoopResult`.
+    ``projection`` steps. A free point that comes within ``CROWD``·h of a
+    fixed point, or into the region ``covered(p (n, d)) -> (n,) bool`` marks
+    (where the fixed points alone make the mesh), goes. Returns a
+    :class:`LoopResult`.
     """
     d = p.shape[1]
     t_start = time.perf_counter() if t_start is None else t_start
@@ -101,6 +104,8 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         retriangulated = (moved / (h0 if uniform else hp)).max() > s.ttol_at(retri)
         if retriangulated:
             crowd = crowding(p, nfix, CROWD * (h0 if uniform else hp)) if nfix else None
+            if crowd is not None and covered is not None:
+                crowd[nfix:] |= covered(p[nfix:])
             if crowd is not None and crowd.any():  # a free point on top of a fixed one goes
                 p, hp = p[~crowd], None if uniform else hp[~crowd]
                 t = None  # its indices are stale: Qhull below

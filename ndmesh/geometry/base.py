@@ -98,6 +98,14 @@ class Geometry:
         """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
         return self.feature_points(h)
 
+    def fixed_cover(self, h):
+        """Where the fixed points alone make the mesh, or None (the default).
+
+        ``covered(x (k, d)) -> (k,) bool``; the free points there go, at the
+        start and in the loop (a :class:`~ndmesh.geometry.polygon.Polygon`'s
+        sharp tips, :func:`~ndmesh.geometry.tips.tip_cover`).
+        """
+
     def crease_samples(self, h):
         """The feature points ``(k, d)`` that sample this shape's own CSG crease
         (where its two operands' surfaces cross), none by default. The DistMesh

@@ -4,7 +4,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry
-from .tips import tip_points
+from .tips import tip_cover, tip_points
 
 _BLOCK = 1 << 20  # point-edge pairs handled per vectorised block
 
@@ -138,3 +138,7 @@ class Polygon(Geometry):
     def feature_points(self, h):
         """The corners, and the fixed fan of each corner sharper than 60° (:mod:`.tips`)."""
         return np.vstack([self.corners(), tip_points(self.vertices, h)])
+
+    def fixed_cover(self, h):
+        """The fans and strips of the corners sharper than 60° (:func:`.tips.tip_cover`)."""
+        return tip_cover(self.vertices, h)

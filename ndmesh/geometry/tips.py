@@ -1,4 +1,4 @@
-"""Sharp polygon corners: a fixed fan of points along the two edges of each tip.
+"""Sharp polygon corners: a fixed fan of points along the two edges of each tip, then a strip.
 
 In a wedge of angle ``α < 60°`` the best triangle at the tip is the isosceles
 one with apex ``α``; beyond it the wedge is narrower than the mesh size for a
@@ -8,6 +8,13 @@ The tip is therefore split evenly: pairs of points at equal distances
 the ratio that makes the triangles of each layer (an isosceles trapezoid cut
 by a diagonal) as good as possible, from the tip triangle (side ``≤ h``) to
 where the spacing along the edges reaches ``h``. They become fixed points.
+
+Beyond the fan the wedge is one to two sizes wide: free points there went
+onto the edges and left one row of triangles across it (26.8 deg at a 15 deg
+tip, h = 0.1). A strip of fixed points continues the fan, pairs on the edges
+at the size and a point on the bisector half way in each layer (three rows,
+isosceles triangles), until the free mesh has room for rows of its own.
+Free points inside the fan and strip go (:func:`tip_cover`).
 """
 
 import numpy as np
@@ -21,7 +28,16 @@ LAYERS = 200  # guard on the layers of one fan
 # 5°, 8° and 15° at h = 0.2-0.01: 0.7, 1.4 and 2.0 left smaller angles in
 # the free mesh beyond the fan than 1.0.
 REACH = 1.0
-
+# The strip beyond the fan (three rows: the edges and the bisector) runs until
+# the wedge is WIDE times the size wide; where the free mesh would then have
+# less than ENDS sizes left up to the edges' ends, the strip runs to them if
+# the wedge ends at most END_WIDE sizes wide (else there is no strip), its
+# last bisector point DEPTH times that width from the end (between half and
+# 0.8 of its layer). Tried on wedges of 5-40 deg at h = 0.2-0.0125, seeds 0-3:
+# WIDE 2.5 left one row of triangles across the wedge (26.6 deg at 8 deg,
+# h = 0.05), bisector points on to 2.6 or 3 sizes wide 11.8 deg (5 deg,
+# h = 0.025).
+WIDE, ENDS, END_WIDE, DEPTH = 2.0, 3.0, 2.5, 0.45
 
 def corner_angles(vertices):
     """Interior angle of a simple polygon at each vertex, degrees, ``(m,)``."""
@@ -79,19 +95,55 @@ def fan_radii(alpha, h_at, length):
     return np.array(radii[::-1])
 
 
-def tip_points(vertices, h, *, sharp=SHARP):
-    """The fan points ``(k, 2)`` of every corner of ``vertices`` below ``sharp`` degrees.
+def strip_radii(alpha, h_at, start, length):
+    """The strip beyond a fan: radii of its pairs on the edges ``(k,)`` and of its bisector points.
 
-    Parameters
-    ----------
-    vertices : (m, 2) float
-        A simple polygon.
-    h : float or callable
-        The size, absolute, or ``h(points (n, 2)) -> (n,)``.
+    From the fan's last radius ``start``, pairs follow at the local size ``s``
+    along the edges, each layer with a point on the bisector half way (its
+    radius: where that layer's pairs are on average), until the wedge is
+    ``WIDE · s`` wide, then one bisector point beyond. A strip that would
+    leave less than ``ENDS · s`` to the edges' ends (``length``) is spread
+    evenly up to them if the wedge ends at most ``END_WIDE · s`` wide, and
+    is not laid otherwise.
     """
+    half = np.sin(np.radians(alpha) / 2)
+    pairs, r = [], start
+    while r < length and len(pairs) < LAYERS:
+        s = float(h_at(np.array([r]))[0])
+        if r + s >= length or 2 * (r + s) * half > WIDE * s:
+            if r + ENDS * s >= length:  # a short rest beyond: the ends, or no strip
+                k = max(1, round((length - start) / s))
+                wide = 2 * length * half > END_WIDE * s
+                pairs = [] if wide else list(start + (length - start) * np.arange(1, k) / k) + [length]
+            break
+        r += s
+        pairs.append(r)
+    pairs = np.array(pairs)
+    if len(pairs) == 0:
+        return pairs, pairs
+    mids = 0.5 * (np.concatenate([[start], pairs[:-1]]) + pairs)
+    last = pairs[-1] - (pairs[-2] if len(pairs) > 1 else start)
+    if pairs[-1] >= length:  # on the ends: the last one as deep as the cross edge there wants
+        mids[-1] = length - np.clip(DEPTH * 2 * length * half, last / 2, 0.8 * last)
+    else:  # one more beyond the last pair: the free mesh meets a point, not a flat front
+        mids = np.append(mids, pairs[-1] + last / 2)
+    return pairs, mids
+
+
+def _clear(vertices, x, need):
+    """``(k,) bool``: the points ``x (k, 2)`` at least ``0.9 · need`` from every polygon edge."""
+    a, b = vertices, np.roll(vertices, -1, axis=0)
+    e = b - a
+    t = np.clip(((x[:, None] - a[None]) * e[None]).sum(axis=2) / (e * e).sum(axis=1), 0, 1)
+    dist = np.linalg.norm(x[:, None] - a[None] - t[..., None] * e[None], axis=2).min(axis=1)
+    return dist >= 0.9 * need
+
+
+def _layouts(vertices, h, sharp):
+    """Per corner below ``sharp`` degrees: its fixed points ``(k, 2)`` and the
+    triangle ``(3, 2)`` they cover (the tip and the outermost pair)."""
     v = np.asarray(vertices, dtype=np.float64)
     ang = corner_angles(v)
-    out = []
     for i in np.flatnonzero(ang < sharp - 1e-6):
         prev, nxt = v[i - 1] - v[i], v[(i + 1) % len(v)] - v[i]
         lp, ln = np.linalg.norm(prev), np.linalg.norm(nxt)
@@ -105,6 +157,58 @@ def tip_points(vertices, h, *, sharp=SHARP):
             both = _h_values(h, pts)
             return np.minimum(both[: len(r)], both[len(r):])
 
+        alpha = np.radians(ang[i])
         radii = fan_radii(float(ang[i]), h_at, length)
-        out.append(v[i] + radii[:, None, None] * dirs[None])
-    return np.vstack(out).reshape(-1, 2) if out else np.zeros((0, 2))
+        pairs, mids = strip_radii(float(ang[i]), h_at, radii[-1], length)
+        radii = np.concatenate([radii, pairs])
+        axis = (dirs[0] + dirs[1]) / np.linalg.norm(dirs[0] + dirs[1])
+        mid = v[i] + (mids * np.cos(alpha / 2))[:, None] * axis
+        need = mids * np.sin(alpha / 2)
+        if len(pairs) and pairs[-1] >= length:  # the last one: from the cross edge at the ends
+            need[-1] = min(need[-1], (length - mids[-1]) * np.cos(alpha / 2))
+        mid = mid[_clear(v, mid, need)]
+        edge = (v[i] + radii[:, None, None] * dirs[None]).reshape(-1, 2)
+        yield np.vstack([edge, mid]), np.array([v[i], edge[-2], edge[-1]])
+
+
+def tip_points(vertices, h, *, sharp=SHARP):
+    """The fixed points ``(k, 2)`` of every corner of ``vertices`` below ``sharp`` degrees.
+
+    The fan, then the strip beyond it (:func:`strip_radii`).
+
+    Parameters
+    ----------
+    vertices : (m, 2) float
+        A simple polygon.
+    h : float or callable
+        The size, absolute, or ``h(points (n, 2)) -> (n,)``.
+    """
+    out = [pts for pts, _ in _layouts(vertices, h, sharp)]
+    return np.vstack(out) if out else np.zeros((0, 2))
+
+
+def tip_cover(vertices, h, *, sharp=SHARP):
+    """``covered(x (k, 2)) -> (k,) bool``: the points in a tip's fan and strip, or None.
+
+    The fixed points there make the whole mesh of that triangle (the tip and
+    the outermost pair); a free point inside it only splits their triangles.
+    """
+    tri = [t for _, t in _layouts(vertices, h, sharp)]
+    if not tri:
+        return None
+    tri = np.array(tri)  # (c, 3, 2)
+
+    def covered(x):
+        x = np.asarray(x, dtype=np.float64)
+        a, b, c = tri[:, 0][None], tri[:, 1][None], tri[:, 2][None]
+        y = x[:, None]
+
+        def side(p, q):  # cross product of q - p and y - p: >= 0 on the inner side, both orientations
+            return (q[..., 0] - p[..., 0]) * (y[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (y[..., 0] - p[..., 0])
+
+        s1, s2, s3 = side(a, b), side(b, c), side(c, a)
+        tol = 1e-12
+        inside = ((s1 >= -tol) & (s2 >= -tol) & (s3 >= -tol)) | ((s1 <= tol) & (s2 <= tol) & (s3 <= tol))
+        return inside.any(axis=1)
+
+    return covered
