@@ -38,7 +38,11 @@ def test_features_partition_the_fixed_points_and_lie_on_the_boundary(name):
     assert sum(map(len, every)) == len(rows(np.vstack(every))) if every else True  # disjoint
     scale = float(np.ptp(g.bbox, axis=0).max())
     for f in feats:
-        assert np.abs(g(f.points)).max() <= 1e-9 * scale
+        d = g(f.points)
+        assert d.max() <= 1e-9 * scale
+        # on the boundary, but for the bisector points of a sharp tip's strip
+        inside = d < -1e-9 * scale
+        assert not inside.any() or isinstance(g, ndmesh.Polygon) and f.dim == 0
 
 
 def test_a_smooth_shape_has_no_features():

@@ -106,6 +106,8 @@ def test_no_free_point_inside_a_tips_fixed_points():
     assert covered is not None and not covered(m.points[free]).any()
     assert covered(np.array([[0.3, 0.0]]))[0] and not covered(np.array([[0.99, 0.0]]))[0]
     assert ndmesh.Box([0, 0], [1, 1]).fixed_cover(0.05) is None
+    moved = wedge.translated([1.0, 2.0]).fixed_cover(0.05)
+    assert moved(np.array([[1.3, 2.0]]))[0] and not moved(np.array([[0.3, 0.0]]))[0]
 
 
 FAMILIES = {

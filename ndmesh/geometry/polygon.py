@@ -137,7 +137,10 @@ class Polygon(Geometry):
 
     def feature_points(self, h):
         """The corners, and the fixed fan of each corner sharper than 60° (:mod:`.tips`)."""
-        return np.vstack([self.corners(), tip_points(self.vertices, h)])
+        pts = np.vstack([self.corners(), tip_points(self.vertices, h)])
+        # A strip (or fan) that runs to the edges' ends ends on corners, or on another's points.
+        keys = np.round(pts / (1e-9 * float(np.ptp(self.vertices, axis=0).max()))).astype(np.int64)
+        return pts[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
 
     def fixed_cover(self, h):
         """The fans and strips of the corners sharper than 60° (:func:`.tips.tip_cover`)."""

@@ -67,6 +67,10 @@ class Transformed(Geometry):
     def crease_samples(self, h):
         return self._forward(self.base.crease_samples(self._h_base(h)))
 
+    def fixed_cover(self, h):
+        covered = self.base.fixed_cover(self._h_base(h))
+        return None if covered is None else (lambda x: covered(self._back(x)))
+
     @property
     def crease_parts(self):
         """The base's ``crease_parts`` (see :meth:`ndmesh.geometry.csg._Binary.crease_parts`),
