@@ -11,6 +11,7 @@ the same h.
 
     PYTHONPATH=. python -m benchmarks.planar            # full sweep, seeds 0-3
     PYTHONPATH=. python -m benchmarks.planar --quick    # h 0.2 and 0.05, seed 0
+    PYTHONPATH=. python -m benchmarks.planar --cases tip-5 paper-polygon   # some rows
 
 The full sweep goes to h = 0.005 on the disk and the L-shape only (the cases
 with targets there); the other families stop at 0.0125.
@@ -220,11 +221,13 @@ def _agg(rows):
     return out
 
 
-def sweep(quick):
+def sweep(quick, cases=None):
     hs = (0.2, 0.05) if quick else (0.2, 0.1, 0.05, 0.025, 0.0125, 0.005)
     seeds = (0,) if quick else (0, 1, 2, 3)
     lines = []
     for case, (make, grade, area, kind) in FAMILIES.items():
+        if cases and case not in cases:
+            continue
         for h in hs:
             if h < 0.01 and case not in ("disk", "L-shape"):
                 continue
@@ -240,6 +243,8 @@ def sweep(quick):
             lines.append((case, h, row, grow, targets(case, h, row)))
             yield lines[-1]
     for case, (make, size, fixed, area) in PAPER.items():
+        if cases and case not in cases:
+            continue
         domain = make()
         fix = fixed() if callable(fixed) else fixed
         rows = []
@@ -269,10 +274,12 @@ HEADER = ("| case | h | ndmesh triangles | min angle | min q | mean q | area err
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="h 0.2 and 0.05, seed 0")
+    parser.add_argument("--cases", nargs="+", choices=[*FAMILIES, *PAPER], metavar="CASE",
+                        help="only these cases (default: all): " + ", ".join([*FAMILIES, *PAPER]))
     args = parser.parse_args(argv)
     print(HEADER, flush=True)
     missed = 0
-    for case, h, row, grow, tg in sweep(args.quick):
+    for case, h, row, grow, tg in sweep(args.quick, args.cases):
         bad = [name for name, ok in tg if not ok]
         missed += len(bad)
         gm = _fmt(grow) if grow is not None else "| " + " | ".join([""] * 8) + " |"
