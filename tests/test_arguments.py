@@ -232,6 +232,8 @@ def test_a_tiny_h_is_refused_before_the_features_are_sampled(shape):
 
 @pytest.mark.parametrize("f, match", [
     (lambda p: np.full(len(p), -np.inf), "finite"),
+    (lambda p: np.full(len(p), np.inf), "finite"),
+    (lambda p: np.where(p[:, 0] > 0, np.inf, -np.inf), "finite"),
     (lambda p: (p**2).sum(axis=1) < 1, "bool"),
     (lambda p: np.array(["x"] * len(p)), "real numbers"),
     (lambda p: np.where(np.abs(p[:, 0] - 0.123) < 1e-3, np.nan, (p**2).sum(axis=1) - 1), "finite"),
@@ -247,3 +249,46 @@ def test_a_bbox_that_cuts_the_domain_is_refused():
     disk = ndmesh.Implicit(lambda p: (p**2).sum(axis=1) - 1, [[-1, -1], [0.5, 1]])
     with pytest.raises(GeometryError, match="bounding box"):
         ndmesh.generate(disk, 0.1)
+
+
+class _NanStrip(ndmesh.Geometry):
+    """A custom Geometry (not an Implicit): the unit disk, NaN on a strip 2e-3 wide."""
+
+    dim = 2
+    bbox = np.array([[-1.2, -1.2], [1.2, 1.2]])
+
+    def distance(self, p):
+        d = np.sqrt((p**2).sum(axis=1)) - 1
+        return np.where(np.abs(p[:, 0] - 0.123) < 1e-3, np.nan, d)
+
+
+def test_a_custom_geometry_with_a_nan_the_probe_misses_is_refused():
+    """Issue 26: a custom Geometry whose distance is NaN where the 64-point probe does not
+    look was accepted; every evaluation in the loop is checked now."""
+    with pytest.raises(GeometryError, match="NaN or inf"):
+        ndmesh.generate(_NanStrip(), 0.05, seed=0)
+
+
+class _Untouchable(ndmesh.Geometry):
+    """A geometry that must not be evaluated: generate checks its arguments first."""
+
+    dim = 2
+    bbox = np.array([[-1.0, -1.0], [1.0, 1.0]])
+
+    def distance(self, p):
+        raise AssertionError("the domain was evaluated before the arguments were checked")
+
+
+ISSUE_26 = [("h", "0.2"), ("h", True), ("seed", -1), ("seed", 1.5), ("seed", "3"),
+            ("max_iter", "ten"), ("time_limit", "abc"), ("min_dihedral", "abc")]
+
+
+@pytest.mark.parametrize(("name", "value"), ISSUE_26, ids=[f"{n}={v!r}" for n, v in ISSUE_26])
+def test_generate_refuses_the_arguments_of_issue_26_before_it_builds_anything(name, value):
+    """Issue 26's argument cases, through generate itself: h='0.2' and h=True were accepted,
+    the others gave a Python traceback."""
+    kwargs = {"h": 0.3, name: value}
+    h = kwargs.pop("h")
+    with pytest.raises(NdmeshError, match=f"^{name} must be") as info:
+        ndmesh.generate(_Untouchable(), h, **kwargs)
+    assert repr(value) in str(info.value)

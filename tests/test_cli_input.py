@@ -1,7 +1,9 @@
 """Bad command-line input: one line on stderr, status 2, and no file harmed."""
 
 import os
+import re
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -57,7 +59,7 @@ def test_a_tiny_h_on_a_surface_is_one_line(tmp_path, capsys):
     """A cube STL at h=1e-8 died with a 30-line traceback at 2.6 GB RSS."""
     stl = tmp_path / "cube.stl"
     _stl(stl, *cube(2))
-    rc, out, err = run(capsys, "generate", "--surface", stl, "--h", "1e-8", "-o", tmp_path / "x.vtu")
+    rc, _, err = run(capsys, "generate", "--surface", stl, "--h", "1e-8", "-o", tmp_path / "x.vtu")
     one_line_error(rc, err)
     assert "max_points" in err and not (tmp_path / "x.vtu").exists()
 
@@ -86,6 +88,14 @@ def test_help_warns_that_geometry_runs_code(capsys):
     assert "--geometry" in text and "RUNS the file's Python code" in text
 
 
+@pytest.mark.parametrize("page", ["README.md", "docs/cli.md"])
+def test_the_docs_warn_that_geometry_runs_code(page):
+    """Issue 26: the README and the docs did not say that ``--geometry`` executes the file."""
+    root = Path(__file__).resolve().parents[1]
+    text = " ".join((root / page).read_text().split())
+    assert "--geometry" in text and re.search(r"runs (the file's|its) code", text, re.IGNORECASE)
+
+
 @pytest.mark.parametrize("code", ["0", "1", "'bye'", ""])
 def test_geometry_file_that_exits_is_an_input_error(tmp_path, capsys, code):
     src = tmp_path / "shapes.py"
@@ -111,15 +121,20 @@ def test_multiline_error_messages_are_joined(tmp_path, capsys):
     assert "first second" in err
 
 
-def test_generate_refuses_to_overwrite_its_surface(tmp_path, capsys):
-    surface = tmp_path / "tet.ply"
-    surface.write_bytes(tetra_ply())
+@pytest.mark.parametrize("suffix", [".ply", ".stl"])
+def test_generate_refuses_to_overwrite_its_surface(tmp_path, capsys, suffix):
+    """``generate --surface cube.stl -o cube.stl`` overwrote its input (issue 26)."""
+    surface = tmp_path / f"tet{suffix}"
+    if suffix == ".ply":
+        surface.write_bytes(tetra_ply())
+    else:
+        _stl(surface, *cube(2))
     before = surface.read_bytes()
-    for output in (surface, tmp_path / "." / "tet.ply"):
+    for output in (surface, tmp_path / "." / surface.name):
         rc, _, err = run(capsys, "generate", "--surface", surface, "--h", 0.3, "-o", output)
         one_line_error(rc, err)
         assert "--force" in err
-    link = tmp_path / "link.ply"
+    link = tmp_path / f"link{suffix}"
     link.symlink_to(surface)
     rc, _, err = run(capsys, "generate", "--surface", surface, "--h", 0.3, "-o", link)
     one_line_error(rc, err)
