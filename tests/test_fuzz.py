@@ -12,14 +12,16 @@ Profiles, chosen by the environment variable ``NDMESH_FUZZ``:
 
 - ``fast`` (the default, for CI): a few dozen derandomised examples per
   test, the whole file in about 30 s;
-- ``long``: thousands of random examples per test (minutes to hours), e.g.
+- ``long``: random examples, thousands per test of the arguments and the
+  readers and hundreds per CSG test (:func:`examples`; about half an hour), e.g.
   ``NDMESH_FUZZ=long python -m pytest -W error tests/test_fuzz.py``. A
   failing example is printed by hypothesis; add it to the test as
   ``@example(...)`` once fixed.
 
-Each read runs under a timer (:data:`HANG_SECONDS`) and a cap on the
-address space (:data:`MEMORY_HEADROOM` above what the process uses), so a
-hang or a huge allocation fails the test instead of stalling the machine.
+Each read runs under a timer (:data:`HANG_SECONDS`; a CSG case,
+:data:`CSG_HANG_SECONDS`) and a cap on the address space
+(:data:`MEMORY_HEADROOM` above what the process uses), so a hang or a huge
+allocation fails the test instead of stalling the machine.
 """
 
 import contextlib
@@ -36,8 +38,8 @@ from hostile_files import tetra_off, tetra_ply
 
 needs("hypothesis")
 
-from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import ndmesh
 from ndmesh import arguments
@@ -58,6 +60,17 @@ if PROFILE not in ("fast", "long"):
     raise ValueError(f"NDMESH_FUZZ must be 'fast' or 'long', got {PROFILE!r}")
 FUZZ = settings.get_profile(PROFILE)
 HANG_SECONDS = 10
+CSG_HANG_SECONDS = 120  # a CSG case runs under time_limit=30 s; four times that is a hang
+
+
+def examples(fast, long):
+    """Examples per test: ``fast`` in the fast profile (CI), ``long`` in the long one.
+
+    The tests that mesh a domain cost 0.01-2 s an example, so they get fewer than
+    the profile's default (the readers': 1-10 ms). ``long`` keeps the long
+    profile within about 45 minutes on one core.
+    """
+    return fast if PROFILE == "fast" else long
 MEMORY_HEADROOM = 3 * 2**30
 
 
@@ -66,11 +79,11 @@ class Hang(Exception):
 
 
 @contextlib.contextmanager
-def bounded():
+def bounded(seconds=HANG_SECONDS):
     """Fail on a hang (SIGALRM) and make huge allocations a MemoryError (RLIMIT_AS)."""
 
     def alarm(signum, frame):
-        raise Hang(f"no answer within {HANG_SECONDS} s")
+        raise Hang(f"no answer within {seconds} s")
 
     with open("/proc/self/statm") as f:
         used = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
@@ -80,7 +93,7 @@ def bounded():
         cap = min(cap, hard)
     previous = signal.signal(signal.SIGALRM, alarm)
     resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
-    signal.setitimer(signal.ITIMER_REAL, HANG_SECONDS)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         yield
     finally:
@@ -185,7 +198,7 @@ def test_generate_with_checked_arguments_raises_only_ndmesh_errors(data):
     _run_generate(_generate_checked, h, kwargs)
 
 
-@settings(FUZZ, max_examples=min(FUZZ.max_examples, 15))
+@settings(FUZZ, max_examples=examples(15, 3000))
 @given(st.data())
 def test_generate_raises_only_ndmesh_errors(data):
     h, kwargs = _draw_arguments(data)
@@ -223,27 +236,28 @@ def _csg_case(dim, data):
     shape, h, seed = data.draw(csg_trees(dim))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)  # time_limit: a budget, not a hang
-        try:
-            mesh = ndmesh.generate(shape, h, seed=seed, time_limit=30)
-        except NdmeshError:
-            mesh = None
+        with bounded(CSG_HANG_SECONDS):
+            try:
+                mesh = ndmesh.generate(shape, h, seed=seed, time_limit=30)
+            except NdmeshError:
+                mesh = None
     if mesh is not None:
         assert ndmesh.checks.validity(mesh.points, mesh.cells, shape, h=h).valid and mesh.info["valid"]
 
 
-@settings(FUZZ, max_examples=min(FUZZ.max_examples, 5))
+@settings(FUZZ, max_examples=examples(5, 1000))
 @given(data=st.data())
 def test_random_2d_csg_trees_give_a_valid_mesh_or_an_ndmesh_error(data):
     _csg_case(2, data)
 
 
-@settings(FUZZ, max_examples=min(FUZZ.max_examples, 6))
+@settings(FUZZ, max_examples=examples(6, 600))
 @given(data=st.data())
 def test_random_3d_csg_trees_give_a_valid_mesh_or_an_ndmesh_error(data):
     _csg_case(3, data)
 
 
-@settings(FUZZ, max_examples=min(FUZZ.max_examples, 3))
+@settings(FUZZ, max_examples=examples(3, 400))
 @given(data=st.data())
 def test_random_4d_csg_trees_give_a_valid_mesh_or_an_ndmesh_error(data):
     _csg_case(4, data)
