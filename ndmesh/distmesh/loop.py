@@ -59,7 +59,10 @@ def bar_forces(p, bars, size, h0, uniform):
 
     ``F = max(L0 - L, 0)`` along each bar, with the rest lengths ``L0`` the
     size function's, scaled so that the bars' total d-volume matches theirs:
-    nearly all bars push.
+    nearly all bars push. A bar of length 0 (a point projected onto another
+    one, e.g. a free point onto a fixed concave corner, between two
+    retriangulations) has no direction and pushes nothing; the next
+    retriangulation removes the crowding point.
     """
     n, d = p.shape
     barvec = np.take(p, bars[:, 0], axis=0) - np.take(p, bars[:, 1], axis=0)
@@ -68,7 +71,7 @@ def bar_forces(p, bars, size, h0, uniform):
     hb_sum = len(L) * h0**d if uniform else (hbars**d).sum()
     L0 = hbars * l0mult(d) * ((L**d).sum() / hb_sum) ** (1 / d)
     F = np.maximum(L0 - L, 0)
-    Fvec = (F / L)[:, None] * barvec
+    Fvec = np.divide(F, L, out=np.zeros_like(L), where=L > 0)[:, None] * barvec
     Ftot = np.empty_like(p)
     for k in range(d):
         Ftot[:, k] = np.bincount(bars[:, 0], Fvec[:, k], n) - np.bincount(bars[:, 1], Fvec[:, k], n)
