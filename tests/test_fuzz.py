@@ -13,7 +13,7 @@ Profiles, chosen by the environment variable ``NDMESH_FUZZ``:
 - ``fast`` (the default, for CI): a few dozen derandomised examples per
   test, the whole file in about 30 s;
 - ``long``: random examples, thousands per test of the arguments and the
-  readers and hundreds per CSG test (:func:`examples`; about half an hour), e.g.
+  readers and hundreds per CSG test (:func:`examples`; about 25 minutes), e.g.
   ``NDMESH_FUZZ=long python -m pytest -W error tests/test_fuzz.py``. A
   failing example is printed by hypothesis; add it to the test as
   ``@example(...)`` once fixed.
@@ -61,17 +61,13 @@ if PROFILE not in ("fast", "long"):
 FUZZ = settings.get_profile(PROFILE)
 HANG_SECONDS = 10
 CSG_HANG_SECONDS = 120  # a CSG case runs under time_limit=30 s; four times that is a hang
+MEMORY_HEADROOM = 3 * 2**30
 
 
 def examples(fast, long):
-    """Examples per test: ``fast`` in the fast profile (CI), ``long`` in the long one.
-
-    The tests that mesh a domain cost 0.01-2 s an example, so they get fewer than
-    the profile's default (the readers': 1-10 ms). ``long`` keeps the long
-    profile within about 45 minutes on one core.
-    """
+    """Examples per test that meshes a domain (0.01-5 s each, the readers' 1-10 ms):
+    ``fast`` in the fast profile, ``long`` in the long one (about 25 minutes in all)."""
     return fast if PROFILE == "fast" else long
-MEMORY_HEADROOM = 3 * 2**30
 
 
 class Hang(Exception):
