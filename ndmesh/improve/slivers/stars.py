@@ -87,7 +87,9 @@ def independent(verts, stars, cells, rng):
     """A subset of ``verts`` no two of which share a cell (Luby's rule).
 
     Each candidate draws a random priority; it is kept if it has the highest
-    priority among the candidates of every cell around it.
+    priority among the candidates of every cell around it. A vertex in no
+    cell (peeling removed its last one) has no star to improve and is never
+    kept.
     """
     verts = np.asarray(verts, dtype=np.int64)
     if len(verts) == 0:
@@ -97,7 +99,7 @@ def independent(verts, stars, cells, rng):
     owner, c, _ = stars.gather(verts)
     top = prio[cells[c]].max(axis=1)
     lost = np.bincount(owner, weights=top > prio[verts][owner], minlength=len(verts))
-    return verts[lost == 0]
+    return verts[(lost == 0) & (stars.degree(verts) > 0)]
 
 
 def rescored(points, cells, score, moved, ratio):
