@@ -13,6 +13,7 @@ from ..geometry.features import Feature
 from ..geometry.points import as_points
 
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
+EMPTY_SPAN = 1e6  # an h this many times the bbox's extent is refused (no lattice to build)
 
 
 def _steps(d, h0):
@@ -32,9 +33,16 @@ def checked_size(bbox, h0, max_points):
     grow as ``1/h^(d-1)``, the lattice as ``1/h^d``, so a size that passes
     here cannot make the features blow up the memory either.
     """
+    span = float(np.ptp(bbox, axis=0).max())
+    if h0 > EMPTY_SPAN * span:  # the lattice's steps and points would overflow near 1e308
+        raise GeometryError(
+            f"the domain is empty at h = {h0:.4g}: h is more than {EMPTY_SPAN:.0e} times the "
+            f"bounding box's extent ({span:.3g}); use an h smaller than the domain"
+        )
     steps, shifts = _steps(bbox.shape[1], h0)
     counts = np.floor(np.ptp(bbox, axis=0) / steps) + 2
-    estimate = float(np.prod(counts)) * len(shifts)
+    with np.errstate(over="ignore"):  # a tiny h: the product overflows to inf, refused below
+        estimate = float(np.prod(counts)) * len(shifts)
     if not estimate <= max_points:
         raise SizeError(
             f"h = {h0:.4g} is too small for this bounding box: the starting lattice "
