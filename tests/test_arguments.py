@@ -295,10 +295,12 @@ def test_generate_refuses_the_arguments_of_issue_26_before_it_builds_anything(na
 
 
 @pytest.mark.parametrize(("h", "error"), [(1.4461054819807864e-161, SizeError),
+                                          (2.225073858507203e-309, SizeError),
                                           (1.0378986153331004e308, GeometryError),
                                           (6.919324102220669e307, GeometryError)])
 def test_an_absurd_h_is_an_ndmesh_error_not_an_overflow(h, error):
-    """The long fuzz profile: the lattice's size estimate overflowed at h=1.4e-161, its
-    steps and points at h=1e308 and 7e307 (RuntimeWarnings, errors under -W error)."""
+    """The long fuzz profile: the lattice's size estimate overflowed at h=1.4e-161 and
+    2.2e-309 (subnormal), its steps and points at h=1e308 and 7e307 (RuntimeWarnings,
+    errors under -W error)."""
     with pytest.raises(error, match="max_points" if error is SizeError else "empty"):
         ndmesh.generate(ndmesh.Ball([0.0, 0.0], 1.0), h)

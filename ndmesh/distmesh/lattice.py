@@ -40,8 +40,8 @@ def checked_size(bbox, h0, max_points):
             f"bounding box's extent ({span:.3g}); use an h smaller than the domain"
         )
     steps, shifts = _steps(bbox.shape[1], h0)
-    counts = np.floor(np.ptp(bbox, axis=0) / steps) + 2
-    with np.errstate(over="ignore"):  # a tiny h: the product overflows to inf, refused below
+    with np.errstate(over="ignore"):  # a tiny h: the counts or their product overflow to
+        counts = np.floor(np.ptp(bbox, axis=0) / steps) + 2  # inf, refused below
         estimate = float(np.prod(counts)) * len(shifts)
     if not estimate <= max_points:
         raise SizeError(
