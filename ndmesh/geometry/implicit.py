@@ -4,7 +4,8 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
-from .features import polyline, samples
+from .features import Curve, polyline, samples
+from .implicit_features import detected, newton
 from .points import as_points
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
@@ -34,7 +35,13 @@ class Implicit(Geometry):
         Sharp edges as polylines on the surface (closed when the last point
         equals the first): sampled at spacing about h as fixed mesh vertices,
         their end points corners. A function gives no sign of its sharp
-        edges; without them the mesh rounds them off.
+        edges; without them (or ``features="auto"``) the mesh rounds them off.
+    features : {None, "auto"}
+        ``"auto"`` finds the sharp features from ``f`` at each mesh size h
+        (2-D and 3-D; see :mod:`.implicit_features`): creases where the
+        gradient jumps (edges), points where three or more sheets meet or,
+        in 2-D, two (corners), and singular points where ``∇f`` vanishes on
+        the surface (cusps, a cone's apex). Not with ``corners`` or ``edges``.
 
     Examples
     --------
@@ -43,7 +50,7 @@ class Implicit(Geometry):
     array([-0.75])
     """
 
-    def __init__(self, f, bbox, *, gradient=None, corners=None, edges=None):
+    def __init__(self, f, bbox, *, gradient=None, corners=None, edges=None, features=None):
         if not callable(f):
             raise GeometryError(f"Implicit needs a callable f(points) -> (n,), got {f!r}")
         if gradient is not None and not callable(gradient):
@@ -55,6 +62,14 @@ class Implicit(Geometry):
         self._step = _FD_STEP * float(extent.max())
         self._cap = float(np.linalg.norm(extent))
         d = self.dim
+        if not (features is None or (isinstance(features, str) and features == "auto")):
+            raise GeometryError(f'Implicit features must be None or "auto", got {features!r}')
+        if features == "auto" and (corners is not None or edges is not None):
+            raise GeometryError('Implicit takes corners= and edges=, or features="auto", not both')
+        if features == "auto" and d not in (2, 3):
+            raise GeometryError(f'features="auto" finds the features of 2-D and 3-D shapes, not {d}-D')
+        self.auto = features == "auto"
+        self._memo = None  # (constant size, (points, curves)) found at it
         self._corners = np.empty((0, d)) if corners is None else as_points(corners, d, "corners")
         self._edges = [] if edges is None else [_polyline(e, d) for e in edges]
         ends = [e.at(np.array([0.0, 1.0])) for e in self._edges if not e.closed]
@@ -112,24 +127,45 @@ class Implicit(Geometry):
         gn = np.sqrt(np.einsum("ij,ij->i", g, g))[:, None]
         return np.divide(g, gn, out=np.zeros_like(g), where=gn > 0)
 
+    def _features(self, h):
+        """``(points (k, d), curves)``: the given features, or those found at ``h``."""
+        if not self.auto:
+            return self._points, self._edges
+        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        if key is None or self._memo is None or self._memo[0] != key:
+            corners, lines = detected(self, h)
+            curves = [_polyline(x, self.dim, onto=self._onto) for x in lines]
+            ends = [e.at(np.array([0.0, 1.0])) for e in curves if not e.closed]
+            points = np.unique(np.vstack([corners, *ends]), axis=0) if ends else corners
+            self._memo = (key, (points, curves))
+        return self._memo[1]
+
+    def _onto(self, x):
+        return newton(self, x, 4)
+
     def corners(self):
+        """The given corners, or (``features="auto"``) those found at the last size asked."""
+        if self.auto:
+            return self._memo[1][0] if self._memo is not None else np.empty((0, self.dim))
         return self._points
 
     def point_features(self, h):
-        return self._points
+        return self._features(h)[0]
 
     def sharp_curves(self, h):
-        return list(self._edges)
+        return list(self._features(h)[1])
 
     def feature_points(self, h):
-        return np.vstack([self._points, samples(self._edges, h, self.dim)])
+        points, curves = self._features(h)
+        return np.vstack([points, samples(curves, h, self.dim)])
 
     def __repr__(self):
         return f"Implicit({getattr(self.f, '__name__', 'f')}, dim={self.dim})"
 
 
-def _polyline(points, d):
-    """A user's edge ``(k, d)`` as a :class:`~.features.Curve`, closed if it ends where it starts."""
+def _polyline(points, d, onto=None):
+    """An edge ``(k, d)`` as a :class:`~.features.Curve`, closed if it ends where it starts;
+    ``onto`` maps the points along its chords onto the surface."""
     x = as_points(points, d, "an edge's points")
     if len(x) < 2:
         raise GeometryError(f"an edge needs at least 2 points, got {len(x)}")
@@ -137,4 +173,6 @@ def _polyline(points, d):
     curve = polyline(x, closed=closed)
     if curve is None:
         raise GeometryError("an edge has zero length: its points coincide")
+    if onto is not None:
+        return Curve(lambda t: onto(curve.at(t)), curve.length, closed)
     return curve

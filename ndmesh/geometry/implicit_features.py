@@ -1,0 +1,271 @@
+"""Sharp features of an implicit surface found from its function alone.
+
+``Implicit(f, bbox, features="auto")`` asks :func:`detected` for them at the
+mesh size h. The steps:
+
+1. Samples of the zero set: a grid of spacing h over the box, refined to
+   SPACING·h near the zero set and Newton-projected onto it.
+2. Creases: two samples within PAIR·h whose normals turn by more than TURN
+   are a first guess; it is moved onto the line where the tangent planes of
+   the two sheets cross, each plane taken at a one-sided probe point that
+   comes closer (PROBES·h) at every step (:func:`refined`). A point is kept
+   where the two one-sided normals still differ by KINK and the second
+   difference of the distance at BEND_PROBE·h says the surface bends there.
+3. In 2-D the crease points are corners. In 3-D they are chained into
+   polylines (:mod:`.implicit_chains`), and where the ends of chains meet
+   the sheets of those ends are intersected: three or more make a corner.
+4. Singular points, where ``∇f`` vanishes on the zero set (cusps, a cone's
+   apex): samples where ``|∇f|`` is a local minimum well below its
+   neighbours' start a Newton iteration on ``∇f = 0``; those that end on the
+   zero set with ``|∇f|`` below SINGULAR times its typical value are kept.
+
+The cost is one function evaluation per grid node of spacing h and about
+``2 d + 1`` per sample near the surface (``O(area / h²)`` in 3-D), then a
+few hundred per candidate crease point (``O(crease length / h)``).
+"""
+
+import numpy as np
+
+from ..errors import GeometryError
+from .features import _h_values
+from .points import kd_tree, spaced
+
+SPACING, BAND = 1 / 3, 1.5  # times h: the samples' grid, and the band of it that is projected
+NEWTON = 12  # Newton steps onto the zero set
+PAIR = 0.7  # times h: samples this close are compared
+TURN, KINK, OPPOSITE = np.radians(15.0), np.radians(10.0), np.radians(170.0)
+PROBES = (0.25, 0.1, 0.04, 0.015, 0.005)  # times h: the one-sided probes, nearer at each step
+CORNER_PROBES = (0.2, 0.08, 0.03, 0.01)
+BEND_PROBE, BENT = 0.05, 0.1  # as in csg: the second difference at 0.05 h exceeds 0.1 times it
+MERGE = 0.2  # times h: crease points closer than this are one
+ON = 1e-6  # times h: a projected point is on the zero set
+SINGULAR, HESSIAN_STEP = 1e-3, 1e-4  # |∇f| below 1e-3 of its median; difference step times h
+SINGULAR_STEPS = 60
+
+
+def scale(geometry, h):
+    """The detection size: ``h``, or a size function's smallest value on a coarse grid."""
+    if not callable(h):
+        return float(_h_values(h, geometry.bbox[:1])[0])
+    if getattr(h, "h0", None) is not None:
+        return float(h.h0)
+    lo, hi = geometry.bbox
+    grid = np.stack(np.meshgrid(*np.linspace(lo, hi, 5).T, indexing="ij"), -1).reshape(-1, geometry.dim)
+    return float(_h_values(h, grid).min())
+
+
+def newton(geometry, x, steps=NEWTON):
+    """``x (n, d)`` moved by Newton steps on ``f`` along ``∇f`` (a zero gradient stays)."""
+    x = np.array(x, dtype=np.float64)
+    for _ in range(steps):
+        f, g = geometry._f_and_grad(x)
+        g2 = np.einsum("ij,ij->i", g, g)
+        ok = g2 > 1e-300
+        x[ok] -= (f[ok] / g2[ok])[:, None] * g[ok]
+    return x
+
+
+def _unit(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def samples(geometry, h):
+    """Points on the zero set ``(n, d)`` about SPACING·h apart, and ``|∇f|`` there ``(n,)``."""
+    d = geometry.dim
+    lo, hi = geometry.bbox
+    n = np.maximum(np.ceil((hi - lo) / h).astype(int), 1)
+    axes = [np.linspace(lo[k], lo[k] + n[k] * h, n[k] + 1) for k in range(d)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
+    near = grid[np.abs(geometry.distance(grid)) < BAND * h]
+    sub = int(round(1 / SPACING))
+    steps = np.array(np.meshgrid(*[np.arange(-(sub // 2), sub // 2 + 1)] * d, indexing="ij")).reshape(d, -1).T
+    idx = np.round((near - lo) / h).astype(np.int64)[:, None, :] * sub + steps[None]
+    idx = np.unique(idx.reshape(-1, d), axis=0)
+    x = lo + idx * (h / sub)
+    x = x[np.abs(geometry.distance(x)) < np.sqrt(d) * h / sub]
+    x = newton(geometry, x)
+    f, g = geometry._f_and_grad(x)
+    gn = np.linalg.norm(g, axis=1)
+    inside = ((x >= lo) & (x <= hi)).all(axis=1)
+    ok = inside & (gn > 0) & (np.abs(f) <= ON * h * np.maximum(gn, 1e-300))
+    x, gn = x[ok], gn[ok]
+    keep = spaced(x, 0.5 * SPACING * h) if len(x) else np.zeros(0, dtype=np.int64)
+    return x[keep], gn[keep]
+
+
+def _directions(d):
+    import itertools
+
+    u = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=d)))
+    u = u[np.abs(u).sum(axis=1) > 0]
+    return u / np.linalg.norm(u, axis=1)[:, None]
+
+
+def bent(geometry, x, h):
+    """``(k,) bool``: the distance's second difference at BEND_PROBE·h exceeds BENT times it."""
+    if len(x) == 0:
+        return np.zeros(0, dtype=bool)
+    u = _directions(geometry.dim)  # u[i] == -u[-1 - i]
+    r = BEND_PROBE * h
+    d0 = geometry.distance(x)
+    dy = geometry.distance((x[:, None, :] + r * u[None]).reshape(-1, geometry.dim)).reshape(len(x), len(u))
+    return np.abs(dy + dy[:, ::-1] - 2 * d0[:, None]).max(axis=1) > BENT * r
+
+
+def refined(geometry, c, y, h, probes=PROBES):
+    """Points ``c (m, d)`` moved to where the sheets through ``y (m, k, d)`` meet.
+
+    Each sheet ``j`` is known by a point ``y[:, j]`` on it. At every step a
+    probe ``c + δ w_j`` (``w_j`` the unit direction from ``c`` towards
+    ``y[:, j]`` within the sheet's tangent plane, ``δ`` from ``probes`` times
+    ``h``) is projected onto the zero set, its normal taken, and ``c`` moved
+    to the nearest point of the tangent planes' intersection (least squares
+    when ``k > d``).
+
+    Returns
+    -------
+    c : (m, d) float
+    y, normals : (m, k, d) float
+        The last probe points and their unit normals.
+    ok : (m,) bool
+        Every probe stayed near where it was aimed and the planes were not
+        parallel.
+    """
+    m, k, d = y.shape
+    ok = np.ones(m, dtype=bool)
+    normals = _unit(geometry._f_and_grad(y.reshape(-1, d))[1]).reshape(m, k, d)
+    c = _meet(normals, y, c)
+    for step_number, delta in enumerate(probes):
+        q = np.linalg.qr(normals.transpose(0, 2, 1))[0]  # (m, d, min(k, d)): the normals' span
+        v = y - c[:, None, :]
+        v = np.einsum("mdj,mkj->mkd", q, np.einsum("mdj,mkd->mkj", q, v))  # out of the crease
+        v -= np.einsum("mkd,mkd->mk", v, normals)[:, :, None] * normals
+        aim = c[:, None, :] + delta * h * _unit(v)
+        y = newton(geometry, aim.reshape(-1, d), 6).reshape(m, k, d)
+        if step_number:  # the first guess may be off the zero set: its probes move more
+            ok &= (np.linalg.norm(y - aim, axis=2) < 0.5 * delta * h + 1e-12 * h).all(axis=1)
+        normals = _unit(geometry._f_and_grad(y.reshape(-1, d))[1]).reshape(m, k, d)
+        s = np.linalg.svd(normals, compute_uv=False)
+        ok &= s[:, -1] > np.sin(KINK / 2) * s[:, 0]
+        c = _meet(normals, y, c)
+    return c, y, normals, ok
+
+
+def _meet(normals, y, c):
+    """The point nearest ``c (m, d)`` where the planes through ``y (m, k, d)`` with
+    ``normals (m, k, d)`` meet (least squares if they do not)."""
+    r = np.einsum("mkd,mkd->mk", normals, y - c[:, None, :])
+    return c + np.einsum("mdk,mk->md", np.linalg.pinv(normals, rcond=1e-3), r)
+
+
+def creases(geometry, x, h):
+    """Points on the zero set's creases ``(m, d)``, their probe points and normals ``(m, 2, d)``.
+
+    ``x (n, d)`` are samples of the zero set (:func:`samples`).
+    """
+    d = geometry.dim
+    empty = np.empty((0, d)), np.empty((0, 2, d)), np.empty((0, 2, d))
+    if len(x) < 2:
+        return empty
+    pairs = kd_tree(x).query_pairs(PAIR * h, output_type="ndarray")
+    if len(pairs) == 0:
+        return empty
+    n = _unit(geometry._f_and_grad(x)[1])
+    cos = np.einsum("kd,kd->k", n[pairs[:, 0]], n[pairs[:, 1]])
+    pairs = pairs[(cos < np.cos(TURN)) & (cos > np.cos(OPPOSITE))]
+    if len(pairs) == 0:
+        return empty
+    y = x[pairs]  # (m, 2, d)
+    c = y.mean(axis=1)
+    first = spaced(c, MERGE * h)
+    c0, y = c[first], y[first]
+    c, y, normals, ok = refined(geometry, c0, y, h)
+    cos = np.einsum("md,md->m", normals[:, 0], normals[:, 1])
+    ok &= (cos < np.cos(KINK)) & (cos > np.cos(OPPOSITE)) & (np.linalg.norm(c - c0, axis=1) < PAIR * h)
+    c, y, normals = c[ok], y[ok], normals[ok]
+    c = newton(geometry, c, 4)
+    f, g = geometry._f_and_grad(c)
+    ok = (np.abs(f) <= ON * h * np.linalg.norm(g, axis=1)) & bent(geometry, c, h)
+    c, y, normals = c[ok], y[ok], normals[ok]
+    keep = spaced(c, MERGE * h) if len(c) else np.zeros(0, dtype=np.int64)
+    return c[keep], y[keep], normals[keep]
+
+
+def _derivatives(geometry, x, step):
+    """``f (n,)``, ``∇f (n, d)`` and the Hessian ``(n, d, d)`` by central differences."""
+    n, d = x.shape
+    e = step * np.eye(d)
+    shifts = [np.zeros(d)] + [s * e[i] for i in range(d) for s in (1, -1)]
+    pairs = [(i, j) for i in range(d) for j in range(i + 1, d)]
+    shifts += [a * e[i] + b * e[j] for i, j in pairs for a in (1, -1) for b in (1, -1)]
+    v = geometry._f(np.concatenate([x + s for s in shifts])).reshape(len(shifts), n)
+    f, plus, minus = v[0], v[1 : 2 * d + 1 : 2], v[2 : 2 * d + 1 : 2]
+    g = ((plus - minus) / (2 * step)).T
+    H = np.zeros((n, d, d))
+    H[:, range(d), range(d)] = ((plus - 2 * f + minus) / step**2).T
+    for k, (i, j) in enumerate(pairs):
+        pp, pm, mp, mm = v[2 * d + 1 + 4 * k : 2 * d + 5 + 4 * k]
+        H[:, i, j] = H[:, j, i] = (pp - pm - mp + mm) / (4 * step**2)
+    return f, g, H
+
+
+def singular(geometry, x, gn, h):
+    """Points ``(s, d)`` of the zero set where ``∇f`` vanishes, from samples ``x (n, d)``
+    with ``|∇f| = gn (n,)``."""
+    d = geometry.dim
+    if len(x) < 2:
+        return np.empty((0, d))
+    tree = kd_tree(x)
+    near = tree.query_ball_point(x, h)
+    low = np.array([gn[i] <= gn[nb].min() and gn[i] < 0.5 * gn[nb].max() for i, nb in enumerate(near)])
+    start = x[low]
+    if len(start) == 0:
+        return np.empty((0, d))
+    typical = float(np.median(gn))
+    step = HESSIAN_STEP * h
+    p, best, best_g = start.copy(), start.copy(), np.full(len(start), np.inf)
+    for _ in range(SINGULAR_STEPS):
+        f, g, H = _derivatives(geometry, p, step)
+        size = np.linalg.norm(g, axis=1)
+        better = size < best_g
+        best[better], best_g[better] = p[better], size[better]
+        move = np.einsum("nij,nj->ni", np.linalg.pinv(H, rcond=1e-6), g)
+        length = np.linalg.norm(move, axis=1, keepdims=True)
+        p = p - move * np.minimum(1.0, 0.25 * h / np.maximum(length, 1e-300))
+    f, g, _ = _derivatives(geometry, best, step)
+    ok = (best_g < SINGULAR * typical) & (np.abs(f) < SINGULAR * typical * h)
+    ok &= np.linalg.norm(best - start, axis=1) < h
+    found = best[ok]
+    keep = spaced(found, 0.5 * h) if len(found) else np.zeros(0, dtype=np.int64)
+    return found[keep]
+
+
+def detected(geometry, h):
+    """The sharp features of ``geometry`` (an :class:`~.implicit.Implicit`) at size ``h``.
+
+    Returns
+    -------
+    corners : (k, d) float
+        Corners where three or more sheets meet (2-D: where two do), and
+        singular points.
+    curves : list of (m_i, d) float
+        The creases as polylines (3-D; closed when the last point is the first).
+    """
+    from .implicit_chains import chained
+
+    d = geometry.dim
+    if d not in (2, 3):
+        raise GeometryError(f'features="auto" finds the features of 2-D and 3-D shapes, not {d}-D')
+    h = scale(geometry, h)
+    x, gn = samples(geometry, h)
+    points = singular(geometry, x, gn, h)
+    c, y, normals = creases(geometry, x, h)
+    if len(points) and len(c):  # near a singular point every direction bends
+        c_far = kd_tree(points).query(c)[0] > 0.5 * h
+        c, y, normals = c[c_far], y[c_far], normals[c_far]
+    if d == 2:
+        keep = spaced(c, 0.5 * h) if len(c) else np.zeros(0, dtype=np.int64)
+        return np.vstack([points, c[keep]]), []
+    corners, curves = chained(geometry, c, y, normals, h)
+    return np.vstack([points, corners]), curves
