@@ -41,7 +41,7 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 import ndmesh
-from benchmarks import families_sweeps
+from benchmarks import families_implicit, families_sweeps
 from ndmesh import quality
 from ndmesh.simplices import boundary_facets, open_ridges, signed_volumes
 
@@ -358,26 +358,30 @@ def csg4(rng, cells=None):
     return _random_csg(rng, 4, cells)
 
 
-def implicit_sharp(rng, cells=None, *, kinds=(0, 1, 2, 3)):
+def implicit_sharp(rng, cells=None, *, kinds=(0, 1, 2, 3), features=None):
     """``Implicit`` max of planes and quadrics: (0) a lens of two spheres, (1) a capped
-    elliptic cylinder, (2) a capped hyperboloid, (3) a ball cut by 2–4 random planes."""
+    elliptic cylinder, (2) a capped hyperboloid, (3) a ball cut by 2–4 random planes.
+    ``features`` is passed to ``Implicit`` (``"auto"``: it finds its sharp features)."""
     kind = int(rng.choice(kinds))
     bbox = np.array([[-1.8] * 3, [1.8] * 3])
     if kind == 0:
         r, e = rng.uniform(0.8, 1.2), rng.uniform(0.3, 1.5)
         parts = [lambda p, s=s: ((p - [s * e / 2, 0, 0]) ** 2).sum(1) - r * r for s in (-1, 1)]
         volume, name = 2 * _cap(r, r - e / 2), f"lens, separation {e / r:.2f}·r"
+        sharp = partial(families_implicit.lens, r, e)
     elif kind == 1:
         ax, ay, c = rng.uniform(0.5, 1.4), rng.uniform(0.5, 1.4), rng.uniform(0.3, 1.2)
         parts = [lambda p: (p[:, 0] / ax) ** 2 + (p[:, 1] / ay) ** 2 - 1,
                  lambda p: p[:, 2] - c, lambda p: -p[:, 2] - c]
         volume, name = np.pi * ax * ay * 2 * c, "capped elliptic cylinder"
+        sharp = partial(families_implicit.capped_cylinder, ax, ay, c)
     elif kind == 2:
         r, k, c = rng.uniform(0.4, 0.8), rng.uniform(0.7, 1.5), rng.uniform(0.5, 1.0)
         parts = [lambda p: p[:, 0] ** 2 + p[:, 1] ** 2 - (p[:, 2] / k) ** 2 - r * r,
                  lambda p: p[:, 2] - c, lambda p: -p[:, 2] - c]
         volume = np.pi * (2 * c * r * r + 2 * c**3 / (3 * k * k))
         name = "capped hyperboloid"
+        sharp = partial(families_implicit.capped_hyperboloid, r, k, c)
     else:
         m = int(rng.integers(2, 5))
         normals = _unit(rng.standard_normal((m, 3)))
@@ -386,19 +390,24 @@ def implicit_sharp(rng, cells=None, *, kinds=(0, 1, 2, 3)):
             lambda p, nn=nn, o=o: p @ nn - o for nn, o in zip(normals, offsets)
         ]
         volume, name = None, f"ball cut by {m} planes"
+        sharp = partial(families_implicit.cut_ball, normals, offsets)
     leaves = [ndmesh.Implicit(f, bbox) for f in parts]
-    geom = ndmesh.Implicit(lambda p: np.max([f(p) for f in parts], axis=0), bbox)
+    geom = ndmesh.Implicit(lambda p: np.max([f(p) for f in parts], axis=0), bbox, features=features)
     if volume is None:
         x = bbox[0] + rng.random((20_000, 3)) * np.ptp(bbox, axis=0)
         estimate = float((geom(x) < 0).mean() * np.prod(np.ptp(bbox, axis=0)))
     h = _h(volume or estimate, 3, cells or rng.uniform(*CELLS[3]))
     angle = crease_angle(geom, leaves, rng)
-    return geom, h, {"angle": angle, "volume": volume, "member": f"{name}, input angle {angle:.0f}°"}
+    corners, edges = sharp(h)
+    return geom, h, {"angle": angle, "volume": volume, "member": f"{name}, input angle {angle:.0f}°",
+                     "corners": corners, "edges": edges}
 
 
-def cusp(rng, cells=None, *, kinds=(0, 1, 2, 3)):
+def cusp(rng, cells=None, *, kinds=(0, 1, 2, 3), features=None):
     """``Implicit`` solids with cusps (input angle 0): (0) a spindle with two cusp points,
-    (1) a prism over y² < k²x³, (2) a prism over the astroid; and (3) a cone (apex 2·atan k)."""
+    (1) a prism over y² < k²x³, (2) a prism over the astroid; and (3) a cone (apex 2·atan k).
+    ``features`` as for :func:`implicit_sharp`; the spindle's tips and the cone's apex and
+    rim are its known features (the prisms' are not listed)."""
     kind = int(rng.choice(kinds))
     k, L = rng.uniform(0.4, 1.0), rng.uniform(0.4, 1.0)
     angle = 0.0
@@ -420,7 +429,11 @@ def cusp(rng, cells=None, *, kinds=(0, 1, 2, 3)):
         angle = float(np.degrees(min(2 * np.arctan(k), np.pi / 2 - np.arctan(k))))
     bbox = np.array(bbox, float) + [[-0.05], [0.05]]
     h = _h(volume, 3, cells or rng.uniform(*CELLS[3]))
-    return ndmesh.Implicit(f, bbox), h, {"angle": angle, "volume": volume, "member": name}
+    facts = {"angle": angle, "volume": volume, "member": name}
+    if kind in (0, 3):
+        sharp = families_implicit.spindle(h) if kind == 0 else families_implicit.cone(k, h)
+        facts.update(corners=sharp[0], edges=sharp[1])
+    return ndmesh.Implicit(f, bbox, features=features), h, facts
 
 
 def extrusion(rng, cells=None):
@@ -492,6 +505,12 @@ FAMILIES = {  # name: (dimension, family)
     "cusp-point": (3, partial(cusp, kinds=(0,))),
     "cusp-edge": (3, partial(cusp, kinds=(1, 2))),
     "cone": (3, partial(cusp, kinds=(3,))),
+    "implicit-lens-auto": (3, partial(implicit_sharp, kinds=(0,), features="auto")),
+    "implicit-quadric-auto": (3, partial(implicit_sharp, kinds=(1, 2), features="auto")),
+    "implicit-planes-auto": (3, partial(implicit_sharp, kinds=(3,), features="auto")),
+    "cusp-point-auto": (3, partial(cusp, kinds=(0,), features="auto")),
+    "cusp-edge-auto": (3, partial(cusp, kinds=(1, 2), features="auto")),
+    "cone-auto": (3, partial(cusp, kinds=(3,), features="auto")),
     "extrusion": (3, extrusion),
     "revolution": (3, revolution),
     "st-lblock": (4, st_lblock),

@@ -5,10 +5,11 @@ import numpy as np
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
 from .features import Curve, polyline, samples
-from .implicit_features import detected, newton
-from .points import as_points
+from .implicit_features import detected, newton, scale
+from .points import as_points, spaced
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
+TWINS = 0.3  # times h: found corners closer than this are one
 
 
 class Implicit(Geometry):
@@ -135,8 +136,9 @@ class Implicit(Geometry):
         if key is None or self._memo is None or self._memo[0] != key:
             corners, lines = detected(self, h)
             curves = [_polyline(x, self.dim, onto=self._onto) for x in lines]
-            ends = [e.at(np.array([0.0, 1.0])) for e in curves if not e.closed]
-            points = np.unique(np.vstack([corners, *ends]), axis=0) if ends else corners
+            points = np.vstack([corners, *[x[[0, -1]] for x in lines if not np.array_equal(x[0], x[-1])]])
+            h0 = scale(self, h)  # twins (a corner and chain ends on it) are one, the corner first
+            points = points[spaced(points, TWINS * h0)] if len(points) else points
             self._memo = (key, (points, curves))
         return self._memo[1]
 

@@ -5,17 +5,26 @@ import numpy as np
 
 from .points import kd_tree
 
-LINK = 0.6  # times h: consecutive crease points of a chain are at most this far apart
+LINK = 1.0  # times h: consecutive crease points of a chain are at most this far apart
 AHEAD = 0.8  # the step to the next point is within acos(0.8) ≈ 37° of the crease's direction
 ABSORB = 0.1  # times h: points this close to a chain's step are on it
 MEET = 0.8  # times h: chain ends this close are looked at together
 SAME_SHEET = np.radians(10.0)  # normals closer than this are one sheet
+FOLLOW = np.radians(25.0)  # consecutive points of a chain: their sheets' normals turn less
 ATTACH = 0.35  # times h: a chain end this close to its corner is replaced by it
 REACH = 1.2  # times h: a chain end this close to a corner, heading to it, is joined to it
 
 
-def _walk(p, t, near, used, start, direction, h):
-    """Indices stepped to from ``start`` along ``direction`` (marked in ``used``)."""
+def _same(a, b):
+    """Whether the sheet normals ``a (2, 3)`` and ``b (2, 3)`` are of the same two sheets."""
+    c = a @ b.T
+    return max(min(c[0, 0], c[1, 1]), min(c[0, 1], c[1, 0])) > np.cos(FOLLOW)
+
+
+def _walk(p, t, n, near, used, start, direction, h):
+    """Indices stepped to from ``start`` along ``direction`` (marked in ``used``): each
+    step goes to the nearest point ahead whose crease runs the same way between the same
+    two sheets (normals ``n (m, 2, 3)``), so a walk stops where a third sheet comes in."""
     path, cur, ahead = [], start, direction
     while True:
         best, best_r = -1, np.inf
@@ -24,7 +33,8 @@ def _walk(p, t, near, used, start, direction, h):
                 continue
             v = p[j] - p[cur]
             r = float(np.linalg.norm(v))
-            if 0 < r < best_r and v @ ahead > AHEAD * r and abs(t[j] @ ahead) > AHEAD:
+            if (0 < r < best_r and v @ ahead > AHEAD * r and abs(t[j] @ ahead) > AHEAD
+                    and _same(n[cur], n[j])):
                 best, best_r = j, r
         if best < 0:
             return path
@@ -41,8 +51,9 @@ def _walk(p, t, near, used, start, direction, h):
         cur = best
 
 
-def _chains(p, t, h):
-    """Chains of indices into ``p (m, 3)`` (tangents ``t (m, 3)``): ``[(indices, closed)]``."""
+def _chains(p, t, n, h):
+    """Chains of indices into ``p (m, 3)`` (tangents ``t (m, 3)``, sheet normals
+    ``n (m, 2, 3)``): ``[(indices, closed)]``."""
     tree = kd_tree(p)
     near = tree.query_ball_point(p, LINK * h)
     used = np.zeros(len(p), dtype=bool)
@@ -51,13 +62,14 @@ def _chains(p, t, h):
         if used[s]:
             continue
         used[s] = True
-        forward = _walk(p, t, near, used, s, t[s], h)
-        backward = _walk(p, t, near, used, s, -t[s], h)
+        forward = _walk(p, t, n, near, used, s, t[s], h)
+        backward = _walk(p, t, n, near, used, s, -t[s], h)
         chain = backward[::-1] + [s] + forward
         if len(chain) < 2:
             continue
         gap = np.linalg.norm(p[chain[0]] - p[chain[-1]])
-        out.append((chain, len(chain) > 3 and gap < LINK * h))
+        length = np.linalg.norm(np.diff(p[chain], axis=0), axis=1).sum()
+        out.append((chain, length > 3 * LINK * h and gap < LINK * h))
     return out
 
 
@@ -95,13 +107,13 @@ def chained(geometry, c, y, normals, h):
     curves : list of (m_i, 3) float
         Polylines; a closed one ends with its first point.
     """
-    from .implicit_features import newton, refined
+    from .implicit_features import CORNER_PROBES, newton, refined
 
     if len(c) < 2:
         return np.empty((0, 3)), []
     t = np.cross(normals[:, 0], normals[:, 1])
     t /= np.linalg.norm(t, axis=1, keepdims=True)
-    chains = [[list(ch), closed] for ch, closed in _chains(c, t, h)]
+    chains = [[list(ch), closed] for ch, closed in _chains(c, t, normals, h)]
     pts = [[c[i] for i in ch] for ch, _ in chains]
     ends = [(k, e) for k, (ch, closed) in enumerate(chains) if not closed for e in (0, -1)]
     corners = []
@@ -114,8 +126,8 @@ def chained(geometry, c, y, normals, h):
             n, ys = _sheets(normals[idx].reshape(-1, 3), y[idx].reshape(-1, 3))
             if len(n) >= 3:
                 x0 = c[idx].mean(axis=0)
-                x, _, _, ok = refined(geometry, x0[None], np.array(ys)[None], h, (0.2, 0.08, 0.03, 0.01))
-                x = newton(geometry, x, 4)[0]
+                x, _, _, ok = refined(geometry, x0[None], np.array(ys)[None], h, CORNER_PROBES)
+                x = newton(geometry, x)[0]
                 if not ok[0] or np.linalg.norm(x - x0) > MEET * h:
                     continue
                 corners.append(x)

@@ -31,14 +31,17 @@ from .features import _h_values
 from .points import kd_tree, spaced
 
 SPACING, BAND = 1 / 3, 1.5  # times h: the samples' grid, and the band of it that is projected
+JITTER = np.array([0.1234, 0.2718, 0.3141])  # times h: the grid's offset from the box
 NEWTON = 12  # Newton steps onto the zero set
 PAIR = 0.7  # times h: samples this close are compared
 TURN, KINK, OPPOSITE = np.radians(15.0), np.radians(10.0), np.radians(170.0)
+FAR = 20  # times the difference step of ∇f: the nearest probe
 PROBES = (0.25, 0.1, 0.04, 0.015, 0.005)  # times h: the one-sided probes, nearer at each step
 CORNER_PROBES = (0.2, 0.08, 0.03, 0.01)
 BEND_PROBE, BENT = 0.05, 0.1  # as in csg: the second difference at 0.05 h exceeds 0.1 times it
 MERGE = 0.2  # times h: crease points closer than this are one
-ON = 1e-6  # times h: a projected point is on the zero set
+ON = 1e-6  # times h: a projected sample is on the zero set
+NEAR = 1e-4  # times h: a feature point is on it (the validity gate allows 1e-3)
 SINGULAR, HESSIAN_STEP = 1e-3, 1e-4  # |∇f| below 1e-3 of its median; difference step times h
 SINGULAR_STEPS = 60
 
@@ -74,23 +77,24 @@ def samples(geometry, h):
     """Points on the zero set ``(n, d)`` about SPACING·h apart, and ``|∇f|`` there ``(n,)``."""
     d = geometry.dim
     lo, hi = geometry.bbox
+    lo = lo - JITTER[:d] * h  # no grid plane or diagonal along a face or edge of a box
     n = np.maximum(np.ceil((hi - lo) / h).astype(int), 1)
     axes = [np.linspace(lo[k], lo[k] + n[k] * h, n[k] + 1) for k in range(d)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
     near = grid[np.abs(geometry.distance(grid)) < BAND * h]
     sub = int(round(1 / SPACING))
     steps = np.array(np.meshgrid(*[np.arange(-(sub // 2), sub // 2 + 1)] * d, indexing="ij")).reshape(d, -1).T
-    idx = np.round((near - lo) / h).astype(np.int64)[:, None, :] * sub + steps[None]
-    idx = np.unique(idx.reshape(-1, d), axis=0)
-    x = lo + idx * (h / sub)
+    idx = (np.round((near - lo) / h).astype(np.int64)[:, None, :] * sub + steps[None]).reshape(-1, d)
+    x = lo + idx * (h / sub)  # the nodes' sub-grids (odd ``sub``) do not overlap
     x = x[np.abs(geometry.distance(x)) < np.sqrt(d) * h / sub]
     x = newton(geometry, x)
     f, g = geometry._f_and_grad(x)
     gn = np.linalg.norm(g, axis=1)
-    inside = ((x >= lo) & (x <= hi)).all(axis=1)
+    inside = ((x >= geometry.bbox[0]) & (x <= hi)).all(axis=1)
     ok = inside & (gn > 0) & (np.abs(f) <= ON * h * np.maximum(gn, 1e-300))
     x, gn = x[ok], gn[ok]
-    keep = spaced(x, 0.5 * SPACING * h) if len(x) else np.zeros(0, dtype=np.int64)
+    cell = np.floor((x - lo) / (0.5 * SPACING * h)).astype(np.int64)  # one sample per cell
+    keep = np.sort(np.unique(cell, axis=0, return_index=True)[1]) if len(x) else np.zeros(0, dtype=np.int64)
     return x[keep], gn[keep]
 
 
@@ -141,11 +145,13 @@ def refined(geometry, c, y, h, probes=PROBES):
         v = y - c[:, None, :]
         v = np.einsum("mdj,mkj->mkd", q, np.einsum("mdj,mkd->mkj", q, v))  # out of the crease
         v -= np.einsum("mkd,mkd->mk", v, normals)[:, :, None] * normals
-        aim = c[:, None, :] + delta * h * _unit(v)
+        delta = max(delta * h, FAR * geometry._step)  # a probe's differences stay on its side
+        aim = c[:, None, :] + delta * _unit(v)
         y = newton(geometry, aim.reshape(-1, d), 6).reshape(m, k, d)
         if step_number:  # the first guess may be off the zero set: its probes move more
-            ok &= (np.linalg.norm(y - aim, axis=2) < 0.5 * delta * h + 1e-12 * h).all(axis=1)
-        normals = _unit(geometry._f_and_grad(y.reshape(-1, d))[1]).reshape(m, k, d)
+            ok &= (np.linalg.norm(y - aim, axis=2) < 0.5 * delta + 1e-12 * h).all(axis=1)
+        side = y + 0.25 * delta * _unit(v)  # the normal a little further into the sheet
+        normals = _unit(geometry._f_and_grad(side.reshape(-1, d))[1]).reshape(m, k, d)
         s = np.linalg.svd(normals, compute_uv=False)
         ok &= s[:, -1] > np.sin(KINK / 2) * s[:, 0]
         c = _meet(normals, y, c)
@@ -159,16 +165,14 @@ def _meet(normals, y, c):
     return c + np.einsum("mdk,mk->md", np.linalg.pinv(normals, rcond=1e-3), r)
 
 
-def creases(geometry, x, h):
+def creases(geometry, x, pairs, h):
     """Points on the zero set's creases ``(m, d)``, their probe points and normals ``(m, 2, d)``.
 
-    ``x (n, d)`` are samples of the zero set (:func:`samples`).
+    ``x (n, d)`` are samples of the zero set (:func:`samples`), ``pairs (p, 2)``
+    those closer than PAIR·h.
     """
     d = geometry.dim
     empty = np.empty((0, d)), np.empty((0, 2, d)), np.empty((0, 2, d))
-    if len(x) < 2:
-        return empty
-    pairs = kd_tree(x).query_pairs(PAIR * h, output_type="ndarray")
     if len(pairs) == 0:
         return empty
     n = _unit(geometry._f_and_grad(x)[1])
@@ -184,9 +188,9 @@ def creases(geometry, x, h):
     cos = np.einsum("md,md->m", normals[:, 0], normals[:, 1])
     ok &= (cos < np.cos(KINK)) & (cos > np.cos(OPPOSITE)) & (np.linalg.norm(c - c0, axis=1) < PAIR * h)
     c, y, normals = c[ok], y[ok], normals[ok]
-    c = newton(geometry, c, 4)
+    c = newton(geometry, c)
     f, g = geometry._f_and_grad(c)
-    ok = (np.abs(f) <= ON * h * np.linalg.norm(g, axis=1)) & bent(geometry, c, h)
+    ok = (np.abs(f) <= NEAR * h * np.linalg.norm(g, axis=1)) & bent(geometry, c, h)
     c, y, normals = c[ok], y[ok], normals[ok]
     keep = spaced(c, MERGE * h) if len(c) else np.zeros(0, dtype=np.int64)
     return c[keep], y[keep], normals[keep]
@@ -210,16 +214,15 @@ def _derivatives(geometry, x, step):
     return f, g, H
 
 
-def singular(geometry, x, gn, h):
+def singular(geometry, x, gn, pairs, h):
     """Points ``(s, d)`` of the zero set where ``∇f`` vanishes, from samples ``x (n, d)``
-    with ``|∇f| = gn (n,)``."""
+    with ``|∇f| = gn (n,)`` and the ``pairs (p, 2)`` of them closer than PAIR·h."""
     d = geometry.dim
-    if len(x) < 2:
-        return np.empty((0, d))
-    tree = kd_tree(x)
-    near = tree.query_ball_point(x, h)
-    low = np.array([gn[i] <= gn[nb].min() and gn[i] < 0.5 * gn[nb].max() for i, nb in enumerate(near)])
-    start = x[low]
+    lowest, highest = gn.copy(), gn.copy()
+    for a, b in (pairs.T, pairs.T[::-1]):
+        np.minimum.at(lowest, a, gn[b])
+        np.maximum.at(highest, a, gn[b])
+    start = x[(gn <= lowest) & (gn < 0.5 * highest)]
     if len(start) == 0:
         return np.empty((0, d))
     typical = float(np.median(gn))
@@ -259,8 +262,9 @@ def detected(geometry, h):
         raise GeometryError(f'features="auto" finds the features of 2-D and 3-D shapes, not {d}-D')
     h = scale(geometry, h)
     x, gn = samples(geometry, h)
-    points = singular(geometry, x, gn, h)
-    c, y, normals = creases(geometry, x, h)
+    pairs = kd_tree(x).query_pairs(PAIR * h, output_type="ndarray").reshape(-1, 2)
+    points = singular(geometry, x, gn, pairs, h)
+    c, y, normals = creases(geometry, x, pairs, h)
     if len(points) and len(c):  # near a singular point every direction bends
         c_far = kd_tree(points).query(c)[0] > 0.5 * h
         c, y, normals = c[c_far], y[c_far], normals[c_far]
