@@ -13,6 +13,7 @@ SAME_SHEET = np.radians(10.0)  # normals closer than this are one sheet
 FOLLOW = np.radians(25.0)  # consecutive points of a chain: their sheets' normals turn less
 ATTACH = 0.35  # times h: a chain end this close to its corner is replaced by it
 REACH = 1.2  # times h: a chain end this close to a corner, heading to it, is joined to it
+TOWARDS = 0.6  # heading to it: within acos(0.6) ≈ 53° of the chain's last h
 
 
 def _same(a, b):
@@ -73,6 +74,15 @@ def _chains(p, t, n, h):
     return out
 
 
+def _back(line, e, h):
+    """The point of ``line`` (a list of ``(3,)``) about h back from its end ``e`` (0 or -1)."""
+    order = line if e == 0 else line[::-1]
+    for x in order[1:]:
+        if np.linalg.norm(x - order[0]) >= h:
+            return x
+    return order[-1]
+
+
 def _sheets(normals, points):
     """Distinct sheets among ``normals (k, 3)`` with points on them: ``(normals, points)``."""
     out_n, out_y = [], []
@@ -107,7 +117,7 @@ def chained(geometry, c, y, normals, h):
     curves : list of (m_i, 3) float
         Polylines; a closed one ends with its first point.
     """
-    from .implicit_features import CORNER_PROBES, newton, refined
+    from .implicit_features import CORNER_PROBES, meet, newton, refined
 
     if len(c) < 2:
         return np.empty((0, 3)), []
@@ -126,9 +136,12 @@ def chained(geometry, c, y, normals, h):
             n, ys = _sheets(normals[idx].reshape(-1, 3), y[idx].reshape(-1, 3))
             if len(n) >= 3:
                 x0 = c[idx].mean(axis=0)
-                x, _, _, ok = refined(geometry, x0[None], np.array(ys)[None], h, CORNER_PROBES)
+                ys = np.array(ys)[None]
+                x, _, _, ok = refined(geometry, x0[None], ys, h, CORNER_PROBES)
+                if not ok[0]:  # a sheet too thin to probe: its planes at the chain ends
+                    x = meet(n[None], ys, x0[None])
                 x = newton(geometry, x)[0]
-                if not ok[0] or np.linalg.norm(x - x0) > MEET * h:
+                if np.linalg.norm(x - x0) > MEET * h:
                     continue
                 corners.append(x)
             elif len(n) == 2 and len(group) == 2:  # one crease, two pieces: join them
@@ -144,12 +157,12 @@ def chained(geometry, c, y, normals, h):
             line = pts[k]
             if closed or len(line) < 2:
                 continue
-            for e, inner in ((0, 1), (-1, -2)):
-                v, ahead = x - line[e], line[e] - line[inner]
+            for e in (0, -1):
+                v, ahead = x - line[e], line[e] - _back(line, e, h)
                 r = np.linalg.norm(v)
                 if r < ATTACH * h and len(line) > 2:
                     line[e] = x
-                elif r < REACH * h and v @ ahead > AHEAD * r * np.linalg.norm(ahead):
+                elif r < REACH * h and v @ ahead > TOWARDS * r * np.linalg.norm(ahead):
                     line.insert(len(line) if e else 0, x)
     curves = []
     for (_, closed), line in zip(chains, pts):

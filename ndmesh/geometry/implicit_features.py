@@ -139,7 +139,7 @@ def refined(geometry, c, y, h, probes=PROBES):
     m, k, d = y.shape
     ok = np.ones(m, dtype=bool)
     normals = _unit(geometry._f_and_grad(y.reshape(-1, d))[1]).reshape(m, k, d)
-    c = _meet(normals, y, c)
+    c = meet(normals, y, c)
     for step_number, delta in enumerate(probes):
         q = np.linalg.qr(normals.transpose(0, 2, 1))[0]  # (m, d, min(k, d)): the normals' span
         v = y - c[:, None, :]
@@ -154,11 +154,11 @@ def refined(geometry, c, y, h, probes=PROBES):
         normals = _unit(geometry._f_and_grad(side.reshape(-1, d))[1]).reshape(m, k, d)
         s = np.linalg.svd(normals, compute_uv=False)
         ok &= s[:, -1] > np.sin(KINK / 2) * s[:, 0]
-        c = _meet(normals, y, c)
+        c = meet(normals, y, c)
     return c, y, normals, ok
 
 
-def _meet(normals, y, c):
+def meet(normals, y, c):
     """The point nearest ``c (m, d)`` where the planes through ``y (m, k, d)`` with
     ``normals (m, k, d)`` meet (least squares if they do not)."""
     r = np.einsum("mkd,mkd->mk", normals, y - c[:, None, :])
