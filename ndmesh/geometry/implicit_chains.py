@@ -137,10 +137,8 @@ def chained(geometry, c, y, normals, h):
             if len(n) >= 3:
                 x0 = c[idx].mean(axis=0)
                 ys = np.array(ys)[None]
-                x, _, _, ok = refined(geometry, x0[None], ys, h, CORNER_PROBES)
-                if not ok[0]:  # a sheet too thin to probe: its planes at the chain ends
-                    x = meet(n[None], ys, x0[None])
-                x = newton(geometry, x)[0]
+                first = meet(n[None], ys, x0[None])  # the planes at the chain ends
+                x = newton(geometry, refined(geometry, first, ys, h, CORNER_PROBES)[0])[0]
                 if np.linalg.norm(x - x0) > MEET * h:
                     continue
                 corners.append(x)

@@ -35,6 +35,7 @@ JITTER = np.array([0.1234, 0.2718, 0.3141])  # times h: the grid's offset from t
 NEWTON = 12  # Newton steps onto the zero set
 PAIR = 0.7  # times h: samples this close are compared
 TURN, KINK, OPPOSITE = np.radians(15.0), np.radians(10.0), np.radians(170.0)
+STRAY = np.radians(30.0)  # a probe whose normal turns more from its sheet's is on another sheet
 FAR = 20  # times the difference step of ∇f: the nearest probe
 PROBES = (0.25, 0.1, 0.04, 0.015, 0.005)  # times h: the one-sided probes, nearer at each step
 CORNER_PROBES = (0.2, 0.08, 0.03, 0.01)
@@ -133,8 +134,9 @@ def refined(geometry, c, y, h, probes=PROBES):
     y, normals : (m, k, d) float
         The last probe points and their unit normals.
     ok : (m,) bool
-        Every probe stayed near where it was aimed and the planes were not
-        parallel.
+        Every probe stayed near where it was aimed and on its sheet, and the
+        planes were not parallel. Where a probe did not, its sheet keeps the
+        last point and normal that did.
     """
     m, k, d = y.shape
     ok = np.ones(m, dtype=bool)
@@ -147,11 +149,17 @@ def refined(geometry, c, y, h, probes=PROBES):
         v -= np.einsum("mkd,mkd->mk", v, normals)[:, :, None] * normals
         delta = max(delta * h, FAR * geometry._step)  # a probe's differences stay on its side
         aim = c[:, None, :] + delta * _unit(v)
-        y = newton(geometry, aim.reshape(-1, d), 6).reshape(m, k, d)
+        probe = newton(geometry, aim.reshape(-1, d), 6).reshape(m, k, d)
+        side = probe + 0.25 * delta * _unit(v)  # the normal a little further into the sheet
+        normal = _unit(geometry._f_and_grad(side.reshape(-1, d))[1]).reshape(m, k, d)
+        # a probe that landed on another sheet (its normal turned) is dropped for the last one
+        good = np.ones((m, k), dtype=bool)
         if step_number:  # the first guess may be off the zero set: its probes move more
-            ok &= (np.linalg.norm(y - aim, axis=2) < 0.5 * delta + 1e-12 * h).all(axis=1)
-        side = y + 0.25 * delta * _unit(v)  # the normal a little further into the sheet
-        normals = _unit(geometry._f_and_grad(side.reshape(-1, d))[1]).reshape(m, k, d)
+            good = np.einsum("mkd,mkd->mk", normal, normals) > np.cos(STRAY)
+            good &= np.linalg.norm(probe - aim, axis=2) < 0.5 * delta + 1e-12 * h
+        ok &= good.all(axis=1)
+        y = np.where(good[:, :, None], probe, y)
+        normals = np.where(good[:, :, None], normal, normals)
         s = np.linalg.svd(normals, compute_uv=False)
         ok &= s[:, -1] > np.sin(KINK / 2) * s[:, 0]
         c = meet(normals, y, c)
