@@ -138,8 +138,11 @@ def chained(geometry, c, y, normals, h):
                 x0 = c[idx].mean(axis=0)
                 ys = np.array(ys)[None]
                 first = meet(n[None], ys, x0[None])  # the planes at the chain ends
-                x = newton(geometry, refined(geometry, first, ys, h, CORNER_PROBES)[0])[0]
-                if np.linalg.norm(x - x0) > MEET * h:
+                x, _, _, ok = refined(geometry, first, ys, h, CORNER_PROBES)
+                x = newton(geometry, x)[0]
+                # not where a probe left its sheet: a sheet that turns within the probes, as
+                # where a crease runs into a cusp
+                if not ok[0] or np.linalg.norm(x - x0) > MEET * h:
                     continue
                 corners.append(x)
             elif len(n) == 2 and len(group) == 2:  # one crease, two pieces: join them

@@ -10,14 +10,18 @@ mesh size h. The steps:
    the two sheets cross, each plane taken at a one-sided probe point that
    comes closer (PROBES·h) at every step (:func:`refined`). A point is kept
    where the two one-sided normals still differ by KINK and the second
-   difference of the distance at BEND_PROBE·h says the surface bends there.
+   difference of the distance at BEND_PROBE·h says the surface bends there,
+   and the solid reaches THIN·h in from it (not where a crease runs into a
+   cusp, the solid thinner than the mesh can follow).
 3. In 2-D the crease points are corners. In 3-D they are chained into
    polylines (:mod:`.implicit_chains`), and where the ends of chains meet
    the sheets of those ends are intersected: three or more make a corner.
 4. Singular points, where ``∇f`` vanishes on the zero set (cusps, a cone's
    apex): samples where ``|∇f|`` is a local minimum well below its
    neighbours' start a Newton iteration on ``∇f = 0``; those that end on the
-   zero set with ``|∇f|`` below SINGULAR times its typical value are kept.
+   zero set with ``|∇f|`` below SINGULAR times its typical value are kept,
+   unless another lies within ALONE·h (then they sample a singular curve, a
+   cusp edge, which is left to the mesh).
 
 The cost is one function evaluation per grid node of spacing h and about
 ``2 d + 1`` per sample near the surface (``O(area / h²)`` in 3-D), then a
@@ -41,10 +45,12 @@ PROBES = (0.25, 0.1, 0.04, 0.015, 0.005)  # times h: the one-sided probes, neare
 CORNER_PROBES = (0.2, 0.08, 0.03, 0.01)
 BEND_PROBE, BENT = 0.05, 0.1  # as in csg: the second difference at 0.05 h exceeds 0.1 times it
 MERGE = 0.2  # times h: crease points closer than this are one
+THIN = 0.25  # times h: a crease point's solid reaches this far in along the normals' bisector
 ON = 1e-6  # times h: a projected sample is on the zero set
 NEAR = 1e-4  # times h: a feature point is on it (the validity gate allows 1e-3)
 SINGULAR, HESSIAN_STEP = 1e-3, 1e-4  # |∇f| below 1e-3 of its median; difference step times h
 SINGULAR_STEPS = 60
+ALONE = 1.5  # times h: a singular point with another this close is on a singular curve
 
 
 def scale(geometry, h):
@@ -199,6 +205,8 @@ def creases(geometry, x, pairs, h):
     c = newton(geometry, c)
     f, g = geometry._f_and_grad(c)
     ok = (np.abs(f) <= NEAR * h * np.linalg.norm(g, axis=1)) & bent(geometry, c, h)
+    inward = -_unit(normals.sum(axis=1))  # not where the solid is thinner than THIN·h (a cusp)
+    ok &= geometry.distance(c + THIN * h * inward) < 0
     c, y, normals = c[ok], y[ok], normals[ok]
     keep = spaced(c, MERGE * h) if len(c) else np.zeros(0, dtype=np.int64)
     return c[keep], y[keep], normals[keep]
@@ -248,8 +256,12 @@ def singular(geometry, x, gn, pairs, h):
     ok = (best_g < SINGULAR * typical) & (np.abs(f) < SINGULAR * typical * h)
     ok &= np.linalg.norm(best - start, axis=1) < h
     found = best[ok]
-    keep = spaced(found, 0.5 * h) if len(found) else np.zeros(0, dtype=np.int64)
-    return found[keep]
+    if len(found) == 0:
+        return found
+    found = found[spaced(found, 0.5 * h)]
+    # a row of them is a singular curve (a cusp edge), not a point: none is kept
+    alone = kd_tree(found).query(found, k=2)[0][:, 1] > ALONE * h if len(found) > 1 else [True]
+    return found[alone]
 
 
 def detected(geometry, h):
