@@ -2,12 +2,13 @@
 
 import itertools
 
-import ndmesh
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
+
+import ndmesh
 from benchmarks import families_implicit
 from ndmesh.geometry.features import samples
-from scipy.spatial import cKDTree
 
 
 def _rotation(rng):
@@ -20,9 +21,9 @@ def _box(rng):
     """A rotated box as one max of planes, its corners ``(8, 3)`` and its edges' ends."""
     R, c, s = _rotation(rng), rng.uniform(-0.2, 0.2, 3), rng.uniform(0.4, 0.8, 3)
     corners = np.array(list(itertools.product((-1, 1), repeat=3))) * s @ R.T + c
-    f = lambda p: np.max(np.abs((p - c) @ R) - s, axis=1)  # noqa: E731
+    f = lambda p: np.max(np.abs((p - c) @ R) - s, axis=1)
     edges = [(a, b) for a, b in itertools.combinations(range(8), 2)
-             if np.abs(corners[a] - corners[b]).sum() > 0 and bin(a ^ b).count("1") == 1]
+             if np.abs(corners[a] - corners[b]).sum() > 0 and (a ^ b).bit_count() == 1]
     return ndmesh.Implicit(f, [[-1.8] * 3, [1.8] * 3], features="auto"), corners, edges
 
 
@@ -55,7 +56,7 @@ def _cube(**features):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_an_implicit_cube_with_found_features_meshes_as_with_given_ones(seed):
     corners = np.array(list(itertools.product((0.0, 1.0), repeat=3)))
-    edges = [corners[[a, b]] for a, b in itertools.combinations(range(8), 2) if bin(a ^ b).count("1") == 1]
+    edges = [corners[[a, b]] for a, b in itertools.combinations(range(8), 2) if (a ^ b).bit_count() == 1]
     given = ndmesh.generate(_cube(corners=corners, edges=edges), 0.2, seed=seed)
     found = ndmesh.generate(_cube(features="auto"), 0.2, seed=seed)
     for mesh in (given, found):

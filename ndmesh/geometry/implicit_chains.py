@@ -140,9 +140,10 @@ def chained(geometry, c, y, normals, h):
                 first = meet(n[None], ys, x0[None])  # the planes at the chain ends
                 x, _, _, ok = refined(geometry, first, ys, h, CORNER_PROBES)
                 x = newton(geometry, x)[0]
-                # not where a probe left its sheet: a sheet that turns within the probes, as
-                # where a crease runs into a cusp
-                if not ok[0] or np.linalg.norm(x - x0) > MEET * h:
+                # Where a probe left its sheet (a sheet too narrow to probe, or one that turns
+                # within the probes, as where a crease runs into a cusp) a chain must reach it.
+                seen = np.linalg.norm(c[idx] - x, axis=1).min() < ATTACH * h
+                if not (ok[0] or seen) or np.linalg.norm(x - x0) > MEET * h:
                     continue
                 corners.append(x)
             elif len(n) == 2 and len(group) == 2:  # one crease, two pieces: join them

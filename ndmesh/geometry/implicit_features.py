@@ -89,7 +89,7 @@ def samples(geometry, h):
     axes = [np.linspace(lo[k], lo[k] + n[k] * h, n[k] + 1) for k in range(d)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
     near = grid[np.abs(geometry.distance(grid)) < BAND * h]
-    sub = int(round(1 / SPACING))
+    sub = round(1 / SPACING)
     steps = np.array(np.meshgrid(*[np.arange(-(sub // 2), sub // 2 + 1)] * d, indexing="ij")).reshape(d, -1).T
     idx = (np.round((near - lo) / h).astype(np.int64)[:, None, :] * sub + steps[None]).reshape(-1, d)
     x = lo + idx * (h / sub)  # the nodes' sub-grids (odd ``sub``) do not overlap
