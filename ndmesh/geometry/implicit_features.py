@@ -99,7 +99,15 @@ def samples(geometry, h):
     gn = np.linalg.norm(g, axis=1)
     inside = ((x >= geometry.bbox[0]) & (x <= hi)).all(axis=1)
     ok = inside & (gn > 0) & (np.abs(f) <= ON * h * np.maximum(gn, 1e-300))
-    x, gn = x[ok], gn[ok]
+    x, f, gn = x[ok], f[ok], gn[ok]
+    # Not on a crease itself (Newton from outside a convex crease ends there): there the
+    # differences mix the two sheets' gradients. f's second difference along an axis
+    # across the crease is about r |∇f|, on a smooth sheet r² |f''|.
+    r = FAR * geometry._step
+    e = r * np.eye(d)
+    v = geometry._f(np.concatenate([x + s * e[k] for k in range(d) for s in (1, -1)])).reshape(d, 2, len(x))
+    kink = (np.abs(v[:, 0] + v[:, 1] - 2 * f) > 0.1 * r * gn).any(axis=0)
+    x, gn = x[~kink], gn[~kink]
     cell = np.floor((x - lo) / (0.5 * SPACING * h)).astype(np.int64)  # one sample per cell
     keep = np.sort(np.unique(cell, axis=0, return_index=True)[1]) if len(x) else np.zeros(0, dtype=np.int64)
     return x[keep], gn[keep]
