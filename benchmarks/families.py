@@ -14,9 +14,12 @@ volume error and the issue's targets: 100 % valid; in 3-D a minimum dihedral
 of 25° where every input angle is at least 60°, else min(25°, 0.4 × the
 smallest input angle); in 4-D 10°; mean q ≥ 0.90. Where a family knows its
 input's corners and sharp edges (``facts["corners"]``, ``facts["edges"]``:
-the extrusions and revolutions of :mod:`benchmarks.families_sweeps`), every
-corner must be a mesh vertex and every edge sample within 0.05·h of a
-boundary edge of the mesh (the corner and edge gaps).
+the extrusions and revolutions of :mod:`benchmarks.families_sweeps`, the
+``Implicit`` lenses, capped quadrics, cut balls, spindles and cones of
+:mod:`benchmarks.families_implicit`), every corner must be a mesh vertex and
+every edge sample within 0.05·h of a boundary edge of the mesh (the corner
+and edge gaps). The ``-auto`` families are the same ``Implicit`` members
+built with ``features="auto"``, as a user who knows no features would.
 
     PYTHONPATH=. python -m benchmarks.families [CORPUS_FOLDER] [--seeds 0 1 2 3]
         [--families slanted csg3 ...] [--quick] [--timeout 240]

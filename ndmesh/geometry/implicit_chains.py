@@ -117,7 +117,7 @@ def chained(geometry, c, y, normals, h):
     curves : list of (m_i, 3) float
         Polylines; a closed one ends with its first point.
     """
-    from .implicit_features import CORNER_PROBES, meet, newton, refined
+    from .implicit_features import CORNER_PROBES, meet, newton, polished, refined
 
     if len(c) < 2:
         return np.empty((0, 3)), []
@@ -138,8 +138,8 @@ def chained(geometry, c, y, normals, h):
                 x0 = c[idx].mean(axis=0)
                 ys = np.array(ys)[None]
                 first = meet(n[None], ys, x0[None])  # the planes at the chain ends
-                x, _, _, ok = refined(geometry, first, ys, h, CORNER_PROBES)
-                x = newton(geometry, x)[0]
+                x, probes, _, ok = refined(geometry, first, ys, h, CORNER_PROBES)
+                x = newton(geometry, polished(geometry, x, probes, h) if ok[0] else x)[0]
                 # Where a probe left its sheet (a sheet too narrow to probe, or one that turns
                 # within the probes, as where a crease runs into a cusp) a chain must reach it.
                 seen = np.linalg.norm(c[idx] - x, axis=1).min() < ATTACH * h

@@ -48,7 +48,7 @@ MERGE = 0.2  # times h: crease points closer than this are one
 THIN = 0.25  # times h: a crease point's solid reaches this far in along the normals' bisector
 ON = 1e-6  # times h: a projected sample is on the zero set
 NEAR = 1e-4  # times h: a feature point is on it (the validity gate allows 1e-3)
-SINGULAR, HESSIAN_STEP = 1e-3, 1e-4  # |∇f| below 1e-3 of its median; difference step times h
+SINGULAR, HESSIAN_STEP = 1e-3, 1e-5  # |∇f| below 1e-3 of its median; difference step times h
 SINGULAR_STEPS = 60
 ALONE = 1.5  # times h: a singular point with another this close is on a singular curve
 
@@ -178,6 +178,27 @@ def refined(geometry, c, y, h, probes=PROBES):
         ok &= s[:, -1] > np.sin(KINK / 2) * s[:, 0]
         c = meet(normals, y, c)
     return c, y, normals, ok
+
+
+def polished(geometry, x, y, h, steps=3):
+    """Corners ``x (m, d)`` of the sheets probed at ``y (m, k, d)`` (:func:`refined`), to
+    round-off: Newton's method on the sheets' own functions, each extrapolated to ``x``
+    (quadratically, from ``f`` and ``∇f`` at 1, 2 and 3 probe steps along the line to its
+    probe). A point that moves more than a probe step keeps its place."""
+    m, k, d = y.shape
+    delta = max(CORNER_PROBES[-1] * h, FAR * geometry._step)
+    s = delta * np.arange(1.0, 4.0)
+    start = x
+    for _ in range(steps):
+        w = _unit(y - x[:, None, :])
+        z = x[:, None, None, :] + s[None, None, :, None] * w[:, :, None, :]  # (m, k, 3, d)
+        f, g = geometry._f_and_grad(z.reshape(-1, d))
+        f, g = f.reshape(m, k, 3), g.reshape(m, k, 3, d)
+        F = 3 * f[:, :, 0] - 3 * f[:, :, 1] + f[:, :, 2]
+        G = 3 * g[:, :, 0] - 3 * g[:, :, 1] + g[:, :, 2]
+        x = x - np.einsum("mdk,mk->md", np.linalg.pinv(G, rcond=1e-3), F)
+    moved = np.linalg.norm(x - start, axis=1) > delta
+    return np.where(moved[:, None], start, x)
 
 
 def meet(normals, y, c):
