@@ -68,3 +68,16 @@ def test_feature_gaps_measure_the_distance_to_boundary_edges():
     corner_gap, edge_gap = families_sweeps.feature_gaps(
         mesh.points, mesh.cells, box.corners() + [0.01, 0, 0], edge + [0, -0.02, 0.0])  # outside: the box edge is nearest
     assert corner_gap == pytest.approx(0.01) and edge_gap == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize("name", ["implicit-lens", "implicit-quadric", "implicit-planes", "cusp-point", "cone"])
+def test_implicit_members_know_their_features(name):
+    for seed in range(4):
+        geom, h, facts = families.family(name)[1](np.random.default_rng(seed), 5000)
+        assert np.abs(geom(facts["corners"])).max(initial=0.0) < 1e-9
+        assert np.abs(geom(facts["edges"])).max(initial=0.0) < 1e-9
+        # the -auto twin is the same member, built to find its features
+        twin, h2, _ = families.family(name + "-auto")[1](np.random.default_rng(seed), 5000)
+        assert twin.auto and not geom.auto and h2 == h
+        x = np.random.default_rng(seed).uniform(*geom.bbox, (100, 3))
+        assert np.array_equal(twin(x), geom(x))

@@ -7,6 +7,7 @@ from .base import Geometry, check_bbox
 from .features import Curve, polyline, samples
 from .implicit_features import detected, newton, scale
 from .points import as_points, spaced
+from .sweeps import _tightened
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
 TWINS = 0.3  # times h: found corners closer than this are one
@@ -139,7 +140,7 @@ class Implicit(Geometry):
             points = np.vstack([corners, *[x[[0, -1]] for x in lines if not np.array_equal(x[0], x[-1])]])
             h0 = scale(self, h)  # twins (a corner and chain ends on it) are one, the corner first
             points = points[spaced(points, TWINS * h0)] if len(points) else points
-            self._memo = (key, (points, curves))
+            self._memo = (key, (points, curves), [_radius(x, h0) for x in lines])
         return self._memo[1]
 
     def _onto(self, x):
@@ -159,10 +160,24 @@ class Implicit(Geometry):
 
     def feature_points(self, h):
         points, curves = self._features(h)
-        return np.vstack([points, samples(curves, h, self.dim)])
+        if not self.auto:
+            return np.vstack([points, samples(curves, h, self.dim)])
+        # found curves are sampled closer where they bend tightly (chords sag by 0.04 h)
+        along = [samples([c], _tightened(h, r), self.dim) for c, r in zip(curves, self._memo[2])]
+        return np.vstack([points, *along])
 
     def __repr__(self):
         return f"Implicit({getattr(self.f, '__name__', 'f')}, dim={self.dim})"
+
+
+def _radius(x, h):
+    """The smallest radius of curvature of the polyline ``x (k, d)``, from the circles
+    through its consecutive points at least h/10 apart (inf for a straight one)."""
+    a, b, c = x[:-2], x[1:-1], x[2:]
+    ab, bc, ca = (np.linalg.norm(u, axis=1) for u in (b - a, c - b, a - c))
+    cross = np.linalg.norm(np.cross(b - a, c - a), axis=-1) if x.shape[1] == 3 else np.zeros(len(a))
+    ok = (ab > 0.1 * h) & (bc > 0.1 * h) & (cross > 0)
+    return float((ab * bc * ca / (2 * np.where(ok, cross, 1.0)))[ok].min()) if ok.any() else np.inf
 
 
 def _polyline(points, d, onto=None):
