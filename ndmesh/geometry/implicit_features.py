@@ -4,7 +4,9 @@
 mesh size h. The steps:
 
 1. Samples of the zero set: a grid of spacing h over the box, refined to
-   SPACING·h near the zero set and Newton-projected onto it.
+   SPACING·h near the zero set and Newton-projected onto it; samples that
+   land on a crease itself (where differences mix two sheets' gradients)
+   are dropped.
 2. Creases: two samples within PAIR·h whose normals turn by more than TURN
    are a first guess; it is moved onto the line where the tangent planes of
    the two sheets cross, each plane taken at a one-sided probe point that
@@ -15,7 +17,9 @@ mesh size h. The steps:
    cusp, the solid thinner than the mesh can follow).
 3. In 2-D the crease points are corners. In 3-D they are chained into
    polylines (:mod:`.implicit_chains`), and where the ends of chains meet
-   the sheets of those ends are intersected: three or more make a corner.
+   the sheets of those ends are intersected: three or more make a corner,
+   polished to round-off by Newton's method on each sheet's function
+   extrapolated from its side (:func:`polished`).
 4. Singular points, where ``∇f`` vanishes on the zero set (cusps, a cone's
    apex): samples where ``|∇f|`` is a local minimum well below its
    neighbours' start a Newton iteration on ``∇f = 0``; those that end on the
@@ -23,9 +27,10 @@ mesh size h. The steps:
    unless another lies within ALONE·h (then they sample a singular curve, a
    cusp edge, which is left to the mesh).
 
-The cost is one function evaluation per grid node of spacing h and about
-``2 d + 1`` per sample near the surface (``O(area / h²)`` in 3-D), then a
-few hundred per candidate crease point (``O(crease length / h)``).
+The cost is ``2 d + 1`` function evaluations per grid node of spacing h and
+about a hundred per sample near the surface (Newton steps with a differenced
+gradient; ``O(area / h²)`` in 3-D), then a few hundred per candidate crease
+point (``O(crease length / h)``) and per candidate corner or singular point.
 """
 
 import numpy as np
