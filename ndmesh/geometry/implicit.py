@@ -4,10 +4,13 @@ import numpy as np
 
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
-from .features import polyline, samples
-from .points import as_points
+from .features import Curve, polyline, samples
+from .implicit_features import detected, newton, scale
+from .points import as_points, spaced
+from .sweeps import _tightened
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
+TWINS = 0.3  # times h: found corners closer than this are one
 
 
 class Implicit(Geometry):
@@ -34,7 +37,13 @@ class Implicit(Geometry):
         Sharp edges as polylines on the surface (closed when the last point
         equals the first): sampled at spacing about h as fixed mesh vertices,
         their end points corners. A function gives no sign of its sharp
-        edges; without them the mesh rounds them off.
+        edges; without them (or ``features="auto"``) the mesh rounds them off.
+    features : {None, "auto"}
+        ``"auto"`` finds the sharp features from ``f`` at each mesh size h
+        (2-D and 3-D; see :mod:`.implicit_features`): creases where the
+        gradient jumps (edges), points where three or more sheets meet or,
+        in 2-D, two (corners), and singular points where ``∇f`` vanishes on
+        the surface (cusps, a cone's apex). Not with ``corners`` or ``edges``.
 
     Examples
     --------
@@ -43,7 +52,7 @@ class Implicit(Geometry):
     array([-0.75])
     """
 
-    def __init__(self, f, bbox, *, gradient=None, corners=None, edges=None):
+    def __init__(self, f, bbox, *, gradient=None, corners=None, edges=None, features=None):
         if not callable(f):
             raise GeometryError(f"Implicit needs a callable f(points) -> (n,), got {f!r}")
         if gradient is not None and not callable(gradient):
@@ -55,6 +64,14 @@ class Implicit(Geometry):
         self._step = _FD_STEP * float(extent.max())
         self._cap = float(np.linalg.norm(extent))
         d = self.dim
+        if not (features is None or (isinstance(features, str) and features == "auto")):
+            raise GeometryError(f'Implicit features must be None or "auto", got {features!r}')
+        if features == "auto" and (corners is not None or edges is not None):
+            raise GeometryError('Implicit takes corners= and edges=, or features="auto", not both')
+        if features == "auto" and d not in (2, 3):
+            raise GeometryError(f'features="auto" finds the features of 2-D and 3-D shapes, not {d}-D')
+        self.auto = features == "auto"
+        self._memo = None  # (constant size, (points, curves)) found at it
         self._corners = np.empty((0, d)) if corners is None else as_points(corners, d, "corners")
         self._edges = [] if edges is None else [_polyline(e, d) for e in edges]
         ends = [e.at(np.array([0.0, 1.0])) for e in self._edges if not e.closed]
@@ -112,24 +129,60 @@ class Implicit(Geometry):
         gn = np.sqrt(np.einsum("ij,ij->i", g, g))[:, None]
         return np.divide(g, gn, out=np.zeros_like(g), where=gn > 0)
 
+    def _features(self, h):
+        """``(points (k, d), curves)``: the given features, or those found at ``h``."""
+        if not self.auto:
+            return self._points, self._edges
+        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        if key is None or self._memo is None or self._memo[0] != key:
+            corners, lines = detected(self, h)
+            curves = [_polyline(x, self.dim, onto=self._onto) for x in lines]
+            points = np.vstack([corners, *[x[[0, -1]] for x in lines if not np.array_equal(x[0], x[-1])]])
+            h0 = scale(self, h)  # twins (a corner and chain ends on it) are one, the corner first
+            points = points[spaced(points, TWINS * h0)] if len(points) else points
+            self._memo = (key, (points, curves), [_radius(x, h0) for x in lines])
+        return self._memo[1]
+
+    def _onto(self, x):
+        return newton(self, x, 4)
+
     def corners(self):
+        """The given corners, or (``features="auto"``) those found at the last size asked."""
+        if self.auto:
+            return self._memo[1][0] if self._memo is not None else np.empty((0, self.dim))
         return self._points
 
     def point_features(self, h):
-        return self._points
+        return self._features(h)[0]
 
     def sharp_curves(self, h):
-        return list(self._edges)
+        return list(self._features(h)[1])
 
     def feature_points(self, h):
-        return np.vstack([self._points, samples(self._edges, h, self.dim)])
+        points, curves = self._features(h)
+        if not self.auto:
+            return np.vstack([points, samples(curves, h, self.dim)])
+        # found curves are sampled closer where they bend tightly (chords sag by 0.04 h)
+        along = [samples([c], _tightened(h, r), self.dim) for c, r in zip(curves, self._memo[2])]
+        return np.vstack([points, *along])
 
     def __repr__(self):
         return f"Implicit({getattr(self.f, '__name__', 'f')}, dim={self.dim})"
 
 
-def _polyline(points, d):
-    """A user's edge ``(k, d)`` as a :class:`~.features.Curve`, closed if it ends where it starts."""
+def _radius(x, h):
+    """The smallest radius of curvature of the polyline ``x (k, d)``, from the circles
+    through its consecutive points at least h/10 apart (inf for a straight one)."""
+    a, b, c = x[:-2], x[1:-1], x[2:]
+    ab, bc, ca = (np.linalg.norm(u, axis=1) for u in (b - a, c - b, a - c))
+    cross = np.linalg.norm(np.cross(b - a, c - a), axis=-1) if x.shape[1] == 3 else np.zeros(len(a))
+    ok = (ab > 0.1 * h) & (bc > 0.1 * h) & (cross > 0)
+    return float((ab * bc * ca / (2 * np.where(ok, cross, 1.0)))[ok].min()) if ok.any() else np.inf
+
+
+def _polyline(points, d, onto=None):
+    """An edge ``(k, d)`` as a :class:`~.features.Curve`, closed if it ends where it starts;
+    ``onto`` maps the points along its chords onto the surface."""
     x = as_points(points, d, "an edge's points")
     if len(x) < 2:
         raise GeometryError(f"an edge needs at least 2 points, got {len(x)}")
@@ -137,4 +190,6 @@ def _polyline(points, d):
     curve = polyline(x, closed=closed)
     if curve is None:
         raise GeometryError("an edge has zero length: its points coincide")
+    if onto is not None:
+        return Curve(lambda t: onto(curve.at(t)), curve.length, closed)
     return curve
