@@ -178,7 +178,13 @@ def test_a_signal_during_a_write_removes_the_temp_file(tmp_path, capsys, monkeyp
 
     monkeypatch.setitem(nio.FORMATS, ".vtu", (reader, killed_midway))
     handler = signal.getsignal(signal.SIGTERM)
-    rc, _, err = run(capsys, "convert", source, target, "--force")
+    # A process started in the background (nohup, `&`) ignores SIGINT, and Python then installs
+    # no KeyboardInterrupt handler; Ctrl-C in a terminal reaches one that has it.
+    interactive = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        rc, _, err = run(capsys, "convert", source, target, "--force")
+    finally:
+        signal.signal(signal.SIGINT, interactive)
     assert rc == status and len(err.strip().splitlines()) == 1, err
     assert seen and seen[0].startswith(".tet.tmp")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tet.npz", "tet.vtu"]
