@@ -73,7 +73,7 @@ def _geometry_api():
 
     classes = [ndmesh.Ball, ndmesh.Box, ndmesh.HalfSpace, ndmesh.Ellipsoid, ndmesh.Cylinder,
                ndmesh.Torus, ndmesh.Polygon, ndmesh.Grid, ndmesh.Surface, ndmesh.Extrusion,
-               ndmesh.Revolution]
+               ndmesh.Revolution, ndmesh.Implicit]
     out = [f for n, f in vars(Geometry).items() if inspect.isfunction(f) and not n.startswith("_")]
     out += [Geometry.__call__, Geometry.__or__, Geometry.__and__, Geometry.__sub__]
     out += [c.__init__ for c in classes] + [ndmesh.Grid.from_geometry, ndmesh.Surface.from_file]

@@ -1,6 +1,11 @@
 """Any level set ``f(x) = 0`` (negative inside) as a geometry."""
 
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
@@ -52,7 +57,10 @@ class Implicit(Geometry):
     array([-0.75])
     """
 
-    def __init__(self, f, bbox, *, gradient=None, corners=None, edges=None, features=None):
+    def __init__(self, f: Callable[[NDArray[np.float64]], ArrayLike], bbox: ArrayLike, *,
+                 gradient: Callable[[NDArray[np.float64]], ArrayLike] | None = None,
+                 corners: ArrayLike | None = None, edges: Sequence[ArrayLike] | None = None,
+                 features: str | None = None) -> None:
         if not callable(f):
             raise GeometryError(f"Implicit needs a callable f(points) -> (n,), got {f!r}")
         if gradient is not None and not callable(gradient):
@@ -116,7 +124,7 @@ class Implicit(Geometry):
         v = self._f((p[None, :, :] + shifts[:, None, :]).reshape(-1, d)).reshape(2 * d + 1, n)
         return v[0], ((v[1 : d + 1] - v[d + 1 :]) / (2 * self._step)).T
 
-    def distance(self, p):
+    def distance(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         f, g = self._f_and_grad(p)
         gn = np.sqrt(np.einsum("ij,ij->i", g, g))
         d = np.sign(f) * self._cap
@@ -124,7 +132,7 @@ class Implicit(Geometry):
         d[ok] = f[ok] / gn[ok]
         return d
 
-    def gradient(self, p):
+    def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         g = self._user_grad(p) if self._user_gradient is not None else self._f_and_grad(p)[1]
         gn = np.sqrt(np.einsum("ij,ij->i", g, g))[:, None]
         return np.divide(g, gn, out=np.zeros_like(g), where=gn > 0)
