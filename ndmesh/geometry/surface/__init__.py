@@ -26,10 +26,18 @@ from ..base import Geometry
 from ..features import _h_values
 from ..points import kd_tree
 from .distance import triangle_samples
-from .features import feature_curves, patches, polylines, resampled, sharp_edges
+from .features import (
+    absorbed,
+    feature_curves,
+    patches,
+    polylines,
+    resampled,
+    sharp_edges,
+    vertex_normals,
+)
 from .read import read_triangles
 from .solid import enclosed, note
-from .topology import checked, face_areas, signed_volume
+from .topology import checked, face_areas, raw_arrays, signed_volume
 
 log = logging.getLogger(__name__)
 
@@ -37,11 +45,7 @@ _PAD = 0.02  # bbox margin, times the box size
 _GRID_PAD = 4  # grid cells beyond the bbox on each side
 _RESOLUTION = (64, 160)  # default range of grid cells along the longest side
 _THIN = (400, 2e7)  # a thin part's grid: cells along the longest side, nodes in all
-# A corner absorbs the feature points closer than MERGE times the local h
-# along the surface: the segment to them is within SAME_SIDE of its length
-# of the surface and their normals (round a vertex: the faces' mean) agree
-# within 60°, so that the two sides of a thin wall keep their own features.
-MERGE, SAME_SIDE, SAME_NORMAL = 0.5, 0.25, 0.5
+MERGE = 0.5  # times the local h: a corner absorbs the feature points this close (features.absorbed)
 
 
 class Surface(Geometry):
@@ -93,7 +97,7 @@ class Surface(Geometry):
     def __init__(self, vertices: ArrayLike, faces: ArrayLike, *, feature_angle: float = 30.0,
                  repair: bool = False, tol: float | None = None, resolution: int | None = None,
                  winding: bool | None = None) -> None:
-        v, f = _arrays(vertices, faces)
+        v, f = raw_arrays(vertices, faces)
         self.vertices, self.faces, self._checks = checked(v, f, repair=repair, tol=tol)
         self.n_shells = self._checks["shells"]
         self.vertices.flags.writeable = False
@@ -292,7 +296,7 @@ class Surface(Geometry):
         own triangles, far closer together than the mesh size; fixed points
         that close would make flat cells. Greedily, in order, each kept corner
         absorbs the feature points within ``MERGE`` times the local ``h`` along
-        the surface (not those across a thin wall, see ``SAME_SIDE``).
+        the surface (not those across a thin wall, see :func:`.features.absorbed`).
         """
         return self._merged(h)[1]
 
@@ -304,24 +308,7 @@ class Surface(Geometry):
         ends = [c.at(np.array([0.0, 1.0])) for c in self.sharp_curves(h) if not c.closed]
         corners = self._distinct(np.vstack([self._ranked_corners(), *ends]))
         own = self._distinct(np.vstack([corners, resampled(self.vertices, self.feature_curves, h)]))
-        drop = np.zeros(len(own), dtype=bool)
-        if len(corners) > 1:
-            r = MERGE * _h_values(h, own)
-            pairs = kd_tree(own).query_pairs(float(r.max()), output_type="ndarray")
-            i, j = pairs.T if len(pairs) else (np.zeros(0, dtype=np.int64),) * 2
-            gap = np.linalg.norm(own[i] - own[j], axis=1)
-            # a corner absorbs a point along the surface, not one across a thin wall
-            mid = np.abs(self.distance(0.5 * (own[i] + own[j])))
-            n = self._normals_at(own)
-            near = ((gap < np.minimum(r[i], r[j])) & (mid <= SAME_SIDE * gap) & (i < len(corners))
-                    & ((n[i] * n[j]).sum(axis=1) >= SAME_NORMAL))
-            nbrs = [[] for _ in range(len(corners))]
-            for a, b in zip(i[near], j[near]):
-                nbrs[a].append(b)
-            for a in range(len(corners)):  # greedily, in order: a kept corner absorbs
-                if not drop[a]:
-                    drop[nbrs[a]] = True
-        keep = np.flatnonzero(~drop)
+        keep = absorbed(own, len(corners), MERGE * _h_values(h, own), self.distance, self._normals_at)
         out = (own[keep], own[keep[keep < len(corners)]])
         if key is not None:
             self._merge_memo = (key, out)
@@ -330,15 +317,15 @@ class Surface(Geometry):
     def _normals_at(self, x):
         """Unit normals at surface points ``x (k, 3)``: the area-weighted mean of the faces
         round a vertex, else the normal of the nearest face, ``(k, 3)``."""
-        faces, normals = self._solid[:2]
-        area = np.linalg.norm(np.cross(*(self.vertices[faces[:, 1:]] - self.vertices[faces[:, :1]])
-                                       .transpose(1, 0, 2)), axis=1)
-        at_vertex = np.zeros((len(self.vertices), 3))
-        for k in range(3):
-            np.add.at(at_vertex, faces[:, k], area[:, None] * normals)
         dist, v = kd_tree(self.vertices).query(x)
-        n = np.where((dist <= 1e-12 * self.spacing)[:, None], at_vertex[v], normals[self.closest_points(x)[1]])
+        n = self._vertex_normals[v]
+        off = dist > 1e-12 * self.spacing
+        n[off] = self._solid[1][self.closest_points(x[off])[1]]
         return n / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+
+    @cached_property
+    def _vertex_normals(self):
+        return vertex_normals(self.vertices, *self._solid[:2])
 
     def _ranked_corners(self):
         """The corners, those where more feature edges meet first (they absorb the others)."""
@@ -408,37 +395,3 @@ def _thin_resolution(vertices, faces):
         log.info("thin part (about %.3g thick): %d grid cells along the longest side",
                  thick, int(res))
     return res
-
-
-def _arrays(vertices, faces):
-    """Validate the raw arrays: shapes, finite coordinates, valid indices."""
-    try:
-        v = np.array(vertices, dtype=np.float64)
-        f = np.array(faces)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError("Surface needs numeric vertices (n, 3) and faces (m, 3)") from exc
-    if v.ndim != 2 or v.shape[1] != 3 or len(v) == 0:
-        raise GeometryError(f"Surface vertices must have shape (n, 3), got {v.shape}")
-    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
-        raise GeometryError(
-            f"Surface faces must be a non-empty (m, 3) array of vertex indices, got {f.shape}"
-        )
-    integral = np.issubdtype(f.dtype, np.integer) or (
-        np.issubdtype(f.dtype, np.floating) and (f == np.round(f)).all()
-    )
-    if not integral:
-        raise GeometryError("Surface faces must hold integer vertex indices")
-    f = f.astype(np.int64)
-    if f.min() < 0 or f.max() >= len(v):
-        raise GeometryError(
-            f"Surface faces refer to vertex {int(f.max()) if f.max() >= len(v) else int(f.min())}, "
-            f"but there are {len(v)} vertices (0 to {len(v) - 1})"
-        )
-    bad = ~np.isfinite(v[np.unique(f)]).all(axis=1)
-    if bad.any():
-        idx = np.unique(f)[bad]
-        raise GeometryError(
-            f"the surface has {len(idx)} vertices with NaN or infinite coordinates, e.g. "
-            f"vertex {int(idx[0])} = {v[idx[0]].tolist()}; fix or remove them"
-        )
-    return v, f

@@ -12,7 +12,13 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from ..features import polyline, sample_curve
-from .topology import edge_table, face_adjacency
+from ..points import kd_tree
+from .topology import edge_table, face_adjacency, face_areas
+
+# A corner absorbs a point along the surface, not one across a thin wall: the
+# segment to it is within SAME_SIDE of its length of the surface and their
+# normals (round a vertex: the faces' mean) agree within 60° (SAME_NORMAL).
+SAME_SIDE, SAME_NORMAL = 0.25, 0.5
 
 
 def edge_angles(vertices, faces, normals):
@@ -159,3 +165,51 @@ def resampled(vertices, curves, h):
     for c in polylines(vertices, curves):
         out.append(sample_curve(c.at, c.length, h, closed=c.closed))
     return np.vstack(out)
+
+
+def absorbed(points, n_corners, radius, distance, normals):
+    """Indices of ``points`` kept when, greedily in order, each kept corner absorbs the
+    points within its ``radius`` along the surface.
+
+    Parameters
+    ----------
+    points : (k, 3) float
+        Feature points on the surface, the ``n_corners`` corners first.
+    n_corners : int
+    radius : (k,) float
+        Two points closer than the smaller of their radii may merge.
+    distance, normals : callable
+        The surface's signed distance ``(s, 3) -> (s,)`` and unit normals
+        ``(s, 3) -> (s, 3)`` at surface points (see SAME_SIDE, SAME_NORMAL).
+
+    Returns
+    -------
+    (m,) int
+        Increasing; the corners kept are those below ``n_corners``.
+    """
+    drop = np.zeros(len(points), dtype=bool)
+    if n_corners > 1:
+        pairs = kd_tree(points).query_pairs(float(radius.max()), output_type="ndarray")
+        i, j = pairs.T if len(pairs) else (np.zeros(0, dtype=np.int64),) * 2
+        gap = np.linalg.norm(points[i] - points[j], axis=1)
+        mid = np.abs(distance(0.5 * (points[i] + points[j])))
+        n = normals(points)
+        near = ((gap < np.minimum(radius[i], radius[j])) & (mid <= SAME_SIDE * gap) & (i < n_corners)
+                & ((n[i] * n[j]).sum(axis=1) >= SAME_NORMAL))
+        nbrs = [[] for _ in range(n_corners)]
+        for a, b in zip(i[near], j[near]):
+            nbrs[a].append(b)
+        for a in range(n_corners):
+            if not drop[a]:
+                drop[nbrs[a]] = True
+    return np.flatnonzero(~drop)
+
+
+def vertex_normals(vertices, faces, normals):
+    """Area-weighted sums of the unit face ``normals (m, 3)`` round each vertex, ``(n, 3)``
+    (not normalised; zero at a vertex in no face)."""
+    weighted = face_areas(vertices, faces)[:, None] * normals
+    out = np.zeros((len(vertices), 3))
+    for k in range(3):
+        np.add.at(out, faces[:, k], weighted)
+    return out

@@ -336,3 +336,37 @@ def checked(vertices, faces, *, repair=False, tol=None):
             "pyvista's clean)."
         )
     return v, f, report
+
+
+def raw_arrays(vertices, faces):
+    """Validate the raw arrays: shapes, finite coordinates, valid indices."""
+    try:
+        v = np.array(vertices, dtype=np.float64)
+        f = np.array(faces)
+    except (TypeError, ValueError) as exc:
+        raise GeometryError("Surface needs numeric vertices (n, 3) and faces (m, 3)") from exc
+    if v.ndim != 2 or v.shape[1] != 3 or len(v) == 0:
+        raise GeometryError(f"Surface vertices must have shape (n, 3), got {v.shape}")
+    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
+        raise GeometryError(
+            f"Surface faces must be a non-empty (m, 3) array of vertex indices, got {f.shape}"
+        )
+    integral = np.issubdtype(f.dtype, np.integer) or (
+        np.issubdtype(f.dtype, np.floating) and (f == np.round(f)).all()
+    )
+    if not integral:
+        raise GeometryError("Surface faces must hold integer vertex indices")
+    f = f.astype(np.int64)
+    if f.min() < 0 or f.max() >= len(v):
+        raise GeometryError(
+            f"Surface faces refer to vertex {int(f.max()) if f.max() >= len(v) else int(f.min())}, "
+            f"but there are {len(v)} vertices (0 to {len(v) - 1})"
+        )
+    bad = ~np.isfinite(v[np.unique(f)]).all(axis=1)
+    if bad.any():
+        idx = np.unique(f)[bad]
+        raise GeometryError(
+            f"the surface has {len(idx)} vertices with NaN or infinite coordinates, e.g. "
+            f"vertex {int(idx[0])} = {v[idx[0]].tolist()}; fix or remove them"
+        )
+    return v, f
