@@ -125,41 +125,42 @@ class _Binary(Geometry):
         """The operands' sharp curves, cut to the pieces on this boundary."""
         return self._own(h)[1]
 
-    def _bent(self, x, h):
+    def _probed(self, x, h):
+        """``(r (k,), d(x) (k,), d(x + r u) (k, U))`` for the probe directions ``u`` (PROBE)."""
+        u = _directions(self.dim)  # u[i] == -u[-1 - i]
+        r = PROBE * _h_values(h, x)
+        y = x[:, None, :] + r[:, None, None] * u[None]
+        return r, self.distance(x), self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
+
+    def _bent(self, x, h, probed=None):
         """``(k,) bool``: where the boundary is not smooth at ``x (k, d)`` (see PROBE, BENT).
 
         The test is the second difference ``d(x + r u) + d(x - r u) - 2 d(x)``
         over the probe directions, which needs no gradient: at an operand's
         edge lying in a face of the result the gradient is that of either
         face the edge bounds, and a tangent plane built from it would call
-        the flat face bent.
+        the flat face bent. ``probed`` is :meth:`_probed` at ``x``, if known.
         """
         if len(x) == 0:
             return np.zeros(0, dtype=bool)
-        u = _directions(self.dim)  # u[i] == -u[-1 - i]
-        r = PROBE * _h_values(h, x)
-        d0 = self.distance(x)
-        y = x[:, None, :] + r[:, None, None] * u[None]
-        dy = self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
+        r, d0, dy = probed or self._probed(x, h)
         return np.abs(dy + dy[:, ::-1] - 2 * d0[:, None]).max(axis=1) > BENT * r
 
-    def _flat(self, x, tangents, h):
+    def _flat(self, x, tangents, h, probed=None):
         """``(k,) bool``: where the boundary at ``x (k, d)`` is flat along a probe direction
         out of the tangent space spanned by the orthonormal ``tangents (k, d, m)`` (see FLAT).
 
         A flat direction out of a feature's tangent space means the result's
         boundary there is smoother than the feature says: its dimension is
-        higher, and the feature is not one of the result.
+        higher, and the feature is not one of the result. ``probed`` is
+        :meth:`_probed` at ``x``, if known.
         """
         if len(x) == 0:
             return np.zeros(0, dtype=bool)
         u = _directions(self.dim)
         along = np.einsum("kdm,ud->kum", tangents, u)
         off = np.sqrt(np.maximum(1.0 - (along**2).sum(axis=2), 0.0)) >= OFF  # (k, U)
-        r = PROBE * _h_values(h, x)
-        d0 = self.distance(x)
-        y = x[:, None, :] + r[:, None, None] * u[None]
-        dy = self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
+        r, d0, dy = probed or self._probed(x, h)
         same = np.abs(dy - d0[:, None]) <= FLAT * r[:, None]
         k, j = np.nonzero(off & same & same[:, ::-1])  # candidates: both probes stay on it
         flat = np.zeros(len(x), dtype=bool)
@@ -175,9 +176,17 @@ class _Binary(Geometry):
         flat[k[ok]] = True
         return flat
 
+    def _sharp(self, x, tangents, h):
+        """``(k,) bool``: where ``x (k, d)`` is a feature of the result with the tangent space
+        ``tangents (k, d, m)``: the boundary bends there and is flat only within it."""
+        if len(x) == 0:
+            return np.zeros(0, dtype=bool)
+        probed = self._probed(x, h)
+        return self._bent(x, h, probed) & ~self._flat(x, tangents, h, probed)
+
     def _corner(self, x, h):
         """``(k,) bool``: where ``x (k, d)`` are corners of the result (bent, flat nowhere)."""
-        return self._bent(x, h) & ~self._flat(x, np.zeros((len(x), self.dim, 0)), h)
+        return self._sharp(x, np.zeros((len(x), self.dim, 0)), h)
 
     def _on_bent(self, curve, h):
         """Whether ``curve`` (an operand's, clipped) has a point where it is a sharp curve of
@@ -186,7 +195,7 @@ class _Binary(Geometry):
         x = curve.at(t)
         tangent = curve.at(t + 1e-3) - curve.at(t - 1e-3)
         tangent /= np.maximum(np.linalg.norm(tangent, axis=1), 1e-300)[:, None]
-        return bool((self._bent(x, h) & ~self._flat(x, tangent[:, :, None], h)).any())
+        return bool(self._sharp(x, tangent[:, :, None], h).any())
 
     def _candidates(self, h):
         """``(points, cuts, creases, curves)``: the operands' features on this boundary.
