@@ -393,6 +393,58 @@ def test_a_size_function_stores_no_h(tmp_path):
     assert "h" not in ndmesh.read(tmp_path / "m.vtu").info
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("suffix", [".vtk", ".msh", ".msh 4.1", ".xdmf"])
+def test_every_meshio_format_keeps_h_seed_and_version(tmp_path, suffix, dim):
+    suffix, _, version = suffix.partition(" ")
+    _needs(suffix)
+    mesh = lattice_mesh(dim).with_info(h=0.25, seed=11)
+    path = tmp_path / f"m{suffix}"
+    mesh.write(path, **({"version": version} if version else {}))
+    back = ndmesh.read(path)
+    assert {k: back.info[k] for k in ("h", "seed", "ndmesh_version")} == {
+        "h": 0.25, "seed": 11, "ndmesh_version": ndmesh.__version__,
+    }
+    np.testing.assert_array_equal(back.cells, mesh.cells)
+    again = tmp_path / f"again{suffix}"
+    back.with_info(seed=12).write(again, **({"version": version} if version else {}))
+    assert ndmesh.read(again).info["seed"] == 12  # written again: the new record, once
+
+
+@pytest.mark.parametrize("text", ["", "$NdmeshInfo\nnot json\n$EndNdmeshInfo\n",
+                                  '$NdmeshInfo\n{"h": -1, "seed": "x"}\n$EndNdmeshInfo\n'])
+def test_a_msh_without_a_good_record_reads_without_one(tmp_path, text):
+    path = tmp_path / "m.msh"
+    lattice_mesh(3).write(path)
+    data = path.read_bytes()
+    path.write_bytes(data[: data.rindex(b"$NdmeshInfo")] + text.encode())
+    back = ndmesh.read(path)
+    assert "h" not in back.info and "seed" not in back.info
+    assert len(back.cells) == len(lattice_mesh(3).cells)
+
+
+def test_gmsh_and_vtk_read_the_files_with_the_record(tmp_path):
+    gmsh = needs("gmsh")
+    pv = needs("pyvista")
+    mesh = ndmesh.generate(ndmesh.Box([0, 0, 0], [1, 1, 1]), 0.5, seed=3)
+    for version in ("2.2", "4.1"):
+        mesh.write(tmp_path / "m.msh", version=version)
+        gmsh.initialize(["-noenv"], readConfigFiles=False)
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.open(str(tmp_path / "m.msh"))
+            assert len(gmsh.model.mesh.getNodes()[0]) == len(mesh.points)
+            names = {gmsh.model.getPhysicalName(*g) for g in gmsh.model.getPhysicalGroups()}
+            assert set(mesh.boundary_groups) <= names
+        finally:
+            gmsh.finalize()
+    mesh.write(tmp_path / "m.vtk")
+    grid = pv.read(tmp_path / "m.vtk")  # VTK's legacy reader: the record and every cell array
+    assert np.asarray(grid.field_data["ndmesh:h"]).tolist() == [0.5]
+    assert {"radius_ratio", "boundary_id"} <= set(grid.cell_data)
+    assert grid.n_cells == len(mesh.cells) + len(mesh.boundary_facets())
+
+
 def test_pyvista_sees_the_field_data(tmp_path):
     pv = needs("pyvista")
     ndmesh.generate(ndmesh.Ball([0, 0, 0], 1.0), 0.5, slivers=False).write(tmp_path / "m.vtu")
@@ -412,7 +464,7 @@ def test_quality_divides_by_the_h_a_file_keeps(tmp_path, capsys):
 
     mesh = ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.3)
     lengths = np.linalg.norm(np.subtract(*mesh.points[mesh.edges().T]), axis=1)
-    for suffix, h in [(".vtu", 0.3), (".npz", 0.3), (".vtk", lengths.mean())]:
+    for suffix, h in [(".vtu", 0.3), (".npz", 0.3), (".vtk", 0.3), (".mesh", lengths.mean())]:
         path = tmp_path / f"m{suffix}"
         mesh.write(path)
         assert main(["quality", str(path), "--json", str(tmp_path / "q.json")]) == 0
@@ -421,4 +473,4 @@ def test_quality_divides_by_the_h_a_file_keeps(tmp_path, capsys):
         assert entry["h"] == pytest.approx(h) and entry["edge_length"]["mean"] == pytest.approx(
             lengths.mean() / h
         )
-        assert ("stores no mesh size h" in out) == (suffix == ".vtk")
+        assert ("stores no mesh size h" in out) == (suffix == ".mesh")

@@ -82,7 +82,7 @@ def _h_notes(args, meshes, notes):
         h = mesh.info.get("h")
         if not (isinstance(h, Real) and not isinstance(h, bool) and math.isfinite(h) and h > 0):
             notes.append(
-                f"{path} stores no mesh size h (ndmesh keeps it in .npz and .vtu files): "
+                f"{path} stores no mesh size h (ndmesh keeps it in every format but .mesh): "
                 "edge length / h is over its mean edge length; pass --h to set it"
             )
 

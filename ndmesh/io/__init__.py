@@ -6,11 +6,12 @@ suffix                     dims       notes
 ``.npz``                   any        native, exact, keeps ``info`` (JSON part)
 ``.vtu``                   2, 3       VTK XML, with cell arrays; keeps ``h``,
                                       ``seed``, the version (field data)
-``.vtk``                   2, 3       VTK legacy binary, with cell arrays
+``.vtk``                   2, 3       VTK legacy binary, with cell arrays;
+                                      keeps ``h``, ``seed``, the version
 ``.msh``                   2, 3       Gmsh 2.2 binary (``version="4.1"``: 4.1;
-                                      reads both)
+                                      reads both); keeps the same record
 ``.xdmf``                  2, 3       XDMF 3, data inline (needs h5py: the
-                                      ``xdmf`` extra)
+                                      ``xdmf`` extra); keeps the same record
 ``.mesh``                  2, 3       Medit, no cell arrays, no groups
 ``.stl`` ``.obj``          3          the outward boundary surface only
 =========================  =========  ==========================================

@@ -151,8 +151,8 @@ def write(path, mesh, cell_data, *, file_format, boundary_tags=None, version=Non
     Notes
     -----
     How each format holds the groups: :mod:`ndmesh.io.groups`. Medit files
-    hold none (logged). ``.vtu`` files keep ``h``, ``seed`` and the ndmesh
-    version as field data (:mod:`ndmesh.io.metadata`).
+    hold none (logged). Every format but Medit's keeps ``h``, ``seed`` and the
+    ndmesh version (:mod:`ndmesh.io.metadata`).
     """
     import meshio
 
@@ -187,11 +187,27 @@ def write(path, mesh, cell_data, *, file_format, boundary_tags=None, version=Non
             groups.add_arrays(m, mesh, numbered, file_format)
     if file_format == "xdmf":
         _require_h5py()
+    if file_format == "vtk":  # meshio names int32 "vtktypeint32", which VTK's legacy reader refuses
+        m.cell_data = {
+            name: [b.astype(np.int64) if np.issubdtype(b.dtype, np.integer) else b for b in map(np.asarray, blocks)]
+            for name, blocks in m.cell_data.items()
+        }
     with quiet_meshio():
         meshio.write(path, m, **opts)
-    if file_format == "vtu":  # h, seed, version as field data (meshio's writer drops it)
-        fields = metadata.field_arrays(mesh.info, quality="radius_ratio" in cell_data)
-        metadata.add_vtu_fields(path, fields)
+    _add_record(path, file_format, mesh.info, quality="radius_ratio" in cell_data)
+
+
+def _add_record(path, file_format, info, *, quality):
+    """Write h, seed and version into the file meshio wrote (see :mod:`ndmesh.io.metadata`)."""
+    if file_format == "vtu":  # meshio's writer drops field data
+        metadata.add_vtu_fields(path, metadata.field_arrays(info, quality=quality))
+    elif file_format == "vtk":
+        if not metadata.add_vtk_fields(path, metadata.field_arrays(info)):
+            log.info("%s: not laid out as expected; h, seed and version not written", path)
+    elif file_format == "gmsh":
+        metadata.add_msh_section(path, info)
+    elif file_format == "xdmf":
+        metadata.add_xdmf_information(path, info)
 
 
 XDMF_NEEDS = ".xdmf files need h5py, the xdmf extra"
@@ -225,7 +241,11 @@ def read(path, *, file_format):
     # The format's own reader: meshio.read() calls sys.exit on a bad file.
     with quiet_meshio():
         m = getattr(meshio, file_format).read(path)
-    return from_meshio(m, source=path, file_format=file_format)
+    mesh, cell_data = from_meshio(m, source=path, file_format=file_format)
+    kept = metadata.read_record(path, file_format)  # .msh and .xdmf
+    if kept:
+        mesh = mesh.with_info(**kept)
+    return mesh, cell_data
 
 
 def from_meshio(m, *, source="the file", file_format=None):
@@ -234,7 +254,8 @@ def from_meshio(m, *, source="the file", file_format=None):
     The boundary groups come from the facet blocks' cell sets, Gmsh
     physical groups or ``skfem:b:`` arrays (see :mod:`ndmesh.io.groups`);
     ``info`` gets ``h``, ``seed`` and ``ndmesh_version`` from the field
-    data of a ``.vtu`` file (see :mod:`ndmesh.io.metadata`).
+    data of a ``.vtu`` or ``.vtk`` file (see :mod:`ndmesh.io.metadata`;
+    :func:`read` adds those of ``.msh`` and ``.xdmf`` files).
 
     Parameters
     ----------
@@ -277,7 +298,7 @@ def from_meshio(m, *, source="the file", file_format=None):
             continue
         arr = np.concatenate([np.asarray(blocks[i]) for i in picked])
         cell_data[name] = arr.astype(arr.dtype.newbyteorder("="))
-    info = metadata.from_field_data(m.field_data)  # h, seed, version from a .vtu
+    info = metadata.from_field_data(m.field_data)  # h, seed, version from a .vtu or .vtk
     mesh = Mesh(points, checked_cells(cells, len(points), points.shape[1], source), info)
     found = groups.read_groups(m, mesh, picked, source=source, file_format=file_format)
     return (mesh.with_boundary_groups(found) if found else mesh), cell_data

@@ -15,12 +15,24 @@ ndmesh that wrote the file. Reading puts them back into ``mesh.info``.
   named :data:`QUALITY_NOTE`, which says how ndmesh's ``radius_ratio`` differs
   from VTK's. meshio's VTU writer drops field data, so :func:`add_vtu_fields`
   adds the block to the XML it wrote, through :mod:`xml.etree`.
-- meshio writes no field data to ``.vtk``, ``.xdmf`` or ``.mesh`` files, and
-  ``.msh`` files use theirs for the physical names: those files keep no
-  record, and ``ndmesh quality`` falls back to the mean edge length (or
-  ``--h``).
+- ``.vtk`` (legacy, binary) stores the same arrays, but for the note (legacy
+  names have no spaces) and with the version's characters as 64-bit integers (VTK's
+  and meshio's legacy readers share no 8-bit type), as a ``FIELD FieldData``
+  block between the cell types and the cell data, where VTK's reader takes
+  it as the grid's field data and meshio's as ``field_data``
+  (:func:`add_vtk_fields`).
+- ``.msh`` files use their field data for the physical names; the record goes
+  in a section ``$NdmeshInfo`` holding one line of JSON, at the end of the
+  file. Gmsh and meshio skip sections they do not know (the MSH format says
+  so), and :func:`read_record` finds it.
+- ``.xdmf`` files get an ``<Information Name="ndmesh" Value="{json}">``
+  element in the grid, whose text is an empty ``<main/>`` map: meshio's own
+  use of ``Information`` for field data, with no entries.
+- ``.mesh`` (Medit) files keep no record, and ``ndmesh quality`` falls back to
+  the mean edge length (or ``--h``).
 """
 
+import json
 import math
 import numbers
 import xml.etree.ElementTree as ET
@@ -74,9 +86,9 @@ def from_field_data(field_data):
     seed = field_data.get(PREFIX + "seed")
     if seed is not None and np.size(seed) == 1 and np.issubdtype(np.asarray(seed).dtype, np.integer):
         out["seed"] = int(np.asarray(seed).ravel()[0])
-    version = field_data.get(PREFIX + "version")
-    if version is not None and np.asarray(version).dtype == np.int8:
-        out["ndmesh_version"] = np.asarray(version).tobytes().decode("ascii", "replace")
+    version = np.asarray(field_data.get(PREFIX + "version", []))
+    if version.size and np.issubdtype(version.dtype, np.integer) and np.all((version > 0) & (version < 128)):
+        out["ndmesh_version"] = version.astype(np.uint8).tobytes().decode("ascii")
     return out
 
 
@@ -109,3 +121,100 @@ def add_vtu_fields(path, arrays):
         item.tail = "\n"
     grid.insert(0, block)
     tree.write(path, encoding="utf-8", xml_declaration=True)
+
+
+def add_vtk_fields(path, arrays):
+    """Add ``arrays`` (name to 1-D array, names without spaces) to the binary
+    legacy VTK file at ``path`` as a ``FIELD FieldData`` block.
+
+    The block goes right after the ``CELL_TYPES`` data: the readers take a
+    ``FIELD`` there as the grid's, and one after ``CELL_DATA`` as cell arrays.
+    Returns False, leaving the file as it was, when the file is not laid out
+    as meshio's binary writer lays it out.
+    """
+    with open(path, "rb") as f:
+        data = f.read()
+    at = data.find(b"\nCELL_TYPES ")
+    if at < 0 or b"\nBINARY\n" not in data[:at]:
+        return False
+    line_end = data.index(b"\n", at + 1)
+    end = line_end + 1 + 4 * int(data[at + 12:line_end]) + 1  # int32 types, then a newline
+    if data[end - 1:end] != b"\n" or not (end == len(data) or data[end:end + 9] in (b"CELL_DATA", b"POINT_DAT")):
+        return False
+    block = [f"FIELD FieldData {len(arrays)}\n".encode()]
+    for name, a in arrays.items():
+        a = np.asarray(a).ravel()
+        if a.dtype == np.int8:  # VTK's and meshio's legacy readers share no 8-bit type
+            a = a.astype(np.int64)
+        block += [f"{name} 1 {len(a)} {_VTK_TYPES[a.dtype]}\n".encode(), a.astype(a.dtype.newbyteorder(">")).tobytes(), b"\n"]
+    with open(path, "wb") as f:
+        f.write(data[:end] + b"".join(block) + data[end:])
+    return True
+
+
+_VTK_TYPES = {np.dtype(np.float64): "double", np.dtype(np.int64): "vtktypeint64"}
+
+MSH_SECTION = "NdmeshInfo"
+
+
+def add_msh_section(path, info):
+    """Append ``record(info)`` to the ``.msh`` file at ``path`` as ``$NdmeshInfo``, one line of JSON."""
+    with open(path, "ab") as f:
+        f.write(f"${MSH_SECTION}\n{json.dumps(record(info))}\n$End{MSH_SECTION}\n".encode())
+
+
+XDMF_NAME = "ndmesh"
+
+
+def add_xdmf_information(path, info):
+    """Add ``record(info)`` to the first grid of the XML ``.xdmf`` file at ``path``
+    as ``<Information Name="ndmesh" Value="{json}">``."""
+    tree = ET.parse(path)
+    grid = tree.getroot().find("./Domain/Grid")
+    if grid is None:
+        raise ValueError(f"{path} has no Domain/Grid element")
+    item = ET.Element("Information", {"Name": XDMF_NAME, "Value": json.dumps(record(info))})
+    item.text = "<main/>"  # meshio parses the text as its map of field data: none here
+    grid.insert(0, item)
+    tree.write(path, encoding="utf-8", xml_declaration=True)
+
+
+def _checked(rec):
+    """The known keys of a record read as JSON, with the types :func:`record` writes."""
+    out = {}
+    if not isinstance(rec, dict):
+        return out
+    h, seed, version = rec.get("h"), rec.get("seed"), rec.get("ndmesh_version")
+    if isinstance(h, float) and math.isfinite(h) and h > 0:
+        out["h"] = h
+    if isinstance(seed, int) and not isinstance(seed, bool):
+        out["seed"] = seed
+    if isinstance(version, str):
+        out["ndmesh_version"] = version
+    return out
+
+
+def read_record(path, file_format):
+    """The record a ``.msh`` or ``.xdmf`` file at ``path`` keeps, or ``{}``.
+
+    ``.vtu`` and ``.vtk`` files keep theirs as field data, which meshio reads
+    (:func:`from_field_data`).
+    """
+    try:
+        if file_format == "gmsh":
+            with open(path, "rb") as f:
+                f.seek(0, 2)
+                f.seek(max(0, f.tell() - 4096))
+                tail = f.read().decode("ascii", "replace")
+            start = tail.rfind(f"${MSH_SECTION}\n")
+            stop = tail.rfind(f"$End{MSH_SECTION}")
+            if start < 0 or stop < start:
+                return {}
+            return _checked(json.loads(tail[start + len(MSH_SECTION) + 2:stop]))
+        if file_format == "xdmf":
+            for item in ET.parse(path).getroot().iter("Information"):
+                if item.get("Name") == XDMF_NAME:
+                    return _checked(json.loads(item.get("Value", "")))
+    except (OSError, ValueError, ET.ParseError):
+        return {}
+    return {}
