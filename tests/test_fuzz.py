@@ -25,6 +25,7 @@ allocation fails the test instead of stalling the machine.
 """
 
 import contextlib
+import importlib.util
 import os
 import resource
 import signal
@@ -275,6 +276,8 @@ def mesh_files(tmp_path_factory):
         for suffix in MESH_SUFFIXES:
             if suffix in (".stl", ".obj") and mesh.dim != 3:
                 continue
+            if suffix == ".xdmf" and importlib.util.find_spec("h5py") is None:
+                continue  # the xdmf extra is not installed: no .xdmf file to mutate
             path = folder / f"m{mesh.dim}{suffix}"
             ndmesh.write(path, mesh)
             files.append((suffix, path.read_bytes()))

@@ -78,3 +78,14 @@ def test_a_quick_run_writes_its_table(tmp_path, capsys):
     assert text.startswith("# Surface files") and "python -m benchmarks.surfaces" in text
     row = next(line for line in text.splitlines() if line.startswith("| cube.stl | ndmesh |"))
     assert "| ok" in row and "| ✓ |" in row
+
+
+def test_the_scale_benchmark_splits_into_the_same_closed_surface(sphere):
+    from benchmarks import surface_scale
+
+    v, f, s = sphere
+    v4, f4 = surface_scale.split(v, f)
+    assert len(f4) == 4 * len(f) and len(v4) == len(v) + len(f) * 3 // 2  # one new vertex per edge
+    t = ndmesh.Surface(v4, f4)
+    assert t.volume == pytest.approx(s.volume, rel=1e-12) and t.area == pytest.approx(s.area, rel=1e-12)
+    assert (t.report["non_manifold_edges"], t.report["shells"], t.report["vertices_merged"]) == (0, 1, 0)

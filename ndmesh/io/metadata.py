@@ -215,6 +215,6 @@ def read_record(path, file_format):
             for item in ET.parse(path).getroot().iter("Information"):
                 if item.get("Name") == XDMF_NAME:
                     return _checked(json.loads(item.get("Value", "")))
-    except (OSError, ValueError, ET.ParseError):
+    except (OSError, ValueError, RecursionError, ET.ParseError):  # a damaged record is no record
         return {}
     return {}
