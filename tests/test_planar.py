@@ -110,6 +110,29 @@ def test_no_free_point_inside_a_tips_fixed_points():
     assert moved(np.array([[1.3, 2.0]]))[0] and not moved(np.array([[0.3, 0.0]]))[0]
 
 
+@pytest.mark.parametrize("alpha, h, seed", [(10, 0.025, 0), (10, 0.0125, 1), (20, 0.025, 2)])
+def test_a_csg_difference_keeps_a_tips_fan(alpha, h, seed):
+    # A small disk away from the tip dropped the fan: the CSG kept only the
+    # operands' corners (tip ratio 0.19, 20 deg away from the tip at 10 deg).
+    domain = _wedge(alpha) - ndmesh.Ball([0.8, 0.0], 0.03)
+    m = ndmesh.generate(domain, h, seed=seed)
+    p, t = m.points, m.cells
+    at_tip = (np.linalg.norm(p[t], axis=2) < 1e-12).any(axis=1)
+    q = radius_ratio(p, t)
+    assert at_tip.sum() == 1 and q[at_tip].min() >= 0.8 * _isosceles_q(alpha)
+    assert min_angles(p, t)[~at_tip].min() >= 30
+
+
+def test_csg_keeps_a_fan_only_where_the_other_operand_leaves_it_alone():
+    wedge = _wedge(10)
+    assert len((wedge - ndmesh.Ball([0.8, 0.0], 0.03)).fixed_groups(0.05)) == 1
+    assert len((wedge | ndmesh.Box([0.6, -0.3], [1.2, 0.3])).fixed_groups(0.05)) == 1
+    assert (wedge - ndmesh.Ball([0.15, 0.0], 0.01)).fixed_groups(0.05) == []  # a hole in the fan
+    assert (ndmesh.Box([-1, -1], [2, 1]) - wedge).fixed_groups(0.05) == []  # a notch: no tip
+    moved = (wedge - ndmesh.Ball([0.8, 0.0], 0.03)).translated([1.0, 2.0]).fixed_cover(0.05)
+    assert moved(np.array([[1.3, 2.0]]))[0] and not moved(np.array([[0.3, 0.0]]))[0]
+
+
 FAMILIES = {
     "disk": ndmesh.Ball([0, 0], 1.0),
     "square-disk": ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], 0.5),

@@ -120,14 +120,27 @@ class Geometry:
         """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
         return self.feature_points(h)
 
+    def fixed_groups(self, h: Size) -> list[tuple[NDArray[np.float64], Callable[[NDArray[np.float64]], NDArray[np.bool_]]]]:
+        """Groups of fixed points that alone make the mesh of a region, none by default.
+
+        A list of ``(points (k, d), covered)``, ``covered(x (k, d)) -> (k,)
+        bool`` marking the region (a :class:`~ndmesh.geometry.polygon.Polygon`'s
+        sharp tips, :func:`~ndmesh.geometry.tips.tip_groups`). The points are
+        among :meth:`feature_points`; CSG keeps an operand's group where the
+        other operand leaves it alone.
+        """
+        return []
+
     def fixed_cover(self, h: Size) -> Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None:
-        """Where the fixed points alone make the mesh, or None (the default).
+        """Where the fixed points alone make the mesh (:meth:`fixed_groups`), or None.
 
         ``covered(x (k, d)) -> (k,) bool``; the free points there go, at the
-        start and in the loop (a :class:`~ndmesh.geometry.polygon.Polygon`'s
-        sharp tips, :func:`~ndmesh.geometry.tips.tip_cover`).
+        start and in the loop.
         """
-        return None
+        groups = self.fixed_groups(h)
+        if not groups:
+            return None
+        return lambda x: np.any([covered(x) for _, covered in groups], axis=0)
 
     def crease_samples(self, h: Size) -> NDArray[np.float64]:
         """The feature points ``(k, d)`` that sample this shape's own CSG crease

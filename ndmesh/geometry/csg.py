@@ -87,13 +87,27 @@ class _Binary(Geometry):
 
     def feature_points(self, h):
         """The operands' feature points on the boundary, their sharp curves cut where they
-        leave it (the cut points are new corners), and the crease where the surfaces cross."""
+        leave it (the cut points are new corners), the crease where the surfaces cross,
+        and the points of the operands' fixed groups that stay (:meth:`fixed_groups`)."""
         _, own, crease = self._features(h)
-        return np.vstack([own, crease])
+        return np.vstack([own, crease, *(x for x, _ in self.fixed_groups(h))])
 
     def point_features(self, h):
         points, _, crease = self._features(h)
-        return np.vstack([points, crease])
+        return np.vstack([points, crease, *(x for x, _ in self.fixed_groups(h))])
+
+    grouped = (True, True)  # whose fixed groups can be kept: not a difference's b (outside it)
+
+    def fixed_groups(self, h):
+        """The operands' fixed groups (a polygon's sharp tips) where the other operand is at
+        least the local size (plus a blend's radius) beyond each of their points."""
+        margin, out = getattr(self, "radius", 0.0), []
+        for k, op in enumerate((self.a, self.b)):
+            for pts, covered in op.fixed_groups(h) if self.grouped[k] else []:
+                parts = self._parts(pts)
+                if (self.side * (parts[1 - k] - parts[k]) <= -(_h_values(h, pts) + margin)).all():
+                    out.append((pts, covered))
+        return out
 
     def _features(self, h):
         """``(point features, all own features, crease points)``, each ``(k, d)``, read-only.
@@ -316,6 +330,8 @@ class Intersection(_Binary):
 
 class Difference(Intersection):
     """``a - b``: points inside ``a`` and outside ``b``."""
+
+    grouped = (True, False)
 
     def _bbox(self, A, B):
         return A.copy()

@@ -7,7 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
-from .tips import tip_cover, tip_points
+from .tips import tip_groups, tip_points
 
 _BLOCK = 1 << 20  # point-edge pairs handled per vectorised block
 
@@ -145,6 +145,6 @@ class Polygon(Geometry):
         keys = np.round(pts / (1e-9 * float(np.ptp(self.vertices, axis=0).max()))).astype(np.int64)
         return pts[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
 
-    def fixed_cover(self, h):
-        """The fans and strips of the corners sharper than 60° (:func:`.tips.tip_cover`)."""
-        return tip_cover(self.vertices, h)
+    def fixed_groups(self, h):
+        """The fan and strip of each corner sharper than 60° (:func:`.tips.tip_groups`)."""
+        return tip_groups(self.vertices, h)

@@ -14,7 +14,7 @@ onto the edges and left one row of triangles across it (26.8 deg at a 15 deg
 tip, h = 0.1). A strip of fixed points continues the fan, pairs on the edges
 at the size and a point on the bisector half way in each layer (three rows,
 isosceles triangles), until the free mesh has room for rows of its own.
-Free points inside the fan and strip go (:func:`tip_cover`).
+Free points inside the fan and strip go (:func:`tip_groups`).
 """
 
 import numpy as np
@@ -183,32 +183,24 @@ def tip_points(vertices, h, *, sharp=SHARP):
     h : float or callable
         The size, absolute, or ``h(points (n, 2)) -> (n,)``.
     """
-    out = [pts for pts, _ in _layouts(vertices, h, sharp)]
+    out = [pts for pts, _ in tip_groups(vertices, h, sharp=sharp)]
     return np.vstack(out) if out else np.zeros((0, 2))
 
 
-def tip_cover(vertices, h, *, sharp=SHARP):
-    """``covered(x (k, 2)) -> (k,) bool``: the points in a tip's fan and strip, or None.
+def _in_triangle(tri, x):
+    """``(k,) bool``: the points ``x (k, 2)`` in the closed triangle ``tri (3, 2)``, either orientation."""
+    x = np.asarray(x, dtype=np.float64)
+    s = [(q[0] - p[0]) * (x[:, 1] - p[1]) - (q[1] - p[1]) * (x[:, 0] - p[0])
+         for p, q in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0]))]
+    tol = 1e-12
+    return ((s[0] >= -tol) & (s[1] >= -tol) & (s[2] >= -tol)) | ((s[0] <= tol) & (s[1] <= tol) & (s[2] <= tol))
 
-    The fixed points there make the whole mesh of that triangle (the tip and
-    the outermost pair); a free point inside it only splits their triangles.
+
+def tip_groups(vertices, h, *, sharp=SHARP):
+    """Per corner below ``sharp`` degrees: ``(points (k, 2), covered)``, its fan and strip.
+
+    ``covered(x (k, 2)) -> (k,) bool`` marks the triangle of the tip and the
+    outermost pair: the fixed points make the whole mesh there, and a free
+    point inside it only splits their triangles.
     """
-    tri = [t for _, t in _layouts(vertices, h, sharp)]
-    if not tri:
-        return None
-    tri = np.array(tri)  # (c, 3, 2)
-
-    def covered(x):
-        x = np.asarray(x, dtype=np.float64)
-        a, b, c = tri[:, 0][None], tri[:, 1][None], tri[:, 2][None]
-        y = x[:, None]
-
-        def side(p, q):  # cross product of q - p and y - p: >= 0 on the inner side, both orientations
-            return (q[..., 0] - p[..., 0]) * (y[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (y[..., 0] - p[..., 0])
-
-        s1, s2, s3 = side(a, b), side(b, c), side(c, a)
-        tol = 1e-12
-        inside = ((s1 >= -tol) & (s2 >= -tol) & (s3 >= -tol)) | ((s1 <= tol) & (s2 <= tol) & (s3 <= tol))
-        return inside.any(axis=1)
-
-    return covered
+    return [(pts, lambda x, tri=tri: _in_triangle(tri, x)) for pts, tri in _layouts(vertices, h, sharp)]

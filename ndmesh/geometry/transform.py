@@ -71,9 +71,9 @@ class Transformed(Geometry):
     def crease_samples(self, h):
         return self._forward(self.base.crease_samples(self._h_base(h)))
 
-    def fixed_cover(self, h):
-        covered = self.base.fixed_cover(self._h_base(h))
-        return None if covered is None else (lambda x: covered(self._back(x)))
+    def fixed_groups(self, h):
+        return [(self._forward(pts), lambda x, c=covered: c(self._back(x)))
+                for pts, covered in self.base.fixed_groups(self._h_base(h))]
 
     @property
     def crease_parts(self):
