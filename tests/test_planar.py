@@ -165,3 +165,45 @@ def test_the_papers_examples_run_as_written(case):
     m = ndmesh.generate(make(), size, fixed_points=fix)
     assert m.info["valid"]
     assert min_angles(m.points, m.cells).min() >= 29
+
+
+L_SHAPE = [[0, 0], [1, 0], [1, 1], [-1, 1], [-1, -1], [0, -1]]
+
+
+def test_the_l_shape_reaches_the_mean_quality_target():
+    # The lattice's rows met the walls at every offset and left the boundary
+    # layer uneven: mean q 0.9963 at h = 0.025 (issue 21 asks 0.997).
+    m = ndmesh.generate(ndmesh.Polygon(L_SHAPE), 0.025, seed=0)
+    q = radius_ratio(m.points, m.cells)
+    assert q.mean() >= 0.997
+    assert min_angles(m.points, m.cells).min() >= 30
+
+
+def test_the_boundary_starts_evenly_spaced_between_the_corners():
+    from ndmesh.distmesh import boundary2d
+
+    domain, h = ndmesh.Polygon(L_SHAPE), 0.05
+    size = as_size_function(h, domain)[0]
+    corners = domain.feature_points(size)
+    x = boundary2d.boundary_points(domain, size, h, corners, 1e-9)
+    assert np.abs(domain(x)).max() < 1e-9
+    v = np.asarray(L_SHAPE, dtype=float)
+    for a, b in zip(v, np.roll(v, -1, axis=0)):  # each wall: its corners and points at h
+        e = (b - a) / np.linalg.norm(b - a)
+        off, along, length = np.abs((x - a) @ np.array([-e[1], e[0]])), (x - a) @ e, np.linalg.norm(b - a)
+        u = np.sort(np.concatenate([[0.0, length], along[(off < 1e-9) & (along > 0) & (along < length)]]))
+        assert np.allclose(np.diff(u), h, rtol=1e-3)
+
+
+def test_a_convex_boundary_starts_spaced_for_the_row_inside():
+    # On a curve of curvature κ the next row, √3/2 h inside, is shorter by
+    # 1 - κ √3/2 h: the boundary's spacing s (1 - κ √3/4 h) = h averages them.
+    from ndmesh.distmesh import boundary2d
+
+    disk, h = ndmesh.Ball([0, 0], 1.0), 0.1
+    x = boundary2d.boundary_points(disk, as_size_function(h, disk)[0], h, np.zeros((0, 2)), 1e-9)
+    assert np.abs(disk(x)).max() < 1e-9
+    gaps = np.diff(np.sort(np.arctan2(x[:, 1], x[:, 0])))
+    want = h / (1 - np.sqrt(3) / 4 * h)
+    assert len(x) == round(2 * np.pi / want)
+    assert np.allclose(gaps, 2 * np.pi / len(x), rtol=1e-2)

@@ -11,6 +11,7 @@ from scipy.spatial import cKDTree
 from ..errors import GeometryError, SizeError
 from ..geometry.features import Feature
 from ..geometry.points import as_points
+from . import boundary2d
 
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 EMPTY_SPAN = 1e6  # an h this many times the bbox's extent is refused (no lattice to build)
@@ -153,10 +154,14 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, cover
     p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
     dist = domain(p)  # the checked call: finite values of the right shape
     inside = dist < geps
-    p, lev = p[inside], lev[inside]
+    p, lev, dist = p[inside], lev[inside], dist[inside]
     if not uniform:
         hp = size(p)
-        p = p[thinned(hp, hp.min(), lev, domain.dim, rng)]
+        kept = thinned(hp, hp.min(), lev, domain.dim, rng)
+        p, dist = p[kept], dist[kept]
+    on = boundary2d.boundary_points(domain, size, h0, pfix, geps) if domain.dim == 2 else None
+    if on is not None:  # the boundary gets its own points (:mod:`.boundary2d`)
+        p = np.vstack([on, p[dist < -boundary2d.BAND * size(p)]])
     if len(pfix):
         near = cKDTree(pfix).query(p, distance_upper_bound=0.5 * h0)[0]
         p = p[~np.isfinite(near)]
