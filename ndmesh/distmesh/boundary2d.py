@@ -32,11 +32,11 @@ BAND = np.sqrt(3) / 4
 # by the factor 1 - κ √3/2 h; the boundary spacing s with s (1 - κ √3/4 h) = h
 # makes the triangles between the two rows h wide on average (a disk's
 # boundary points 1 % further apart at h = 0.025, 2 % at 0.05; disk mean q,
-# seeds 0-3, h = 0.2: 0.9715 without, 0.9767 with). Where the boundary is
-# concave (κ < 0) the spacing stays h: the same rule there lowered mean q
-# (quarter annulus, h = 0.1: 0.9575 against 0.9641; square minus a disk,
-# h = 0.2: 0.9660 against 0.9662). Where κ h > CLIP the finite differences
-# straddle a corner: no correction.
+# seeds 0-3, h = 0.2: 0.9760 without, 0.9785 with; within 0.0004 either way
+# at 0.1 and 0.05). Where the boundary is concave (κ < 0) the spacing stays
+# h: the same rule there lowered mean q (lattice cut at 0.5 h: quarter
+# annulus, h = 0.1, 0.9575 against 0.9641). Where κ h > CLIP the finite
+# differences straddle a corner: no correction.
 CURVED, CLIP = np.sqrt(3) / 4, 1.0
 # The tracing grid starts PAD sizes outside the box, off the round offsets
 # on which a polygon's edges and corners lie (a grid node on the boundary
@@ -88,7 +88,7 @@ def boundary_points(domain, size, h0, pfix, geps):
     pad = PAD * h0  # the grid's border lies outside, also where the domain fills its box
     curves = face_curves(lo - pad, np.diag(hi - lo + 2 * pad), domain.distance, domain.gradient,
                          TRACE * h0)
-    if not all(c.closed for c in curves):
+    if not curves or not all(c.closed for c in curves):
         return None
     on = pfix[np.abs(domain(pfix)) < geps] if len(pfix) else pfix
     out = [np.zeros((0, 2))]
