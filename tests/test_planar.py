@@ -110,6 +110,29 @@ def test_no_free_point_inside_a_tips_fixed_points():
     assert moved(np.array([[1.3, 2.0]]))[0] and not moved(np.array([[0.3, 0.0]]))[0]
 
 
+@pytest.mark.parametrize("alpha, h, seed", [(10, 0.025, 0), (10, 0.0125, 1), (20, 0.025, 2)])
+def test_a_csg_difference_keeps_a_tips_fan(alpha, h, seed):
+    # A small disk away from the tip dropped the fan: the CSG kept only the
+    # operands' corners (tip ratio 0.19, 20 deg away from the tip at 10 deg).
+    domain = _wedge(alpha) - ndmesh.Ball([0.8, 0.0], 0.03)
+    m = ndmesh.generate(domain, h, seed=seed)
+    p, t = m.points, m.cells
+    at_tip = (np.linalg.norm(p[t], axis=2) < 1e-12).any(axis=1)
+    q = radius_ratio(p, t)
+    assert at_tip.sum() == 1 and q[at_tip].min() >= 0.8 * _isosceles_q(alpha)
+    assert min_angles(p, t)[~at_tip].min() >= 30
+
+
+def test_csg_keeps_a_fan_only_where_the_other_operand_leaves_it_alone():
+    wedge = _wedge(10)
+    assert len((wedge - ndmesh.Ball([0.8, 0.0], 0.03)).fixed_groups(0.05)) == 1
+    assert len((wedge | ndmesh.Box([0.6, -0.3], [1.2, 0.3])).fixed_groups(0.05)) == 1
+    assert (wedge - ndmesh.Ball([0.15, 0.0], 0.01)).fixed_groups(0.05) == []  # a hole in the fan
+    assert (ndmesh.Box([-1, -1], [2, 1]) - wedge).fixed_groups(0.05) == []  # a notch: no tip
+    moved = (wedge - ndmesh.Ball([0.8, 0.0], 0.03)).translated([1.0, 2.0]).fixed_cover(0.05)
+    assert moved(np.array([[1.3, 2.0]]))[0] and not moved(np.array([[0.3, 0.0]]))[0]
+
+
 FAMILIES = {
     "disk": ndmesh.Ball([0, 0], 1.0),
     "square-disk": ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0, 0], 0.5),
@@ -142,3 +165,45 @@ def test_the_papers_examples_run_as_written(case):
     m = ndmesh.generate(make(), size, fixed_points=fix)
     assert m.info["valid"]
     assert min_angles(m.points, m.cells).min() >= 29
+
+
+L_SHAPE = [[0, 0], [1, 0], [1, 1], [-1, 1], [-1, -1], [0, -1]]
+
+
+def test_the_l_shape_reaches_the_mean_quality_target():
+    # The lattice's rows met the walls at every offset and left the boundary
+    # layer uneven: mean q 0.9963 at h = 0.025 (issue 21 asks 0.997).
+    m = ndmesh.generate(ndmesh.Polygon(L_SHAPE), 0.025, seed=0)
+    q = radius_ratio(m.points, m.cells)
+    assert q.mean() >= 0.997
+    assert min_angles(m.points, m.cells).min() >= 30
+
+
+def test_the_boundary_starts_evenly_spaced_between_the_corners():
+    from ndmesh.distmesh import boundary2d
+
+    domain, h = ndmesh.Polygon(L_SHAPE), 0.05
+    size = as_size_function(h, domain)[0]
+    corners = domain.feature_points(size)
+    x = boundary2d.boundary_points(domain, size, h, corners, 1e-9)
+    assert np.abs(domain(x)).max() < 1e-9
+    v = np.asarray(L_SHAPE, dtype=float)
+    for a, b in zip(v, np.roll(v, -1, axis=0)):  # each wall: its corners and points at h
+        e = (b - a) / np.linalg.norm(b - a)
+        off, along, length = np.abs((x - a) @ np.array([-e[1], e[0]])), (x - a) @ e, np.linalg.norm(b - a)
+        u = np.sort(np.concatenate([[0.0, length], along[(off < 1e-9) & (along > 0) & (along < length)]]))
+        assert np.allclose(np.diff(u), h, rtol=1e-3)
+
+
+def test_a_convex_boundary_starts_spaced_for_the_row_inside():
+    # On a curve of curvature κ the next row, √3/2 h inside, is shorter by
+    # 1 - κ √3/2 h: the boundary's spacing s (1 - κ √3/4 h) = h averages them.
+    from ndmesh.distmesh import boundary2d
+
+    disk, h = ndmesh.Ball([0, 0], 1.0), 0.1
+    x = boundary2d.boundary_points(disk, as_size_function(h, disk)[0], h, np.zeros((0, 2)), 1e-9)
+    assert np.abs(disk(x)).max() < 1e-9
+    gaps = np.diff(np.sort(np.arctan2(x[:, 1], x[:, 0])))
+    want = h / (1 - np.sqrt(3) / 4 * h)
+    assert len(x) == round(2 * np.pi / want)
+    assert np.allclose(gaps, 2 * np.pi / len(x), rtol=1e-2)
