@@ -170,12 +170,14 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         deep, inside = dc[ends] < -geps, dc[ends] < 0
         keep[ends] = np.where(deep, ~(flat & smooth), ~flat & (inside | ~smooth))
         # Where the rule pinched the boundary, drop flat all-boundary cells or
-        # fill with cells inside (see .manifold).
+        # fill with cells inside; where that is not enough, drop all-boundary
+        # cells or fill one or two at a time (see .manifold).
         big = np.abs(signed_volumes(points, t)) > vol_tol * h**d / factorial(d)
         removable = np.zeros(len(t), dtype=bool)
         removable[ends] = True
         keep = mended(t, keep, removable=removable, addable=big & (dc < 0),
-                      preferred=volume_length(points, t) > FLAT)
+                      preferred=volume_length(points, t) > FLAT,
+                      droppable=on_boundary[t].all(axis=1))
     t, dc = t[keep], dc[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)

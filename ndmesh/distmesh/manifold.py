@@ -6,14 +6,21 @@ ridge (an edge in 3-D, a triangle in 4-D), the kept cells meet at that ridge
 in two or more sectors: the boundary is pinched there, four or more boundary
 facets share the ridge (:func:`ndmesh.simplices.open_ridges`). It happens
 where the surface bends within a cell size (a cone's apex, a scan's thin
-parts) and between feature points closer than h.
+parts), between feature points closer than h, and across parts thinner than
+a cell, where most cells have all their vertices on the boundary (4-D: a
+hole 0.3·h from a face, random CSG).
 
 :func:`mended` changes the kept set around the pinched ridges only, in
 rounds: it tries to drop the kept flat cells whose vertices are all on the
 boundary there (the cells that bridge two sheets of the surface), then to
 add the dropped cells inside the domain there (the cells that fill the gap
 between two sectors), and takes a change only if it leaves fewer open
-ridges. Cells of negligible volume are never added.
+ridges. Cells of negligible volume are never added. These changes take the
+cells around all pinched ridges at once; where some ridges stay pinched, a
+local search around each changes one or two cells at a time: it may drop a
+cell whose vertices are all on the boundary (that exposes no interior
+vertex) or add an addable one, and takes the change that leaves the fewest
+open ridges there.
 """
 
 from itertools import combinations
@@ -23,6 +30,7 @@ import numpy as np
 from ..simplices import open_ridges, row_groups
 
 ROUNDS = 6  # repair rounds; each takes the better of the two changes
+LOCAL = 2  # the local search changes at most this many cells around one pinched ridge
 
 
 def _touching(cells, ridges):
@@ -44,7 +52,7 @@ def _touching(cells, ridges):
     return hit.any(axis=0)
 
 
-def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
+def mended(cells, keep, *, removable, addable, preferred=None, droppable=None, rounds=ROUNDS):
     """The kept mask ``keep (m,) bool`` of ``cells (m, d + 1)`` with pinched ridges repaired.
 
     Parameters
@@ -59,6 +67,10 @@ def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
     preferred : (m,) bool, optional
         Addable cells to try first (well-shaped ones): the others are added
         only where these leave more open ridges.
+    droppable : (m,) bool, optional
+        Cells that the local search may drop, one or two around a pinched
+        ridge at a time (the cells whose vertices are all on the boundary);
+        without it, only the ``removable`` ones.
 
     Returns
     -------
@@ -84,4 +96,50 @@ def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
         if best is None:
             break
         keep, bad = best
+    droppable = removable if droppable is None else droppable
+    for _ in range(rounds):
+        if len(bad) == 0:
+            break
+        changed = False
+        for ridge in bad:
+            change = _local_change(cells, keep, ridge, droppable, addable)
+            if change is not None:
+                keep[change] = ~keep[change]
+                changed = True
+        if not changed:
+            break
+        bad = open_ridges(cells[keep])
     return keep
+
+
+def _local_change(cells, keep, ridge, droppable, addable):
+    """The cells ``(k,) int`` (k <= LOCAL) to toggle around ``ridge`` that leave the
+    fewest open ridges, if fewer than now; else None.
+
+    Only the cells with a vertex among those of the cells around the ridge
+    (``patch``) are looked at: the ridges with such a vertex (all those a
+    change can affect) have every cell of their facets there, so their
+    status in the patch is the one in the mesh.
+    """
+    near = np.flatnonzero(_touching(cells, ridge[None]))
+    verts = np.unique(cells[near])
+    patch = np.flatnonzero(np.isin(cells, verts).any(axis=1))
+    local, kept = cells[patch], keep[patch]
+    where = np.searchsorted(patch, near)  # near is a subset of the sorted patch
+    cand = where[np.where(kept[where], droppable[near], addable[near])]
+
+    def count(mask):
+        r = open_ridges(local[mask])
+        return int(np.isin(r, verts).any(axis=1).sum())
+
+    best, fewest = None, count(kept)
+    for size in range(1, LOCAL + 1):
+        for combo in combinations(cand.tolist(), size):
+            trial = kept.copy()
+            trial[list(combo)] = ~trial[list(combo)]
+            n = count(trial)
+            if n < fewest:  # ties: the first (the smallest change, in cell order)
+                best, fewest = combo, n
+        if best is not None:
+            return patch[list(best)]
+    return None
