@@ -47,28 +47,50 @@ def _near_both(bbox, h, parts):
 
 def onto(x, parts, tol):
     """Newton-project ``x (k, d)`` onto ``{da = 0, db = 0}``; returns points and a converged mask."""
+    x, ok, _, _ = _newton(x, parts, tol)
+    return x, ok
+
+
+def _newton(x, parts, tol):
+    """:func:`onto`, and the operand gradients ``ga, gb (k, d)`` of each point's last step.
+
+    A point stops once both distances are within ``tol``: on the crease an
+    operand may itself have an edge (a box's edge lying in a face of the other
+    operand of a union, the re-entrant 2-face of a 4-D L-block), where its
+    gradient is that of either face and may equal the other operand's; the
+    Jacobian of the step that got there is the crease's. Its gradients are
+    the ones returned and the ones that say whether the surfaces cross at
+    more than 20° (a point on the crease from the start keeps those there).
+    """
     x = np.array(x, dtype=np.float64)
     ok = np.ones(len(x), dtype=bool)
+    da, db, ga, gb = parts(x)
+    last_a, last_b = ga.copy(), gb.copy()
     for _ in range(NEWTON_STEPS):
-        da, db, ga, gb = parts(x)
-        J = np.stack([ga, gb], axis=1)  # (k, 2, d)
+        live = np.flatnonzero(ok & ((np.abs(da) > tol) | (np.abs(db) > tol)))
+        if len(live) == 0:
+            break
+        J = np.stack([ga[live], gb[live]], axis=1)  # (k, 2, d)
         G = np.einsum("kid,kjd->kij", J, J)
         det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] ** 2
-        ok &= det > 1e-12
-        safe = np.where(ok, det, 1.0)
+        ok[live[det <= 1e-12]] = False
+        good = det > 1e-12
+        live, G, det = live[good], G[good], det[good]
         # (J J^T)^-1 r by Cramer's rule, then x -= J^T of it
-        u = (G[:, 1, 1] * da - G[:, 0, 1] * db) / safe
-        v = (G[:, 0, 0] * db - G[:, 0, 1] * da) / safe
-        x[ok] -= (u[:, None] * ga + v[:, None] * gb)[ok]
-    da, db, ga, gb = parts(x)
+        u = (G[:, 1, 1] * da[live] - G[:, 0, 1] * db[live]) / det
+        v = (G[:, 0, 0] * db[live] - G[:, 0, 1] * da[live]) / det
+        x[live] -= u[:, None] * ga[live] + v[:, None] * gb[live]
+        last_a[live], last_b[live] = ga[live], gb[live]
+        da, db, ga, gb = parts(x)
     ok &= (np.abs(da) <= tol) & (np.abs(db) <= tol)
-    na, nb = np.linalg.norm(ga, axis=1), np.linalg.norm(gb, axis=1)
-    cos = np.abs((ga * gb).sum(axis=1)) / np.maximum(na * nb, 1e-300)
-    return x, ok & (cos < CREASE_COS)
+    na, nb = np.linalg.norm(last_a, axis=1), np.linalg.norm(last_b, axis=1)
+    cos = np.abs((last_a * last_b).sum(axis=1)) / np.maximum(na * nb, 1e-300)
+    return x, ok & (cos < CREASE_COS), last_a, last_b
 
 
-def _relaxed(x, parts, size, tol):
-    """Repulsion steps within the crease: neighbours closer than ``L0 · h`` push apart."""
+def _relaxed(x, ga, gb, parts, size, tol):
+    """Repulsion steps within the crease: neighbours closer than ``L0 · h`` push apart.
+    ``ga, gb`` are the operand gradients at ``x`` (see :func:`_newton`); returns them too."""
     for _ in range(RELAX_STEPS):
         hx = size(x)
         pairs = kd_tree(x).query_pairs(L0 * float(hx.max()), output_type="ndarray")
@@ -81,15 +103,15 @@ def _relaxed(x, parts, size, tol):
         force = np.zeros_like(x)
         np.add.at(force, i, F[:, None] * vec)
         np.add.at(force, j, -F[:, None] * vec)
-        _, _, ga, gb = parts(x)
         q, _ = np.linalg.qr(np.stack([ga, gb], axis=2))  # (k, d, 2): the normal plane
         force -= np.einsum("kdi,ki->kd", q, np.einsum("kdi,kd->ki", q, force))
-        new, ok = onto(x + RELAX_STEP * force, parts, tol)
+        new, ok, na, nb = _newton(x + RELAX_STEP * force, parts, tol)
         x = np.where(ok[:, None], new, x)
-    return x
+        ga, gb = np.where(ok[:, None], na, ga), np.where(ok[:, None], nb, gb)
+    return x, ga, gb
 
 
-def crease_points(bbox, parts, h, keep_away=None):
+def crease_points(bbox, parts, h, keep_away=None, gradients=False):
     """Points along the crease ``{da = 0, db = 0}`` at spacing about ``h``.
 
     Parameters
@@ -104,24 +126,31 @@ def crease_points(bbox, parts, h, keep_away=None):
     keep_away : (m, d) float, optional
         Points already fixed (corners, sampled edges): crease points closer
         than ``THIN · h`` to them are dropped.
+    gradients : bool
+        Return the operand gradients ``ga, gb (k, d)`` of the points too:
+        those of the Newton steps that put them on the crease (see
+        :func:`_newton`), which span its normal plane where ``parts`` at the
+        point itself would not.
 
     Returns
     -------
-    (k, d) float
+    (k, d) float, or ``(points, ga, gb)`` with ``gradients``
         Empty if the surfaces do not cross (or only touch).
     """
     bbox = np.asarray(bbox, dtype=np.float64)
-    d = bbox.shape[1]
     size = (lambda x: _h_values(h, x)) if callable(h) else (lambda x: np.full(len(x), float(h)))
     h_ref = float(size(_grid(bbox, float(np.ptp(bbox, axis=0).max()) / 8)).min())
     tol = 1e-10 * float(np.ptp(bbox, axis=0).max())
-    x, ok = onto(_near_both(bbox, h_ref, parts), parts, tol)
-    x = x[ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)]
+    x, ok, ga, gb = _newton(_near_both(bbox, h_ref, parts), parts, tol)
+    keep = ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)
+    x, ga, gb = x[keep], ga[keep], gb[keep]
     if len(x) == 0:
-        return np.zeros((0, d))
-    x = x[np.lexsort(x.T[::-1])]  # a fixed order for the greedy thinning
-    x = _relaxed(x[spaced(x, THIN * size(x))], parts, size, tol)
+        return (x, ga, gb) if gradients else x
+    order = np.lexsort(x.T[::-1])  # a fixed order for the greedy thinning
+    x, ga, gb = x[order], ga[order], gb[order]
+    kept = spaced(x, THIN * size(x))
+    x, ga, gb = _relaxed(x[kept], ga[kept], gb[kept], parts, size, tol)
     if keep_away is not None and len(keep_away):
-        dist = kd_tree(keep_away).query(x)[0]
-        x = x[dist >= THIN * size(x)]
-    return x
+        far = kd_tree(keep_away).query(x)[0] >= THIN * size(x)
+        x, ga, gb = x[far], ga[far], gb[far]
+    return (x, ga, gb) if gradients else x

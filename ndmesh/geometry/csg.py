@@ -267,10 +267,9 @@ class _Binary(Geometry):
     def _crease(self, h, own):
         """Points along the crease where the two operand surfaces cross (see :mod:`.creases`),
         where it is a sharp feature of the result (not inside faces that coincide)."""
-        x = crease_points(self.bbox, self.crease_parts, h, keep_away=own)
+        x, ga, gb = crease_points(self.bbox, self.crease_parts, h, keep_away=own, gradients=True)
         if len(x) == 0:
             return x
-        _, _, ga, gb = self.crease_parts(x)
         # the crease's tangent space: the last d - 2 right singular vectors of [ga; gb]
         tangents = np.linalg.svd(np.stack([ga, gb], axis=1))[2][:, 2:].transpose(0, 2, 1)
         return x[~self._flat(x, tangents, h)]
