@@ -160,3 +160,19 @@ def test_boxes_sharing_face_planes_in_4d_have_no_feature_inside_a_face():
     assert not np.isclose(x[:, :2], t - o).any()
     on_reentrant = np.isclose(x[:, :2], t).all(axis=1)
     assert on_reentrant.sum() >= 4  # the corners of the re-entrant 2-face at least
+
+
+def test_the_reentrant_2_face_of_a_4d_l_is_sampled_inside():
+    """The crease of (box1 | box2) | box3 is the re-entrant 2-face x = y = t, where
+    box1 | box2 has an edge: Newton lands on it exactly, where that operand's gradient is
+    the other's, and the sampler dropped every such point. Without samples inside the
+    2-face the final triangulation dropped cells across it (st-lblock seeds 1, 2)."""
+    t, o, h = 0.5, 0.024, 0.24
+    lo, hi = np.zeros(4), np.array([t, t, 1.0, 0.7])
+    union = (ndmesh.Box(lo, hi) | ndmesh.Box([t - o, 0, 0, 0], [1.5, t, 1.0, 0.7])
+             | ndmesh.Box([0, t - o, 0, 0], [t, 1.1, 1.0, 0.7]))
+    x = union.crease_samples(h)
+    on_face = np.isclose(x[:, :2], t).all(axis=1)
+    inner = on_face & (x[:, 2] > 0.5 * h) & (x[:, 2] < 1 - 0.5 * h) & (x[:, 3] > 0.5 * h) & (x[:, 3] < 0.7 - 0.5 * h)
+    assert inner.sum() >= 2
+    assert np.abs(union(x)).max() <= 1e-9

@@ -1,12 +1,14 @@
 """The repair of pinched boundaries (ndmesh.distmesh.manifold) and the shapes it serves."""
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ndmesh
 from ndmesh.checks import SURFACE_TOL
+from ndmesh.constraints import NOTCH
 from ndmesh.distmesh.manifold import mended
 from ndmesh.errors import ConvergenceWarning
 from ndmesh.simplices import open_ridges
@@ -70,3 +72,30 @@ def test_boundary_vertices_reach_the_sharp_edge_of_an_implicit():
         mesh = ndmesh.generate(geom, h)
     bv = np.unique(mesh.boundary_facets())
     assert np.abs(geom(mesh.points[bv])).max() <= SURFACE_TOL * h  # 3.3e-3 h before
+
+
+def test_a_cell_on_the_boundary_may_be_dropped_alone():
+    """Neither bulk change applies (nothing removable or addable); the local search
+    drops the one cell whose vertices are all on the boundary."""
+    keep = np.array([True, False, True, False])
+    droppable = np.array([True, False, False, False])
+    out = mended(CELLS, keep, removable=NONE, addable=NONE, droppable=droppable)
+    assert out.tolist() == [False, False, True, False]
+
+
+@pytest.mark.parametrize("name, seed, data", [("st-holes", 2, "pinch_st_holes_4d.npz"),
+                                              ("csg4", 2, "pinch_csg4_4d.npz")])
+def test_final_triangulation_of_thin_4d_parts_is_closed(name, seed, data):
+    """The projected points of the final triangulation of two 4-D family members
+    (regression data): a hole 0.5·h from a face, a random CSG. The keep rule pinched
+    7 and 23 ridges; the bulk repair left 1 and 2, which failed the validity gate."""
+    from ndmesh.distmesh import delaunay
+
+    geom, _, _ = _family(name, seed)
+    f = np.load(Path(__file__).parent / "data" / data)
+    p, h = f["points"], float(f["h"])
+    on = np.abs(geom(p)) <= 1e-3 * h
+    t = delaunay.inside_simplices(p, geom.distance, 1e-3 * h, h=h, on_boundary=on,
+                                  flat_geps=0.1 * h, gradient=geom.gradient)
+    assert len(open_ridges(t)) == 0
+    assert (geom(p[t].mean(axis=1)) < NOTCH * h).all()
