@@ -131,13 +131,15 @@ def onto_features(domain, p, mask, h0):
 
 def _surface_points(domain, p, t, deep, h0):
     """Surface points ``(k, d)`` where ``deep`` vertices are exposed: the projections
-    of the centroids of the boundary facets of ``t`` around them, at least
-    ``SPACING·h0`` from the points and from each other."""
+    of the centroids of the boundary facets of ``t`` around them that reach the
+    surface (within STUCK·h0), at least ``SPACING·h0`` from the points and from
+    each other."""
     bf = boundary_facets(t)
     bf = bf[deep[bf].any(axis=1)]
     if len(bf) == 0:
         return p[:0]
     x = onto(domain)(p[bf].mean(axis=1))
+    x = x[np.abs(domain.distance(x)) <= STUCK * h0]  # not stuck between faces inside a union
     x = x[cKDTree(p).query(x)[0] >= SPACING * h0]
     return x[spaced(x, SPACING * h0)]
 
@@ -155,7 +157,8 @@ def finished(domain, p, t, labels, geps, h0):
     Qhull if that fails); if projecting the final boundary vertices still
     inverts a cell or puts its centroid outside the domain, the points are
     retriangulated once more (PLAIN times), then with surface points added
-    where the inverting vertices lie deeper than DEEP·h (see there).
+    where the inverting vertices lie deeper than DEEP·h (see there), and free
+    vertices that Newton's steps cannot bring onto the surface removed.
     """
     labels = np.asarray(labels, dtype=np.int64)
     nfix = len(labels)
@@ -218,6 +221,13 @@ def finished(domain, p, t, labels, geps, h0):
             p[deep] = before[deep]
             p, grown = np.vstack([p, new]), True
             move = np.concatenate([move & ~deep, np.ones(len(new), dtype=bool)])
+        # A free vertex still stuck is exposed on an operand's face inside a union (a
+        # cell across a concave crease was dropped): Newton cannot reach the surface
+        # from there, and it goes (the surface points above fill in for it).
+        gone = np.flatnonzero(stuck)  # free: move excludes the fixed points
+        if not plain and len(gone):
+            log.debug("%d free vertices stuck off the surface removed", len(gone))
+            p, move, grown = np.delete(p, gone, axis=0), np.delete(move, gone), True
     used = np.zeros(len(p), dtype=bool)
     used[t.ravel()] = True
     return (*compacted(p, t), labels[used[:nfix]])
