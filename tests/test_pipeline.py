@@ -255,6 +255,25 @@ def test_final_triangulation_gives_an_unresolved_hole_surface_points():
     assert hole.sum() > (np.abs(np.linalg.norm(data["points"], axis=1) - 0.3) < 1e-9).sum()
 
 
+def test_final_triangulation_removes_vertices_stuck_inside_a_union():
+    """The 4-D L-block of three overlapping boxes (st-lblock seed 1, the points after one
+    ODT round; regression data): cells across the re-entrant 2-face are dropped and
+    expose free vertices; Newton's steps take them onto an operand's face inside the
+    union, 0.1·h deep, and the surface points added there did the same. Both went into
+    the mesh as boundary vertices 0.1·h off the surface."""
+    from benchmarks import families
+
+    domain, _, _ = families.family("st-lblock")[1](np.random.default_rng(1))
+    data = np.load(Path(__file__).parent / "data" / "stuck_lblock_4d.npz")
+    labels = data["labels"].astype(np.int64)
+    h = float(data["h0"])
+    p, t, kept = finish.finished(domain, data["points"], data["cells"].astype(np.int64), labels,
+                                 float(data["geps"]), h)
+    assert (signed_volumes(p, t) > 0).all() and len(open_ridges(t)) == 0
+    assert np.abs(domain(p[np.unique(boundary_facets(t))])).max() <= 1e-9 * h
+    assert np.array_equal(p[:len(labels)], data["points"][:len(labels)]) and len(kept) == len(labels)
+
+
 @pytest.mark.parametrize("d, h", [(3, 0.2), (4, 0.3), (4, 0.25)])
 def test_box_filled_to_its_edges(d, h):
     """No notch along a sharp edge: flat cells between two faces are kept (4-D lost them)."""
