@@ -315,12 +315,10 @@ def _spacetime_cylinder():
 
 
 def test_flat_side_cells_at_a_sliding_rim_are_peeled():
-    """The space-time cylinder at h=0.3: flat cells on the curved side with rim
-    points are peeled (seed 0: 3; seed 2, this test's member until its rim
-    samples moved by 1e-12, had one with two rim points). The rim points slide
-    along the rim but still count as features for peeling; while they did not,
-    that cell stayed at 7.8°."""
-    mesh = ndmesh.generate(_spacetime_cylinder(), 0.3, seed=0)
+    """The space-time cylinder at h=0.3, seed 2: a flat cell on the curved side
+    with two rim points. The rim points slide along the rim but still count
+    as features for peeling; while they did not, the cell stayed at 7.8°."""
+    mesh = ndmesh.generate(_spacetime_cylinder(), 0.3, seed=2)
     assert mesh.info["slivers"]["peeled"] >= 1
     assert quality.min_max_dihedral(mesh)[0].min() >= FLOOR[4][0]
     assert (mesh.volumes() > 0).all()

@@ -52,36 +52,37 @@ def onto(x, parts, tol):
 
 
 def _newton(x, parts, tol):
-    """:func:`onto`, and the operand gradients ``ga, gb (k, d)`` of each point's last step.
+    """:func:`onto`, and the operand gradients ``ga, gb (k, d)`` of the crease at the points.
 
-    A point stops once both distances are within ``tol``: on the crease an
-    operand may itself have an edge (a box's edge lying in a face of the other
-    operand of a union, the re-entrant 2-face of a 4-D L-block), where its
-    gradient is that of either face and may equal the other operand's; the
-    Jacobian of the step that got there is the crease's. Its gradients are
-    the ones returned and the ones that say whether the surfaces cross at
-    more than 20° (a point on the crease from the start keeps those there).
+    On the crease an operand may itself have an edge (a box's edge lying in a
+    face of the other operand of a union: the re-entrant 2-face of a 4-D
+    L-block), where its gradient is that of either face and may equal the
+    other operand's. A point already on both zero sets is not failed for such
+    a singular Jacobian, and where the gradients at the point are singular
+    those of its last Newton step stand for the crease's: they are the ones
+    returned and the ones that say whether the surfaces cross at more than 20°.
     """
     x = np.array(x, dtype=np.float64)
     ok = np.ones(len(x), dtype=bool)
-    da, db, ga, gb = parts(x)
-    last_a, last_b = ga.copy(), gb.copy()
-    for _ in range(NEWTON_STEPS):
-        live = np.flatnonzero(ok & ((np.abs(da) > tol) | (np.abs(db) > tol)))
-        if len(live) == 0:
-            break
-        J = np.stack([ga[live], gb[live]], axis=1)  # (k, 2, d)
+    last_a = last_b = None
+    for _ in range(NEWTON_STEPS + 1):
+        da, db, ga, gb = parts(x)
+        J = np.stack([ga, gb], axis=1)  # (k, 2, d)
         G = np.einsum("kid,kjd->kij", J, J)
         det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] ** 2
-        ok[live[det <= 1e-12]] = False
-        good = det > 1e-12
-        live, G, det = live[good], G[good], det[good]
+        regular = det > 1e-12
+        if last_a is None:
+            last_a, last_b = ga.copy(), gb.copy()
+        last_a[regular], last_b[regular] = ga[regular], gb[regular]
+        ok &= regular | ((np.abs(da) <= tol) & (np.abs(db) <= tol))
+        if _ == NEWTON_STEPS:
+            break
+        step = ok & regular
+        safe = np.where(step, det, 1.0)
         # (J J^T)^-1 r by Cramer's rule, then x -= J^T of it
-        u = (G[:, 1, 1] * da[live] - G[:, 0, 1] * db[live]) / det
-        v = (G[:, 0, 0] * db[live] - G[:, 0, 1] * da[live]) / det
-        x[live] -= u[:, None] * ga[live] + v[:, None] * gb[live]
-        last_a[live], last_b[live] = ga[live], gb[live]
-        da, db, ga, gb = parts(x)
+        u = (G[:, 1, 1] * da - G[:, 0, 1] * db) / safe
+        v = (G[:, 0, 0] * db - G[:, 0, 1] * da) / safe
+        x[step] -= (u[:, None] * ga + v[:, None] * gb)[step]
     ok &= (np.abs(da) <= tol) & (np.abs(db) <= tol)
     na, nb = np.linalg.norm(last_a, axis=1), np.linalg.norm(last_b, axis=1)
     cos = np.abs((last_a * last_b).sum(axis=1)) / np.maximum(na * nb, 1e-300)
