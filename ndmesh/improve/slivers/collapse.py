@@ -12,7 +12,8 @@ point is covered once). A boundary ``v`` goes only into a boundary ``w``, and
 every boundary facet the collapse creates must lie on the surface: its normal
 within ``KEEP_NORMAL_COS`` of the surface normal (a facet cut across a sharp
 edge fails that), unless the old facets around ``v`` already cut across the
-feature at least as deep. No facet may end up in more than two cells. A
+feature at least as deep. No facet may end up in more than two cells, and
+no ridge in other than two boundary facets where it was not (a pinch). A
 collapse is taken when it raises the worst score of ``v``'s star, and
 boundary collapses spend the volume budget like boundary moves do.
 """
@@ -20,7 +21,13 @@ boundary collapses spend the volume budget like boundary moves do.
 import numpy as np
 
 from ... import constraints
-from ...simplices import cell_neighbors, facet_normals, facets, signed_volumes
+from ...simplices import (
+    cell_neighbors,
+    facet_normals,
+    facets,
+    open_ridges,
+    signed_volumes,
+)
 from .smoothing import VOLUME_TOL, volume_cost
 from .stars import GAIN, Stars, simplex_scores
 
@@ -72,7 +79,23 @@ def _candidate(points, cells, score, stars, nbr, v, w, boundary, domain, ratio):
         was = _exposed(cells[claim], 0)[0]
         if not _on_surface(points, exposed, was[(was == v).any(axis=1)], domain):
             return None
+    if boundary[v] and _pinches(cells, stars, star, new):
+        return None
     return gain, star, new, each, change, claim
+
+
+def _pinches(cells, stars, star, new):
+    """Whether replacing the cells ``star`` by ``new`` pinches the boundary: more open
+    ridges with a vertex among the star's. The cells touching those vertices hold
+    every facet of such ridges, so the count there is the mesh's."""
+    verts = np.unique(cells[star])
+    patch = stars.cells_of(verts)
+    rest = np.setdiff1d(patch, star, assume_unique=True)
+
+    def count(c):
+        return int(np.isin(open_ridges(c), verts).any(axis=1).sum())
+
+    return count(np.concatenate([cells[rest], new])) > count(cells[patch])
 
 
 def _exposed(cells, start):
