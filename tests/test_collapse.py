@@ -122,3 +122,25 @@ def test_new_boundary_facets_follow_the_surface_or_cut_no_deeper():
     assert not ok(cut5, [])  # cuts the edge where the old facets did not
     assert ok(cut5, [cut10]) and ok(cut2, [cut5])  # no deeper than an old cut
     assert not ok(cut10, [cut5])
+
+
+def test_a_boundary_collapse_does_not_pinch_the_boundary():
+    """st-holes seed 1 in sliver removal (a 4-D block minus a cylinder and a ball 0.33·h
+    below its top face; regression data): a round of collapses around 22 bad cells
+    pinched the boundary at a ridge on the face w = 0 (four boundary facets)."""
+    from pathlib import Path
+
+    from benchmarks import families
+    from ndmesh.simplices import open_ridges
+
+    geom, h, _ = families.family("st-holes")[1](np.random.default_rng(1))
+    f = np.load(Path(__file__).parent / "data" / "collapse_pinch_4d.npz")
+    p, t = f["points"], f["cells"].astype(np.int64)
+    bad, movable, boundary = (np.unpackbits(f[k])[: n].astype(bool)
+                              for k, n in (("bad", len(t)), ("movable", len(p)), ("boundary", len(p))))
+    assert len(open_ridges(t)) == 0
+    t2, _, _ = collapsed(p, t, scores(p, t, RATIO), bad, movable=movable, boundary=boundary,
+                             domain=geom, size=lambda y: np.full(len(y), h), ratio=RATIO,
+                             error=float(f["error"]), budget=np.inf)
+    assert len(open_ridges(t2)) == 0
+    assert (signed_volumes(p, t2) > 0).all()
