@@ -14,8 +14,8 @@ from scipy.spatial import Delaunay, QhullError
 from ..constraints import DEEP, NOTCH
 from ..errors import GeometryError
 from ..geometry.points import normals_inside
-from ..simplices import regular_volume, signed_volumes
-from .manifold import mended
+from ..simplices import open_ridges, regular_volume, signed_volumes
+from .manifold import mended, touching
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
 # ... and it lies on one smooth part of the surface if its vertices' normals are
@@ -170,18 +170,24 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         deep, inside = dc[ends] < -geps, dc[ends] < 0
         keep[ends] = np.where(deep, ~(flat & smooth), ~flat & (inside | ~smooth))
         # Where the rule pinched the boundary, drop flat all-boundary cells or
-        # fill with cells inside (see .manifold).
+        # fill with cells inside, else with all-boundary cells across the fold
+        # (see .manifold).
         big = np.abs(signed_volumes(points, t)) > vol_tol * h**d / factorial(d)
         removable = np.zeros(len(t), dtype=bool)
         removable[ends] = True
         keep = mended(t, keep, removable=removable, addable=big & (dc < 0),
-                      preferred=volume_length(points, t) > FLAT)
+                      preferred=volume_length(points, t) > FLAT,
+                      outside=big & on_boundary[t].all(axis=1))
     t, dc = t[keep], dc[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)
     # A zero-volume cell with a vertex inside, or lying deeper than DEEP·h (four
     # co-planar boundary points across a slab 1·h thick), is a crack, not the surface.
+    # So is one next to a ridge the kept cells pinch: four co-planar feature points
+    # of a scan (Qhull's filler of a degenerate group) leave the gap it filled.
     cracked = on_boundary is not None and bool((~keep & (~on_boundary[t].all(axis=1) | (dc < -DEEP * h))).any())
+    if on_boundary is not None and not cracked and not keep.all():
+        cracked = bool(touching(t[~keep], open_ridges(t[keep])).any())
     t, neg = t[keep].astype(np.int64), v[keep] < 0
     t[neg, :2] = t[neg, 1::-1]
     return t, cracked

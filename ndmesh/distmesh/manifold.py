@@ -13,7 +13,12 @@ rounds: it tries to drop the kept flat cells whose vertices are all on the
 boundary there (the cells that bridge two sheets of the surface), then to
 add the dropped cells inside the domain there (the cells that fill the gap
 between two sectors), and takes a change only if it leaves fewer open
-ridges. Cells of negligible volume are never added.
+ridges. When neither helps, it adds the dropped cells there whose vertices
+are all on the surface though their centroid is outside (``outside``): where
+the surface folds inward within a cell size (a scan's groove, the concave
+crease between overlapping shells) every cell of the gap between the two
+sectors has its centroid beyond the fold, and filling it changes no vertex.
+Cells of negligible volume are never added.
 """
 
 from itertools import combinations
@@ -25,7 +30,7 @@ from ..simplices import open_ridges, row_groups
 ROUNDS = 6  # repair rounds; each takes the better of the two changes
 
 
-def _touching(cells, ridges):
+def touching(cells, ridges):
     """``(m,) bool``: cells that contain one of ``ridges (r, k)`` (vertex sets)."""
     m, k1 = cells.shape
     k = ridges.shape[1]
@@ -44,7 +49,7 @@ def _touching(cells, ridges):
     return hit.any(axis=0)
 
 
-def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
+def mended(cells, keep, *, removable, addable, preferred=None, outside=None, rounds=ROUNDS):
     """The kept mask ``keep (m,) bool`` of ``cells (m, d + 1)`` with pinched ridges repaired.
 
     Parameters
@@ -59,6 +64,9 @@ def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
     preferred : (m,) bool, optional
         Addable cells to try first (well-shaped ones): the others are added
         only where these leave more open ridges.
+    outside : (m,) bool, optional
+        Cells to add only where no other change leaves fewer open ridges
+        (dropped cells with every vertex on the surface, centroid outside).
 
     Returns
     -------
@@ -70,7 +78,7 @@ def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
     for _ in range(rounds):
         if len(bad) == 0:
             break
-        near = _touching(cells, bad)
+        near = touching(cells, bad)
         best = None
         add = near & ~keep & addable
         good = add if preferred is None else add & preferred
@@ -81,6 +89,11 @@ def mended(cells, keep, *, removable, addable, preferred=None, rounds=ROUNDS):
             left = open_ridges(cells[trial])
             if len(left) < len(bad) and (best is None or len(left) < len(best[1])):  # ties: the first
                 best = (trial, left)
+        last = near & ~keep & outside if best is None and outside is not None else None
+        if last is not None and last.any():
+            left = open_ridges(cells[keep | last])
+            if len(left) < len(bad):
+                best = (keep | last, left)
         if best is None:
             break
         keep, bad = best

@@ -12,7 +12,9 @@ point is covered once). A boundary ``v`` goes only into a boundary ``w``, and
 every boundary facet the collapse creates must lie on the surface: its normal
 within ``KEEP_NORMAL_COS`` of the surface normal (a facet cut across a sharp
 edge fails that), unless the old facets around ``v`` already cut across the
-feature at least as deep. No facet may end up in more than two cells. A
+feature at least as deep. No facet may end up in more than two cells, and
+no ridge through ``w`` in other than two boundary facets (the boundary
+stays a manifold: the link condition, checked where it can fail). A
 collapse is taken when it raises the worst score of ``v``'s star, and
 boundary collapses spend the volume budget like boundary moves do.
 """
@@ -63,7 +65,7 @@ def _candidate(points, cells, score, stars, nbr, v, w, boundary, domain, ratio):
     claim = np.unique(np.concatenate([star, around, near[near >= 0]]))
     rest = np.setdiff1d(claim, star, assume_unique=True)
     exposed, ok = _exposed(np.concatenate([cells[rest], new]), len(rest))
-    if not ok:
+    if not ok or _pinches(np.concatenate([cells[rest], new]), w):
         return None
     exposed = exposed[(exposed == w).any(axis=1)]
     if len(exposed):
@@ -82,6 +84,26 @@ def _exposed(cells, start):
     keys, inverse, count = np.unique(f, axis=0, return_inverse=True, return_counts=True)
     mine = inverse.ravel()[start * cells.shape[1]:]
     return keys[np.unique(mine[count[mine] == 1])], bool((count[mine] <= 2).all())
+
+
+def _pinches(cells, w):
+    """Whether a ridge through ``w`` is in other than two boundary facets of ``cells``.
+
+    ``cells`` hold every cell at ``w``, so each facet through ``w`` in one of
+    them only is a boundary facet of the mesh, and each boundary facet through
+    a ridge through ``w`` contains ``w``. A collapse into ``w`` whose link
+    meets ``w``'s elsewhere (two noise corners of a scan with a third point
+    beside both) joins two sheets of the boundary at such a ridge.
+    """
+    f = np.sort(facets(cells), axis=1)
+    keys, count = np.unique(f, axis=0, return_counts=True)
+    bf = keys[(count == 1) & (keys == w).any(axis=1)]
+    if len(bf) == 0:
+        return False
+    k = bf.shape[1]
+    ridges = np.concatenate([np.delete(bf, i, axis=1) for i in range(k)])
+    ridges = ridges[(ridges == w).any(axis=1)]
+    return bool((np.unique(ridges, axis=0, return_counts=True)[1] != 2).any())
 
 
 def _on_surface(points, exposed, was, domain):
