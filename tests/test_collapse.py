@@ -122,3 +122,15 @@ def test_new_boundary_facets_follow_the_surface_or_cut_no_deeper():
     assert not ok(cut5, [])  # cuts the edge where the old facets did not
     assert ok(cut5, [cut10]) and ok(cut2, [cut5])  # no deeper than an old cut
     assert not ok(cut10, [cut5])
+
+
+def test_a_collapse_that_would_pinch_the_boundary_is_refused():
+    """Two cells that share only the edge 0-1 pinch the boundary there: four boundary
+    facets through it (a collapse into a noise corner of the bunny left two such edges)."""
+    from ndmesh.improve.slivers.collapse import _pinches
+
+    apart = np.array([[0, 1, 2, 3], [0, 1, 4, 5]])
+    assert _pinches(apart, 0) and _pinches(apart, 1)
+    assert not _pinches(apart, 2) and not _pinches(apart[:1], 0)
+    fan = np.array([[0, 1, 2, 3], [0, 1, 3, 4], [0, 1, 4, 5], [0, 1, 5, 2]])  # closed round 0-1
+    assert not _pinches(fan, 0)

@@ -35,6 +35,15 @@ def test_a_bridging_cell_is_dropped_when_it_may_be_removed():
     assert out.tolist() == [True, False, False, False]
 
 
+def test_a_gap_across_a_fold_is_filled_with_cells_on_the_surface():
+    """Cells whose vertices are all on the surface, their centroids outside (a scan's
+    groove), fill the gap between two sectors when nothing else closes it."""
+    keep = np.array([True, False, True, False])
+    assert len(open_ridges(CELLS[mended(CELLS, keep, removable=NONE, addable=NONE)])) == 1
+    out = mended(CELLS, keep, removable=NONE, addable=NONE, outside=~keep)
+    assert len(open_ridges(CELLS[out])) == 0 and out[keep].all()
+
+
 def test_nothing_changes_without_a_pinch_or_a_choice():
     closed = np.ones(4, dtype=bool)
     assert mended(CELLS, closed, removable=closed, addable=NONE).all()
@@ -70,3 +79,20 @@ def test_boundary_vertices_reach_the_sharp_edge_of_an_implicit():
         mesh = ndmesh.generate(geom, h)
     bv = np.unique(mesh.boundary_facets())
     assert np.abs(geom(mesh.points[bv])).max() <= SURFACE_TOL * h  # 3.3e-3 h before
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_noisy_scan_meshes_with_a_closed_boundary(seed):
+    """A tessellated sphere with 10 % radial noise at h = 0.4: the surface folds within a
+    cell and four noise corners lie in one plane; the final triangulation pinched its
+    boundary (2-5 open ridges at seeds 0-2), as on the rabbit, cow and bunny scans."""
+    from surface_shapes import icosphere
+
+    v, f = icosphere(3)
+    rng = np.random.default_rng(seed)
+    surface = ndmesh.Surface(v * (1 + 0.1 * rng.uniform(-1, 1, len(v)))[:, None], f)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        mesh = ndmesh.generate(surface, 0.4, seed=seed)
+    assert mesh.info["valid"] and len(open_ridges(mesh.cells)) == 0
+    assert abs(mesh.volumes().sum() / surface.volume - 1) < 0.1

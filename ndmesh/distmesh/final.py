@@ -13,7 +13,7 @@ from scipy.spatial import cKDTree
 
 from ..constraints import DEEP, NOTCH, REACH, SNAP
 from ..geometry.points import spaced, unit_gradient
-from ..simplices import boundary_facets, compacted, signed_volumes
+from ..simplices import boundary_facets, compacted, open_ridges, signed_volumes
 from . import delaunay, flips2d
 
 log = logging.getLogger(__name__)
@@ -142,6 +142,26 @@ def _surface_points(domain, p, t, deep, h0):
     return x[spaced(x, SPACING * h0)]
 
 
+def _pinch_points(domain, p, t, h0):
+    """Points ``(k, d)`` at the midpoints of the ridges where the kept cells of ``t`` pinch
+    the boundary, at least ``SPACING·h0`` from the points and from each other.
+
+    Around such a ridge the Delaunay cells are kept and dropped in turn: the
+    points are too sparse there for one choice (four co-planar feature points
+    whose flat filler cell goes, a fold of the surface within a cell); a point
+    at the ridge splits it. A midpoint within SNAP·h0 of the boundary, or
+    outside it (a chord across a concave fold), is projected onto it.
+    """
+    ridges = open_ridges(t)
+    if len(ridges) == 0:
+        return p[:0]
+    x = p[ridges].mean(axis=1)
+    near = domain.distance(x) > -SNAP * h0
+    x[near] = onto(domain)(x[near])
+    x = x[cKDTree(p).query(x)[0] >= SPACING * h0]
+    return x[spaced(x, SPACING * h0)]
+
+
 def finished(domain, p, t, labels, geps, h0):
     """Final triangulation, exact boundary projection, orientation, compaction.
 
@@ -184,6 +204,12 @@ def finished(domain, p, t, labels, geps, h0):
                 p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps,
                 gradient=domain.gradient,
             )
+        new = _pinch_points(domain, p, t, h0) if attempt < TRIES - 1 else p[:0]
+        if len(new):  # a pinched boundary: points where it pinches, then again
+            log.debug("%d pinched ridges: %d points added", len(open_ridges(t)), len(new))
+            move = np.concatenate([move, domain.distance(new) > -SNAP * h0])
+            p, grown = np.vstack([p, new]), True
+            continue
         move[:] = False
         move[boundary_facets(t)] = True
         move[:nfix] = False

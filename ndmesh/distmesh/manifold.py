@@ -14,7 +14,8 @@ boundary there (the cells that bridge two sheets of the surface), then to
 add the dropped cells inside the domain there (the cells that fill the gap
 between two sectors), and takes a change only if it leaves fewer open
 ridges. When neither helps, it adds the dropped cells there whose vertices
-are all on the surface though their centroid is outside (``outside``): where
+are all on the surface though their centroid is outside (``outside``): all
+of them, or each one that alone leaves fewer open ridges: where
 the surface folds inward within a cell size (a scan's groove, the concave
 crease between overlapping shells) every cell of the gap between the two
 sectors has its centroid beyond the fold, and filling it changes no vertex.
@@ -27,7 +28,7 @@ import numpy as np
 
 from ..simplices import open_ridges, row_groups
 
-ROUNDS = 6  # repair rounds; each takes the better of the two changes
+ROUNDS = 12  # repair rounds; each takes the better of the two changes
 
 
 def touching(cells, ridges):
@@ -47,6 +48,36 @@ def touching(cells, ridges):
     bad[gid[: len(ridges)]] = True
     hit = bad[gid[len(ridges):]].reshape(len(subsets), m)
     return hit.any(axis=0)
+
+
+def _gainers(cells, keep, cand):
+    """The cells of ``cand`` (dropped) that alone would each leave fewer open ridges,
+    best first, no two sharing a ridge, ``(k,) int``."""
+    k1 = cells.shape[1]
+    drop = [list(c) for c in combinations(range(k1), k1 - 1)]
+    f = np.sort(cells[keep][:, drop].reshape(-1, k1 - 1), axis=1)
+    rows, count = np.unique(f, axis=0, return_counts=True)
+    exposed = {tuple(r) for r in rows[count == 1].tolist()}
+    ridges = {}
+    for r in exposed:
+        for x in combinations(r, k1 - 2):
+            ridges[x] = ridges.get(x, 0) + 1
+    gain = []
+    for c in cand:
+        change = {}
+        for facet in combinations(sorted(cells[c].tolist()), k1 - 1):
+            step = -1 if facet in exposed else 1  # a facet of no kept cell is exposed then
+            for x in combinations(facet, k1 - 2):
+                change[x] = change.get(x, 0) + step
+        before = sum(ridges.get(x, 0) not in (0, 2) for x in change)
+        after = sum(ridges.get(x, 0) + dx not in (0, 2) for x, dx in change.items())
+        gain.append((after - before, int(c), list(change)))
+    taken, out = set(), []
+    for g, c, ridge_set in sorted(gain):
+        if g < 0 and taken.isdisjoint(ridge_set):
+            taken.update(ridge_set)
+            out.append(c)
+    return np.array(out, dtype=np.int64)
 
 
 def mended(cells, keep, *, removable, addable, preferred=None, outside=None, rounds=ROUNDS):
@@ -89,11 +120,13 @@ def mended(cells, keep, *, removable, addable, preferred=None, outside=None, rou
             left = open_ridges(cells[trial])
             if len(left) < len(bad) and (best is None or len(left) < len(best[1])):  # ties: the first
                 best = (trial, left)
-        last = near & ~keep & outside if best is None and outside is not None else None
-        if last is not None and last.any():
-            left = open_ridges(cells[keep | last])
-            if len(left) < len(bad):
-                best = (keep | last, left)
+        last = np.flatnonzero(near & ~keep & outside) if best is None and outside is not None else []
+        for change in (last, _gainers(cells, keep, last)) if len(last) else ():
+            trial = keep.copy()
+            trial[change] = True
+            left = open_ridges(cells[trial])
+            if len(left) < len(bad) and (best is None or len(left) < len(best[1])):
+                best = (trial, left)
         if best is None:
             break
         keep, bad = best
