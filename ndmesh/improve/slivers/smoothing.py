@@ -325,7 +325,8 @@ def polished(
     """Move ``verts`` to raise the mean radius ratio of their stars.
 
     A move is taken only if no cell around the vertex drops below
-    ``min(the star's worst score, floor)`` and the volume error does not grow.
+    ``min(the star's worst score, floor)``, the volume error does not grow
+    and no cell's centroid leaves the domain.
     Parameters and returns as :func:`improve` (``spent <= 0``).
     """
     d = points.shape[1]
@@ -342,6 +343,21 @@ def polished(
         qm = np.where(ok, qm, -np.inf)
         col = qm.argmax(axis=1)
         rows = np.arange(len(sel))
-        return pos[rows, col], qm[rows, col] > qm[:, 0] + Q_GAIN, cost[rows, col]
+        new = pos[rows, col]
+        better = (qm[rows, col] > qm[:, 0] + Q_GAIN) & _inside(p, cells, stars, sel, new, domain)
+        return new, better, cost[rows, col]
 
     return _sweep(points, cells, verts, rng, step)
+
+
+def _inside(p, cells, stars, sel, new, domain):
+    """``(s,) bool``: moving ``sel`` to ``new (s, d)`` puts no centroid of their stars'
+    cells outside the domain that was inside (a boundary vertex slid along a concave
+    surface can tip a cell across it)."""
+    owner, cell, slot = stars.gather(sel)
+    x = p[cells[cell]]
+    was = domain.distance(x.mean(axis=1)) < 0
+    x[np.arange(len(cell)), slot] = new[owner]
+    out = np.ones(len(sel), dtype=bool)
+    out[owner[was & (domain.distance(x.mean(axis=1)) >= 0)]] = False
+    return out
