@@ -75,3 +75,31 @@ def torus(R=1.0, r=0.4, nu=48, nv=24):
     c = (((i + 1) % nu) * nv + (j + 1) % nv).ravel()
     d = (i * nv + (j + 1) % nv).ravel()
     return pts, np.concatenate([np.c_[a, b, c], np.c_[a, c, d]])
+
+
+def rounded_prism(width=2.0, depth=1.0, radius=0.3, height=1.0, n_arc=8):
+    """A prism over a ``width × depth`` rectangle whose corners are rounded to ``radius``.
+
+    Each rounded corner is ``n_arc`` segments, so the sides turn by less than
+    30° between faces and only the two rims are sharp: closed curves that
+    bend with ``radius`` at the corners (``width = depth = 2·radius``: a
+    cylinder). The caps are fans round their centres; faces point outward.
+    """
+    cx, cy = width / 2 - radius, depth / 2 - radius
+    ring = []
+    for k, (sx, sy) in enumerate([(1, 1), (-1, 1), (-1, -1), (1, -1)]):
+        a = np.pi / 2 * (k + np.linspace(0, 1, n_arc + 1))
+        ring.append(np.c_[sx * cx + radius * np.cos(a), sy * cy + radius * np.sin(a)])
+    ring = np.vstack(ring)
+    keep = np.r_[True, np.linalg.norm(np.diff(ring, axis=0), axis=1) > 1e-12 * width]
+    ring = ring[keep]
+    if np.linalg.norm(ring[-1] - ring[0]) <= 1e-12 * width:
+        ring = ring[:-1]
+    n = len(ring)
+    pts = np.vstack([np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
+                     [[0, 0, 0], [0, 0, height]]])
+    i = np.arange(n)
+    j = (i + 1) % n
+    sides = np.concatenate([np.c_[i, j, j + n], np.c_[i, j + n, i + n]])
+    caps = np.concatenate([np.c_[np.full(n, 2 * n), j, i], np.c_[np.full(n, 2 * n + 1), i + n, j + n]])
+    return pts, np.concatenate([sides, caps])

@@ -15,6 +15,11 @@ import numpy as np
 from ..errors import SizeError
 
 _FINE = 256  # sub-intervals used to integrate 1/h along a curve
+# Where a curve bends it is sampled closer than h, so that its chords (the mesh's
+# edges along it) sag from it by at most about SAG·h: √(8·SAG·h·R) apart on a
+# circle of radius R (sag_spacing); curves with R ≥ h / (8·SAG) keep the spacing h.
+SAG = 0.04
+BEND_PASSES, SAG_PROBES = 4, 8  # sample_curve(bends=True): passes, probes per chord
 
 
 def _h_values(h, x):
@@ -37,7 +42,13 @@ def _h_values(h, x):
     return v
 
 
-def sample_curve(curve, length, h, *, closed=False):
+def sag_spacing(h, radius):
+    """``h`` capped at ``√(8·SAG·h·radius)``: the spacing at which chords of a circle of
+    ``radius`` sag by ``SAG·h`` (arrays broadcast)."""
+    return np.minimum(h, np.sqrt(8 * SAG * np.asarray(radius) * h))
+
+
+def sample_curve(curve, length, h, *, closed=False, bends=False):
     """Points along a curve at spacing about ``h``.
 
     Parameters
@@ -51,17 +62,48 @@ def sample_curve(curve, length, h, *, closed=False):
     closed : bool
         A closed curve (``curve(0) == curve(1)``) gets at least 3 points and
         no duplicate end point; an open one keeps both end points.
+    bends : bool
+        Closer than ``h`` where the curve bends, so that the chords between
+        the points sag from it by about ``SAG·h`` at most: each pass shrinks
+        the spacing round every chord that sags more by the square root of
+        the excess (a circle's sag grows with the chord's square).
 
     Returns
     -------
     (k, d) float
     """
     t_fine = np.linspace(0.0, 1.0, _FINE + 1)
-    inv = 1.0 / _h_values(h, curve(t_fine))
+    hv = _h_values(h, curve(t_fine))
+    t = _spread(t_fine, hv, length, closed)
+    cap = hv
+    for _ in range(BEND_PASSES if bends else 0):
+        sag = _sags(curve, t)
+        i = np.clip(np.searchsorted(t, t_fine, side="right") - 1, 0, len(t) - 2)
+        chord = (t[1:] - t[:-1])[i] * length
+        with np.errstate(divide="ignore"):
+            cap = np.minimum(cap, chord * np.sqrt(SAG * hv / sag[i]))
+        t = _spread(t_fine, cap, length, closed)
+    return curve(t[:-1] if closed else t)
+
+
+def _spread(t_fine, spacing, length, closed):
+    """Parameters ``(n + 1,)`` of points about ``spacing (fine,)`` apart, both ends included."""
+    inv = 1.0 / spacing
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * length / _FINE)])
     n = max(round(cum[-1]), 3 if closed else 1)
-    t = np.interp(np.linspace(0.0, cum[-1], n + 1), cum, t_fine)
-    return curve(t[:-1] if closed else t)
+    return np.interp(np.linspace(0.0, cum[-1], n + 1), cum, t_fine)
+
+
+def _sags(curve, t):
+    """How far the curve strays from each chord between consecutive ``t``, ``(len(t) - 1,)``."""
+    u = np.linspace(0.0, 1.0, SAG_PROBES + 2)[1:-1]
+    inner = curve((t[:-1, None] + (t[1:] - t[:-1])[:, None] * u).ravel())
+    a, b = curve(t[:-1]), curve(t[1:])
+    inner = inner.reshape(len(a), len(u), -1)
+    ab = b - a
+    w = np.einsum("kpd,kd->kp", inner - a[:, None], ab) / np.maximum((ab * ab).sum(1), 1e-300)[:, None]
+    off = inner - a[:, None] - np.clip(w, 0, 1)[..., None] * ab[:, None]
+    return np.linalg.norm(off, axis=2).max(axis=1)
 
 
 class Curve(NamedTuple):

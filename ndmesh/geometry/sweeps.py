@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from ..errors import GeometryError
 from .base import Geometry
 from .creases import crease_points
-from .features import Curve, _h_values, face_curves, polyline, samples
+from .features import Curve, _h_values, face_curves, polyline, sag_spacing, samples
 from .points import as_vector
 from .polygon import Polygon
 from .primitives import _box_distance, _box_gradient, _normalized
@@ -30,10 +30,6 @@ MATCH = 0.5  # times h: a corner this close to a traced contour cuts it there
 AXIS_TOL = 1e-9  # times the profile's size: a corner or an edge this close to r = 0 is on the axis
 TRACE = 256  # marching-squares cells across a profile traced without an h (Revolution's walls)
 _BLOCK = 1 << 20  # point-segment pairs handled per vectorised block
-# A Revolution's rim of radius R is sampled at most √(8·SAG·h·R) apart, so that its
-# chords (the mesh's edges along it) sag by at most SAG·h; rims of R ≥ h / (8·SAG)
-# keep the spacing h.
-SAG = 0.04
 
 
 def _profile_of(profile, dims, who):
@@ -122,10 +118,10 @@ def _segment_distance(x, a, b):
 
 
 def _tightened(h, radius):
-    """``h`` capped at ``√(8·SAG·h·radius)``: the spacing at which a circle's chords sag by ``SAG·h``."""
+    """``h`` capped where a rim of ``radius`` needs closer samples (:func:`.features.sag_spacing`)."""
     if callable(h):
-        return lambda x: np.minimum(_h_values(h, x), np.sqrt(8 * SAG * radius * _h_values(h, x)))
-    return min(float(h), float(np.sqrt(8 * SAG * radius * float(h))))
+        return lambda x: sag_spacing(_h_values(h, x), radius)
+    return float(sag_spacing(float(h), radius))
 
 
 class Extrusion(Geometry):
@@ -367,7 +363,7 @@ class Revolution(Geometry):
         return self._on_axis(self._split(profile_corners(self.profile, self._h_profile(h)))[0])
 
     def feature_points(self, h):
-        """The corners on the axis and the rims' samples, closer than ``h`` on tight rims (see SAG)."""
+        """The corners on the axis and the rims' samples, closer than ``h`` on tight rims (see features.SAG)."""
         rims = [samples([c], _tightened(h, c.length / (2 * np.pi)), 3) for c in self.sharp_curves(h)]
         return np.vstack([self.point_features(h), *rims])
 

@@ -147,7 +147,7 @@ def polylines(vertices, curves):
 
 
 def resampled(vertices, curves, h):
-    """Points along each curve at spacing about ``h``, corners included.
+    """Points along each curve at spacing about ``h`` (closer where it bends), corners included.
 
     Parameters
     ----------
@@ -163,7 +163,7 @@ def resampled(vertices, curves, h):
     """
     out = [np.empty((0, 3))]
     for c in polylines(vertices, curves):
-        out.append(sample_curve(c.at, c.length, h, closed=c.closed))
+        out.append(sample_curve(c.at, c.length, h, closed=c.closed, bends=True))
     return np.vstack(out)
 
 
