@@ -17,13 +17,22 @@ number has dropped interior faces, for dirty input):
   (point to triangle: ``Surface.closest_points`` one way,
   :class:`~ndmesh.geometry.surface.distance.ClosestPoints` on the mesh
   boundary the other);
+  The same distance where the surface is smooth: over the samples whose
+  (closest) input face has a curvature radius of at least ``SMOOTH·h``
+  (:func:`face_radii`), where chords of the mesh's edges can keep within
+  0.05·h of it;
 * :func:`feature_hausdorff`: how far the surface's feature edges
   (``Surface.feature_edges``, normals more than ``feature_angle`` apart) are
   from the mesh's boundary edges, and the Hausdorff distance between them and
-  the mesh's creases (boundary edges sharp by the same rule).
+  the mesh's creases (boundary edges sharp by the same rule); and the false
+  creases: those where the input's normals at the closest points of the two
+  facets' centroids differ by less than ``feature_angle`` (a crease across a
+  bend tighter than the facets is the bend, not a false one).
 """
 
 import numpy as np
+from scipy.spatial import cKDTree
+
 from ndmesh import quality
 from ndmesh.checks import validity
 from ndmesh.geometry.surface.distance import ClosestPoints
@@ -32,6 +41,9 @@ from ndmesh.simplices import boundary_facets, compacted, signed_volumes
 from validation.fidelity import distance_to_surface
 
 SPACING = 1 / 8  # sample spacing of the distances, times h
+# times h: the input is smooth where its curvature radius is at least this (within
+# h, on one patch); chords of 1.2·h on a radius of 4·h sag by 0.045·h
+SMOOTH = 4.0
 
 
 def turned(points, cells):
@@ -52,8 +64,9 @@ def _normals(points, facets):
     return n / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
 
 
-def triangle_points(points, facets, spacing):
-    """Samples ``(s, 3)`` of the triangles, in rows parallel to each one's longest edge.
+def triangle_points(points, facets, spacing, *, owners=False):
+    """Samples ``(s, 3)`` of the triangles, in rows parallel to each one's longest edge
+    (and with ``owners``, the triangle of each, ``(s,) int``).
 
     The rows are at most ``spacing`` apart, from the longest edge to the
     opposite vertex, and so are the points along each row, so every point of
@@ -74,7 +87,28 @@ def triangle_points(points, facets, spacing):
     n = np.ceil((1 - u) * length[tri] / spacing).astype(np.int64) + 1
     row = np.repeat(np.arange(tri.size), n)
     w = (np.arange(row.size) - np.repeat(np.cumsum(n) - n, n)) / np.maximum(n[row] - 1, 1)
-    return start[row] + w[:, None] * (end[row] - start[row])
+    x = start[row] + w[:, None] * (end[row] - start[row])
+    return (x, tri[row]) if owners else x
+
+
+def face_radii(surface, h):
+    """The input's curvature radius round each of its solid faces, ``(f,)`` (``inf`` if flat).
+
+    The smallest centroid distance over normal angle (radians) to the faces of
+    the same patch (not across a feature edge) whose centroids are within
+    ``h``: on a finely tessellated sphere of radius R, R.
+    """
+    v, f = surface.vertices, surface.solid_faces
+    normal, centre = _normals(v, f), v[f].mean(axis=1)
+    i, j = cKDTree(centre).query_pairs(h, output_type="ndarray").reshape(-1, 2).T
+    same = surface.face_patches[i] == surface.face_patches[j]
+    i, j = i[same], j[same]
+    angle = np.arccos(np.clip((normal[i] * normal[j]).sum(axis=1), -1.0, 1.0))
+    ratio = np.linalg.norm(centre[i] - centre[j], axis=1) / np.maximum(angle, 1e-300)
+    out = np.full(len(f), np.inf)
+    np.minimum.at(out, i, ratio)
+    np.minimum.at(out, j, ratio)
+    return out
 
 
 def segment_points(points, edges, spacing):
@@ -98,7 +132,7 @@ def _to_segments(x, points, edges, spacing):
     return distance_to_surface(x, *_pieces(points, edges, spacing))
 
 
-def hausdorff(points, facets, surface, *, spacing):
+def hausdorff(points, facets, surface, *, spacing, smooth=None):
     """Symmetric Hausdorff distance between the triangles ``(points, facets)`` and ``surface``.
 
     Parameters
@@ -109,21 +143,34 @@ def hausdorff(points, facets, surface, *, spacing):
     surface : ndmesh.Surface
     spacing : float
         Every point of either surface lies within ``spacing`` of a sample.
+    smooth : (f,) bool, optional
+        The solid faces where the input is smooth (see :func:`face_radii`).
 
     Returns
     -------
     dict
-        ``hausdorff`` and its halves ``mesh_to_input`` and ``input_to_mesh``.
+        ``hausdorff`` and its halves ``mesh_to_input`` and ``input_to_mesh``;
+        with ``smooth``, also ``smooth`` (the same over the samples on or
+        closest to smooth faces, 0 where none is) and ``smooth_area`` (their
+        share of the input's area).
     """
     points = np.asarray(points, float)
     x = triangle_points(points, facets, spacing)
-    to_input = float(np.linalg.norm(x - surface.closest_points(x)[0], axis=1).max())
-    y = triangle_points(surface.vertices, surface.solid_faces, spacing)
+    q, face = surface.closest_points(x)
+    gap_x = np.linalg.norm(x - q, axis=1)
+    y, owner = triangle_points(surface.vertices, surface.solid_faces, spacing, owners=True)
     edges = np.linalg.norm(points[facets[:, [1, 2, 0]]] - points[facets], axis=2).max(axis=1)
     # the k-d tree's own samples only speed the exact search up: about one per edge length
     near = ClosestPoints(points, facets, _normals(points, facets), spacing=max(spacing, np.median(edges)))
-    to_mesh = float(near.query(y)[0].max())
-    return {"hausdorff": max(to_input, to_mesh), "mesh_to_input": to_input, "input_to_mesh": to_mesh}
+    gap_y = near.query(y)[0]
+    to_input, to_mesh = float(gap_x.max()), float(gap_y.max())
+    out = {"hausdorff": max(to_input, to_mesh), "mesh_to_input": to_input, "input_to_mesh": to_mesh}
+    if smooth is not None:
+        both = np.r_[gap_x[smooth[face]], gap_y[smooth[owner]], 0.0]
+        v, f = surface.vertices, surface.solid_faces
+        area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+        out.update(smooth=float(both.max()), smooth_area=float(area[smooth].sum() / area.sum()))
+    return out
 
 
 def feature_hausdorff(points, facets, surface, *, spacing):
@@ -140,22 +187,32 @@ def feature_hausdorff(points, facets, surface, *, spacing):
         mesh has no edge along), ``hausdorff`` between the features and the
         creases with its halves ``input_to_mesh`` (a feature lost or
         rounded) and ``mesh_to_input`` (a crease the input does not have),
-        ``inf`` when the mesh has no crease, and ``sharp_edges`` (how many
-        creases).
+        ``inf`` when the mesh has no crease, ``sharp_edges`` (how many
+        creases), ``false_creases`` (how many are false, see the module) and
+        ``false_to_input`` (how far they reach from the features, 0 if none).
     """
     points = np.asarray(points, float)
     feature, v = surface.feature_edges, surface.vertices
     if not len(feature):
         return None
-    edges, _, sharp = sharp_edges(points, facets, _normals(points, facets), angle=surface.feature_angle)
+    normals = _normals(points, facets)
+    edges, pairs, sharp = sharp_edges(points, facets, normals, angle=surface.feature_angle)
     x = segment_points(v, feature, spacing)
-    out = {"input_to_edges": float(_to_segments(x, points, edges, spacing).max()), "sharp_edges": int(sharp.sum())}
+    out = {"input_to_edges": float(_to_segments(x, points, edges, spacing).max()), "sharp_edges": int(sharp.sum()),
+           "false_creases": 0, "false_to_input": 0.0}
     if not sharp.any():
         return dict(out, hausdorff=float("inf"), input_to_mesh=float("inf"), mesh_to_input=float("inf"))
     creases = edges[sharp]
     to_mesh = float(_to_segments(x, points, creases, spacing).max())
     to_input = float(_to_segments(segment_points(points, creases, spacing), v, feature, spacing).max())
-    return dict(out, hausdorff=max(to_mesh, to_input), input_to_mesh=to_mesh, mesh_to_input=to_input)
+    out.update(hausdorff=max(to_mesh, to_input), input_to_mesh=to_mesh, mesh_to_input=to_input)
+    face = surface.closest_points(points[facets[pairs[sharp].ravel()]].mean(axis=1))[1].reshape(-1, 2)
+    n_in = _normals(v, surface.solid_faces)[face]
+    false = (n_in[:, 0] * n_in[:, 1]).sum(axis=1) > np.cos(np.radians(surface.feature_angle))
+    if false.any():
+        y = segment_points(points, creases[false], spacing)
+        out.update(false_creases=int(false.sum()), false_to_input=float(_to_segments(y, v, feature, spacing).max()))
+    return out
 
 
 def volume_error(points, cells, reference):
@@ -178,6 +235,6 @@ def measured(points, cells, surface, *, h):
         "min_dihedral": float(lo.min()),
         "q_mean": float(quality.radius_ratio(p, c).mean()),
         "volume_error": volume_error(p, c, surface.volume),
-        "fidelity": hausdorff(p, facets, surface, spacing=spacing),
+        "fidelity": hausdorff(p, facets, surface, spacing=spacing, smooth=face_radii(surface, h) >= SMOOTH * h),
         "features": feature_hausdorff(p, facets, surface, spacing=spacing),
     }

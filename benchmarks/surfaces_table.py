@@ -10,7 +10,7 @@ import platform
 
 import numpy as np
 
-from .surface_fidelity import SPACING
+from .surface_fidelity import SMOOTH, SPACING
 
 SHOWN = 110  # characters of an error shown in the table
 
@@ -21,9 +21,14 @@ def _g(x, fmt):
 
 def _features(feat, h):
     if feat is None:
-        return "— | —"
+        return "— | — | —"
+    false = "—" if "false_creases" not in feat else f"{feat['false_creases']} ({feat['false_to_input'] / h:.2f})"
     return (f"{feat['input_to_edges'] / h:.2f} | {_g(feat['hausdorff'] / h, '.2f')} "
-            f"({_g(feat['input_to_mesh'] / h, '.2f')}, {_g(feat['mesh_to_input'] / h, '.2f')})")
+            f"({_g(feat['input_to_mesh'] / h, '.2f')}, {_g(feat['mesh_to_input'] / h, '.2f')}) | {false}")
+
+
+def _smooth(fid, h):
+    return "—" if "smooth" not in fid else f"{fid['smooth'] / h:.3f} ({fid['smooth_area']:.0%})"
 
 
 def row(facts, r):
@@ -33,14 +38,15 @@ def row(facts, r):
     if r["status"] != "ok":
         error = r.get("error", "").replace(facts["path"] + ": ", "")
         error = error if len(error) <= SHOWN else error[:SHOWN] + " …"
-        return (head + f"| {r['status']}: {error} | | | | | | | | | | "
+        return (head + f"| {r['status']}: {error} | | | | | | | | | | | | "
                 f"{_g(r.get('wall'), '.1f')} | {_g(r.get('rss_mb'), '.0f')} |")
     fid = r["fidelity"]
     valid = "✓" if r["valid"] else "✗ " + ", ".join(r["failed"])
     warned = f" ({len(r['info']['warnings'])} warnings)" if r["info"].get("warnings") else ""
     return (head + f"| ok{warned} | {r['cells']} (×{r['ratio']:.2f}) | {valid} | {r['min_dihedral']:.1f}° "
             f"| {r['q_mean']:.3f} | {r['volume_error']:+.1e} | {fid['hausdorff'] / h:.3f} "
-            f"| {fid['hausdorff'] / diag:.1e} | {_features(r['features'], h)} | {r['seconds']:.1f} "
+            f"| {fid['hausdorff'] / diag:.1e} | {_smooth(fid, h)} | {_features(r['features'], h)} "
+            f"| {r['seconds']:.1f} "
             f"| {r['rss_mb']:.0f} |")
 
 
@@ -59,8 +65,10 @@ def summary(tool, results):
             f"| {_span([r['q_mean'] for _, r in ok], '.3f')} "
             f"| {_span([abs(r['volume_error']) for _, r in ok], '.1e')} "
             f"| {_span([r['fidelity']['hausdorff'] / h for h, r in ok], '.3f')} "
+            f"| {_span([r['fidelity'].get('smooth', float('nan')) / h for h, r in ok if 'smooth' in r['fidelity']], '.3f')} "
             f"| {_span([r['features']['input_to_edges'] / h for h, r in ok if r['features']], '.2f')} "
             f"| {_span([r['features']['hausdorff'] / h for h, r in ok if r['features']], '.2f')} "
+            f"| {_span([r['features']['false_to_input'] / h for h, r in ok if r['features'] and 'false_creases' in r['features']], '.2f')} "
             f"| {_g(float(np.median(times)) if times else None, '.1f')} ({_span(times, '.1f')}) "
             f"| {_g(max((r['rss_mb'] for _, r in ok), default=None), '.0f')} |")
 
@@ -104,19 +112,24 @@ def table(results, *, command, tools):
         "distances. Features (the surface's 30° feature edges): how far they are from the nearest "
         "boundary edge of the mesh (to edges), and their Hausdorff distance to the mesh's creases, its "
         "boundary edges sharper than 30° (input → mesh: a feature lost or rounded; mesh → input: a "
-        "crease the input does not have); — where the input has none. Time: reading the file and "
+        "crease the input does not have); — where the input has none. Where smooth: the Hausdorff "
+        f"distance over the samples on or closest to input faces whose curvature radius within h is at "
+        f"least {SMOOTH:g}·h (in brackets, their share of the input's area). False creases: mesh "
+        "creases where the input's normals at the closest points of the two facets' centroids differ "
+        "by less than 30° (in brackets, how far they reach from the features, / h). Time: reading the file and "
         "meshing (imports excluded); RSS: the worker's peak (VmHWM).", "",
         "## Models", "", *_models(results), "",
         "## Runs", "",
         "| model | tool | status | cells (× target) | valid | min dihedral | mean q | volume error "
-        "| Hausdorff / h | Hausdorff / diagonal | features to edges / h | features ↔ creases / h "
-        "(in → mesh, mesh → in) | time (s) | peak RSS (MB) |",
-        "|---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---|---:|---:|",
+        "| Hausdorff / h | Hausdorff / diagonal | Hausdorff where smooth / h | features to edges / h "
+        "| features ↔ creases / h (in → mesh, mesh → in) | false creases | time (s) | peak RSS (MB) |",
+        "|---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|",
         *[row(facts, r) for facts, rows in results for r in rows], "",
         "## Per tool", "",
         "| tool | models | meshes | valid | min dihedral | mean q | abs volume error | Hausdorff / h "
-        "| features to edges / h | features ↔ creases / h | time (s): median (range) | peak RSS (MB) |",
-        "|---|---:|---:|---:|---|---|---|---|---|---|---|---:|",
+        "| Hausdorff where smooth / h | features to edges / h | features ↔ creases / h "
+        "| false creases / h | time (s): median (range) | peak RSS (MB) |",
+        "|---|---:|---:|---:|---|---|---|---|---|---|---|---|---|---:|",
         *[summary(t, results) for t in tools],
     ]
     return "\n".join(lines) + "\n"

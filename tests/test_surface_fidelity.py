@@ -66,3 +66,33 @@ def test_every_sharp_edge_of_the_input_lies_along_mesh_edges(seed):
     features = sf.feature_hausdorff(p, boundary_facets(c), s, spacing=H / 8)
     assert features["input_to_edges"] <= TARGET * H
     assert features["input_to_mesh"] <= TARGET * H
+
+
+def test_the_curvature_radius_of_a_sphere_is_about_its_radius():
+    from surface_shapes import icosphere
+
+    s = ndmesh.Surface(*icosphere(3, radius=2.0))
+    r = sf.face_radii(s, 0.5)
+    assert np.all((r > 0.85 * 2.0) & (r <= 2.0))  # chords over angles: a little short of R
+
+
+def test_the_smooth_distance_leaves_out_tight_bends():
+    # a sphere's own triangles: zero apart where smooth or not; a shrunk copy: the shrink
+    from surface_shapes import icosphere
+
+    v, f = icosphere(3, radius=2.0)
+    s = ndmesh.Surface(v, f)
+    smooth = sf.face_radii(s, 0.5) >= 1.5
+    assert smooth.all()
+    d = sf.hausdorff(0.99 * v, f, s, spacing=0.05, smooth=smooth)
+    assert abs(d["smooth"] - d["hausdorff"]) < 1e-9 and d["smooth_area"] == 1.0
+    d = sf.hausdorff(0.99 * v, f, s, spacing=0.05, smooth=np.zeros(len(f), bool))
+    assert d["smooth"] == 0 and d["smooth_area"] == 0
+
+
+def test_the_creases_of_an_exact_cube_are_not_false():
+    from surface_shapes import cube
+
+    s = ndmesh.Surface(*cube(n=3))
+    features = sf.feature_hausdorff(s.vertices, s.faces, s, spacing=0.05)
+    assert features["sharp_edges"] > 0 and features["false_creases"] == 0
