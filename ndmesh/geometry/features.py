@@ -48,6 +48,14 @@ def sag_spacing(h, radius):
     return np.minimum(h, np.sqrt(8 * SAG * np.asarray(radius) * h))
 
 
+def tightened(h, radius):
+    """``h`` (a number or a size function) capped for a curve that bends with ``radius``
+    (:func:`sag_spacing`)."""
+    if callable(h):
+        return lambda x: sag_spacing(_h_values(h, x), radius)
+    return float(sag_spacing(float(h), radius))
+
+
 def sample_curve(curve, length, h, *, closed=False, bends=False):
     """Points along a curve at spacing about ``h``.
 

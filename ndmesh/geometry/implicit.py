@@ -9,10 +9,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
-from .features import Curve, polyline, samples
+from .features import Curve, polyline, samples, tightened
 from .implicit_features import detected, newton, scale
 from .points import as_points, spaced
-from .sweeps import _tightened
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
 TWINS = 0.3  # times h: found corners closer than this are one
@@ -171,7 +170,7 @@ class Implicit(Geometry):
         if not self.auto:
             return np.vstack([points, samples(curves, h, self.dim)])
         # found curves are sampled closer where they bend tightly (chords sag by 0.04 h)
-        along = [samples([c], _tightened(h, r), self.dim) for c, r in zip(curves, self._memo[2])]
+        along = [samples([c], tightened(h, r), self.dim) for c, r in zip(curves, self._memo[2])]
         return np.vstack([points, *along])
 
     def __repr__(self):

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from ..errors import GeometryError
 from .base import Geometry
 from .creases import crease_points
-from .features import Curve, _h_values, face_curves, polyline, sag_spacing, samples
+from .features import Curve, _h_values, face_curves, polyline, samples, tightened
 from .points import as_vector
 from .polygon import Polygon
 from .primitives import _box_distance, _box_gradient, _normalized
@@ -115,13 +115,6 @@ def _segment_distance(x, a, b):
         dist[s:s + rows] = np.sqrt(d2[r, j])
         unit[s:s + rows] = _normalized(off[r, j], dist[s:s + rows], [1.0, 0.0])
     return dist, unit
-
-
-def _tightened(h, radius):
-    """``h`` capped where a rim of ``radius`` needs closer samples (:func:`.features.sag_spacing`)."""
-    if callable(h):
-        return lambda x: sag_spacing(_h_values(h, x), radius)
-    return float(sag_spacing(float(h), radius))
 
 
 class Extrusion(Geometry):
@@ -364,7 +357,7 @@ class Revolution(Geometry):
 
     def feature_points(self, h):
         """The corners on the axis and the rims' samples, closer than ``h`` on tight rims (see features.SAG)."""
-        rims = [samples([c], _tightened(h, c.length / (2 * np.pi)), 3) for c in self.sharp_curves(h)]
+        rims = [samples([c], tightened(h, c.length / (2 * np.pi)), 3) for c in self.sharp_curves(h)]
         return np.vstack([self.point_features(h), *rims])
 
     def sharp_curves(self, h):
