@@ -10,6 +10,7 @@ import pytest
 from rich.console import Console
 from stages import inverting_stage
 
+import ndmesh
 from ndmesh import io as nio
 from ndmesh.cli import generate as generate_cmd
 from ndmesh.cli import main
@@ -143,3 +144,13 @@ def test_reading_xdmf_without_h5py_names_the_extra(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "h5py", None)
     with pytest.raises(MissingDependencyError, match=r"ndmesh\[xdmf\]"):
         nio.read(path)
+
+
+@pytest.mark.parametrize("option, module", [("--plot", "matplotlib"), ("--picture", "pyvista")])
+def test_quality_outputs_without_their_extra_fail_before_the_table(tmp_path, capsys, monkeypatch,
+                                                                   option, module):
+    nio.write(tmp_path / "m.npz", ndmesh.generate(ndmesh.Ball([0, 0], 1.0), 0.5))
+    monkeypatch.setitem(sys.modules, module, None)  # as if it were not installed
+    rc, out, err = run(capsys, "quality", tmp_path / "m.npz", option, tmp_path / "q.png")
+    assert rc == 2 and module in err and "ndmesh[viz]" in err
+    assert out == "" and not (tmp_path / "q.png").exists()

@@ -7,7 +7,7 @@ by different tools: ``ndmesh quality ours.vtu tetgen.vtu --plot hist.png``.
 import json
 import os
 
-from ..errors import NdmeshError
+from ..errors import NdmeshError, require
 
 
 def add_args(parser):
@@ -97,6 +97,10 @@ def _check_outputs(args, meshes, labels):
             raise NdmeshError(f"--{opt} {path}: the folder does not exist")
     if args.picture and any(m.dim not in (2, 3) for m in meshes):
         raise NdmeshError("--picture draws 2-D and 3-D meshes only")
+    if args.plot:  # what the outputs need, before the table is printed
+        require("matplotlib", "viz")
+    if args.picture:
+        require("pyvista", "viz")
     for i, mesh in enumerate(meshes):
         if args.vtu:
             io.check_writable(_per_file(args.vtu, labels, i), mesh.dim)
