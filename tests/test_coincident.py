@@ -24,3 +24,34 @@ def test_a_cylinder_sunk_into_a_box_meshes_valid(seed):
     exact = a.prod() + np.pi * r * r * (height - sunk)
     assert abs(mesh.volumes().sum() / exact - 1) < 0.02  # the rim is sampled, the wall is chords
     assert ndmesh.quality.min_max_dihedral(mesh)[0].min() >= 20.0
+
+
+def _notch(seed):
+    """A box with a notch cut by a second box whose face lies in the box's face plane y = 0,
+    and the 14 corners of the result."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(1.0, 1.6, 3)
+    lo = np.array([rng.uniform(0.3, 0.7) * a[0], 0.0, rng.uniform(0.2, 0.5) * a[2]])
+    hi = np.array([a[0] + rng.uniform(0.3, 0.8), rng.uniform(0.4, 0.8) * a[1], a[2] + 1.0])
+    box = np.array([[x, y, z] for x in (0, a[0]) for y in (0, a[1]) for z in (0, a[2])])
+    box = box[~(np.isclose(box[:, 0], a[0]) & (box[:, 1] == 0) & np.isclose(box[:, 2], a[2]))]
+    notch = [[x, y, z] for x in (lo[0], a[0]) for y in (0, hi[1]) for z in (lo[2], a[2])]
+    notch = np.array([p for p in notch if not (p[0] == a[0] and p[1] == 0 and p[2] == a[2])])
+    return ndmesh.Box([0, 0, 0], a) - ndmesh.Box(lo, hi), np.vstack([box, notch])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_notch_in_a_face_plane_has_only_its_own_features(seed):
+    """Where the notch's face lies in the box's face plane the distance is zero on a sheet
+    (the face's part inside the notch) with the solid on neither side: the box's edges and
+    corner on it are no features of the result (they were fixed points the mesh dropped),
+    and the true corners where the box's edge enters the notch are found (to 1e-6·h)."""
+    geom, corners = _notch(seed)
+    h = 0.2
+    features = geom.features(h)
+    points = np.vstack([f.points for f in features if f.dim == 0])
+    assert len(points) == len(corners)
+    assert np.abs(points[:, None] - corners[None]).max(axis=2).min(axis=1).max() < 1e-6 * h
+    mesh = ndmesh.generate(geom, h, seed=seed)
+    assert mesh.info["valid"]
+    assert mesh.info["features"]["lost"] == 0

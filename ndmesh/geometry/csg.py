@@ -15,8 +15,8 @@ from numpy.typing import NDArray
 from ..errors import GeometryError
 from .base import Geometry
 from .creases import crease_points
-from .features import _h_values, clipped, face_curves, samples
-from .points import kd_tree, on_boundary, spaced
+from .features import CLIP_SAMPLES, _h_values, clipped, face_curves, samples
+from .points import kd_tree, on_boundary, spaced, unit_gradient
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 # An operand's feature is one of the result only where the result's surface is
@@ -38,6 +38,13 @@ FLAT, OFF = 0.01, np.sin(np.radians(20.0))
 # where faces nearly coincide) are one. A curve's own samples sit 0.4-0.5·h
 # from its end where a piece is short, so a larger radius would open gaps.
 TWINS = 0.3
+# A point is on the result's boundary only where the result is on both sides of
+# it: some probe point is inside and some outside. Where operand faces coincide
+# with opposite sides (a box cut by one sharing its face plane) the distance is
+# zero on a sheet with the result on neither side. A probe that does not show
+# a side steps SIDE_STEPS times to the surface along the gradient and SIDE·r
+# past it, which finds the inside of a wedge narrower than the probes' spacing.
+SIDE, SIDE_STEPS = 0.01, 4
 
 
 def _directions(d):
@@ -157,8 +164,40 @@ class _Binary(Geometry):
         """
         if len(x) == 0:
             return np.zeros(0, dtype=bool)
-        r, d0, dy = probed or self._probed(x, h)
-        return np.abs(dy + dy[:, ::-1] - 2 * d0[:, None]).max(axis=1) > BENT * r
+        probed = probed or self._probed(x, h)
+        r, d0, dy = probed
+        bent = np.abs(dy + dy[:, ::-1] - 2 * d0[:, None]).max(axis=1) > BENT * r
+        return bent & self._two_sided(x, probed)
+
+    def _two_sided(self, x, probed):
+        """``(k,) bool``: where the result is on both sides of ``x (k, d)`` (see SIDE).
+
+        ``probed`` is :meth:`_probed` at ``x``. For each side a row none of
+        whose probes lies on it moves its probes onto the surface along the
+        unit gradient and ``SIDE`` times the probe radius beyond, up to
+        ``SIDE_STEPS`` times: from a sheet where two operand faces coincide
+        the step lands on the sheet's other side, still outside.
+        """
+        r, _, dy = probed
+        u = _directions(self.dim)
+        tiny = 1e-6 * r[:, None]
+        both = np.ones(len(x), dtype=bool)
+        for s in (1.0, -1.0):  # +1: some probe inside (d < 0); -1: some outside
+            found = (s * dy < -tiny).any(axis=1)
+            rows = np.flatnonzero(~found)
+            if len(rows):
+                z = (x[rows][:, None, :] + r[rows][:, None, None] * u[None]).reshape(-1, self.dim)
+                dz, rz = dy[rows].ravel(), np.repeat(r[rows], len(u))
+                for _ in range(SIDE_STEPS):
+                    move = s * dz >= -1e-6 * rz
+                    if not move.any():
+                        break
+                    g = unit_gradient(self, z[move])
+                    z[move] -= s * (s * dz[move] + SIDE * rz[move])[:, None] * g
+                    dz[move] = self.distance(z[move])
+                found[rows] = (s * dz.reshape(len(rows), len(u)) < -1e-6 * rz.reshape(len(rows), -1)).any(axis=1)
+            both &= found
+        return both
 
     def _flat(self, x, tangents, h, probed=None):
         """``(k,) bool``: where the boundary at ``x (k, d)`` is flat along a probe direction
@@ -242,8 +281,11 @@ class _Binary(Geometry):
             grad = lambda x, k=k: self._grads(x)[1 - k]
             for c in curves[k]:
                 kept, ends = clipped(c, other, lambda v: self.side * v <= tol, h)
-                pieces += kept
                 cuts.append(ends)
+                for piece in kept:
+                    got, ends = self._off_sheet(piece, other, tol, h)
+                    pieces += got
+                    cuts.append(ends)
             for origin, span in op.sharp_faces():  # 4-D: where a 2-face crosses the other
                 pieces += face_curves(origin, span, other, grad, h)
         out = (self._filter(np.vstack(points)), np.vstack(cuts),
@@ -251,6 +293,24 @@ class _Binary(Geometry):
         if key is not None:
             self._candidate_memo = (key, out)
         return out
+
+    def _off_sheet(self, curve, other, tol, h):
+        """``(pieces, ends)``: ``curve`` (an operand's, clipped) without its parts on a sheet.
+
+        Where the curve lies in the other operand's surface (``|other| <=
+        tol``) and the result is on one side of it only (:meth:`_two_sided`),
+        it lies on a sheet of coinciding faces, which is no boundary: if the
+        whole of that part is such, only the pieces strictly on the kept side
+        stay, cut where ``other`` reaches the surface (new corners, ``ends``).
+        """
+        x = curve.at(np.linspace(0.0, 1.0, 65))
+        n = max(8, int(np.ceil(CLIP_SAMPLES * curve.length / _h_values(h, x).min())))
+        x = curve.at(np.linspace(0.0, 1.0, n + 1))
+        on = np.pad(np.abs(other(x)) <= tol, 1, constant_values=True)
+        on = on[1:-1] & on[:-2] & on[2:]  # not next to a sample off it: the probes reach there
+        if not on.any() or self._two_sided(x[on], self._probed(x[on], h)).any():
+            return [curve], np.empty((0, self.dim))
+        return clipped(curve, other, lambda v: self.side * v < -tol, h)
 
     def _own(self, h):
         """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces.
@@ -280,13 +340,15 @@ class _Binary(Geometry):
 
     def _crease(self, h, own):
         """Points along the crease where the two operand surfaces cross (see :mod:`.creases`),
-        where it is a sharp feature of the result (not inside faces that coincide)."""
+        where it is a sharp feature of the result (not inside faces that coincide, and
+        with the result on both sides: not on a sheet of coinciding faces)."""
         x, ga, gb = crease_points(self.bbox, self.crease_parts, h, keep_away=own, gradients=True)
         if len(x) == 0:
             return x
         # the crease's tangent space: the last d - 2 right singular vectors of [ga; gb]
         tangents = np.linalg.svd(np.stack([ga, gb], axis=1))[2][:, 2:].transpose(0, 2, 1)
-        return x[~self._flat(x, tangents, h)]
+        probed = self._probed(x, h)
+        return x[~self._flat(x, tangents, h, probed) & self._two_sided(x, probed)]
 
     def __repr__(self):
         return f"{type(self).__name__}({self.a!r}, {self.b!r})"

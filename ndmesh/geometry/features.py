@@ -146,7 +146,7 @@ def clipped(curve, value, keep, h):
     curve : Curve
     value : callable
         ``value(x (k, d)) -> (k,)``, e.g. the other operand's signed distance;
-        a piece ends where it changes sign (found by bisection).
+        a piece ends where ``keep`` of it turns false (found by bisection).
     keep : callable
         ``keep(v (k,)) -> (k,) bool`` on those values (with a tolerance, so
         that a curve lying in the other surface is kept).
@@ -186,8 +186,8 @@ def clipped(curve, value, keep, h):
         stops.append(len(t) - 1)
     pieces, ends = [], []
     for i, j in zip(starts, stops):
-        a = t[0] if i == 0 else _crossing(at, value, t[i], t[i - 1])
-        b = t[-1] if j == len(t) - 1 else _crossing(at, value, t[j], t[j + 1])
+        a = t[0] if i == 0 else _crossing(at, value, keep, t[i], t[i - 1])
+        b = t[-1] if j == len(t) - 1 else _crossing(at, value, keep, t[j], t[j + 1])
         if b <= a:
             continue
         pieces.append(Curve(lambda s, a=a, b=b: at(a + s * (b - a)), curve.length * (b - a)))
@@ -195,14 +195,13 @@ def clipped(curve, value, keep, h):
     return pieces, np.vstack(ends) if ends else np.empty((0, dim))
 
 
-def _crossing(at, value, t_in, t_out):
-    """The parameter between ``t_in`` and ``t_out`` where ``value`` changes sign (bisection)."""
-    v_in = value(at(np.array([t_in])))[0]
-    if v_in == 0 or np.sign(value(at(np.array([t_out])))[0]) == np.sign(v_in):
-        return t_in  # no sign change (a tolerance band): the last kept sample
+def _crossing(at, value, keep, t_in, t_out):
+    """The parameter between ``t_in`` (kept) and ``t_out`` (not) where ``keep(value)`` turns
+    false (bisection): where the value leaves the kept range, also a tolerance band
+    (a curve lying in the other surface up to a point)."""
     for _ in range(BISECTIONS):
         mid = 0.5 * (t_in + t_out)
-        if np.sign(value(at(np.array([mid])))[0]) == np.sign(v_in):
+        if keep(value(at(np.array([mid]))))[0]:
             t_in = mid
         else:
             t_out = mid
