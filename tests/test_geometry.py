@@ -21,6 +21,7 @@ from ndmesh import (
 )
 from ndmesh.errors import SizeError
 from ndmesh.geometry import Transformed
+from ndmesh.geometry.probes import bent
 
 
 def rng(seed=0):
@@ -777,7 +778,7 @@ def test_boxes_overlapping_by_a_tenth_of_h_mesh_like_one_block(seed):
     assert abs(mesh.volumes().sum() - exact) < 1e-3 * exact
     # No feature point on a face of the union: each is where the boundary bends.
     features = union.feature_points(h)
-    assert union._bent(features, h).all()
+    assert bent(union, features, h).all()
 
 
 def _implicit_cube(**features):

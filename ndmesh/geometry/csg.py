@@ -7,8 +7,6 @@ engine's Newton projection ``p -= d ∇d/|∇d|²`` copes with that.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -16,42 +14,14 @@ from ..errors import GeometryError
 from .base import Geometry
 from .creases import crease_points
 from .features import CLIP_SAMPLES, _h_values, clipped, face_curves, samples
-from .points import kd_tree, on_boundary, spaced, unit_gradient
+from .points import kd_tree, on_boundary, spaced
+from .probes import bent, corner, flat, on_bent, probed, two_sided
 
 MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
-# An operand's feature is one of the result only where the result's surface is
-# not smooth: probed PROBE·h around the point, the distance's second difference
-# along some direction exceeds BENT times the probe radius (about a 6° turn of
-# the normal). Faces that coincide, an operand's edge lying on a face of the
-# result (boxes that overlap), make no feature.
-PROBE, BENT = 0.05, 0.1
-# A feature of dimension k is one of the result only where the result's
-# boundary is not flat along any direction out of the feature's k tangent
-# directions: the distance around it changes by more than FLAT times the
-# probe radius when shifted by a probe step out of the feature (an operand's
-# corner on the result's edge, a box edge inside a face of another box in
-# 4-D, a crease inside coplanar faces are not features).
-# OFF: a probe direction leaves the feature when its part outside the
-# feature's tangent space is at least sin 20°.
-FLAT, OFF = 0.01, np.sin(np.radians(20.0))
 # Feature points closer than TWINS·h (the operands' corners and curve samples
 # where faces nearly coincide) are one. A curve's own samples sit 0.4-0.5·h
 # from its end where a piece is short, so a larger radius would open gaps.
 TWINS = 0.3
-# A point is on the result's boundary only where the result is on both sides of
-# it: some probe point is inside and some outside. Where operand faces coincide
-# with opposite sides (a box cut by one sharing its face plane) the distance is
-# zero on a sheet with the result on neither side. A probe that does not show
-# a side steps SIDE_STEPS times to the surface along the gradient and SIDE·r
-# past it, which finds the inside of a wedge narrower than the probes' spacing.
-SIDE, SIDE_STEPS = 0.01, 4
-
-
-def _directions(d):
-    """Unit probe directions ``(3^d - 1, d)``: the steps to the neighbours of a lattice cell."""
-    u = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=d)))
-    u = u[np.abs(u).sum(axis=1) > 0]
-    return u / np.linalg.norm(u, axis=1)[:, None]
 
 
 def _same_dim(a, b):
@@ -146,110 +116,6 @@ class _Binary(Geometry):
         """The operands' sharp curves, cut to the pieces on this boundary."""
         return self._own(h)[1]
 
-    def _probed(self, x, h):
-        """``(r (k,), d(x) (k,), d(x + r u) (k, U))`` for the probe directions ``u`` (PROBE)."""
-        u = _directions(self.dim)  # u[i] == -u[-1 - i]
-        r = PROBE * _h_values(h, x)
-        y = x[:, None, :] + r[:, None, None] * u[None]
-        return r, self.distance(x), self.distance(y.reshape(-1, self.dim)).reshape(len(x), len(u))
-
-    def _bent(self, x, h, probed=None):
-        """``(k,) bool``: where the boundary is not smooth at ``x (k, d)`` (see PROBE, BENT).
-
-        The test is the second difference ``d(x + r u) + d(x - r u) - 2 d(x)``
-        over the probe directions, which needs no gradient: at an operand's
-        edge lying in a face of the result the gradient is that of either
-        face the edge bounds, and a tangent plane built from it would call
-        the flat face bent. ``probed`` is :meth:`_probed` at ``x``, if known.
-        """
-        if len(x) == 0:
-            return np.zeros(0, dtype=bool)
-        probed = probed or self._probed(x, h)
-        r, d0, dy = probed
-        bent = np.abs(dy + dy[:, ::-1] - 2 * d0[:, None]).max(axis=1) > BENT * r
-        return bent & self._two_sided(x, probed)
-
-    def _two_sided(self, x, probed):
-        """``(k,) bool``: where the result is on both sides of ``x (k, d)`` (see SIDE).
-
-        ``probed`` is :meth:`_probed` at ``x``. For each side a row none of
-        whose probes lies on it moves its probes onto the surface along the
-        unit gradient and ``SIDE`` times the probe radius beyond, up to
-        ``SIDE_STEPS`` times: from a sheet where two operand faces coincide
-        the step lands on the sheet's other side, still outside.
-        """
-        r, _, dy = probed
-        u = _directions(self.dim)
-        tiny = 1e-6 * r[:, None]
-        both = np.ones(len(x), dtype=bool)
-        for s in (1.0, -1.0):  # +1: some probe inside (d < 0); -1: some outside
-            found = (s * dy < -tiny).any(axis=1)
-            rows = np.flatnonzero(~found)
-            if len(rows):
-                z = (x[rows][:, None, :] + r[rows][:, None, None] * u[None]).reshape(-1, self.dim)
-                dz, rz = dy[rows].ravel(), np.repeat(r[rows], len(u))
-                for _ in range(SIDE_STEPS):
-                    move = s * dz >= -1e-6 * rz
-                    if not move.any():
-                        break
-                    g = unit_gradient(self, z[move])
-                    z[move] -= s * (s * dz[move] + SIDE * rz[move])[:, None] * g
-                    dz[move] = self.distance(z[move])
-                found[rows] = (s * dz.reshape(len(rows), len(u)) < -1e-6 * rz.reshape(len(rows), -1)).any(axis=1)
-            both &= found
-        return both
-
-    def _flat(self, x, tangents, h, probed=None):
-        """``(k,) bool``: where the boundary at ``x (k, d)`` is flat along a probe direction
-        out of the tangent space spanned by the orthonormal ``tangents (k, d, m)`` (see FLAT).
-
-        A flat direction out of a feature's tangent space means the result's
-        boundary there is smoother than the feature says: its dimension is
-        higher, and the feature is not one of the result. ``probed`` is
-        :meth:`_probed` at ``x``, if known.
-        """
-        if len(x) == 0:
-            return np.zeros(0, dtype=bool)
-        u = _directions(self.dim)
-        along = np.einsum("kdm,ud->kum", tangents, u)
-        off = np.sqrt(np.maximum(1.0 - (along**2).sum(axis=2), 0.0)) >= OFF  # (k, U)
-        r, d0, dy = probed or self._probed(x, h)
-        same = np.abs(dy - d0[:, None]) <= FLAT * r[:, None]
-        k, j = np.nonzero(off & same & same[:, ::-1])  # candidates: both probes stay on it
-        flat = np.zeros(len(x), dtype=bool)
-        if len(k) == 0:
-            return flat
-        # flat along u: the distance around x does not change when shifted by ±r u
-        rk = r[k][:, None, None]
-        ok = np.ones(len(k), dtype=bool)
-        for sign in (1.0, -1.0):
-            z = x[k][:, None, :] + rk * (u[None] + sign * u[j][:, None, :])
-            dz = self.distance(z.reshape(-1, self.dim)).reshape(len(k), len(u))
-            ok &= (np.abs(dz - dy[k]) <= FLAT * r[k][:, None]).all(axis=1)
-        flat[k[ok]] = True
-        return flat
-
-    def _sharp(self, x, tangents, h):
-        """``(k,) bool``: where ``x (k, d)`` is a feature of the result with the tangent space
-        ``tangents (k, d, m)``: the boundary bends there and is flat only within it."""
-        if len(x) == 0:
-            return np.zeros(0, dtype=bool)
-        probed = self._probed(x, h)
-        return self._bent(x, h, probed) & ~self._flat(x, tangents, h, probed)
-
-    def _corner(self, x, h):
-        """``(k,) bool``: where ``x (k, d)`` are corners of the result (bent, flat nowhere)."""
-        return self._sharp(x, np.zeros((len(x), self.dim, 0)), h)
-
-    def _on_bent(self, curve, h):
-        """Whether ``curve`` (an operand's, clipped) has a point where it is a sharp curve of
-        the result: the boundary is bent there and flat only along the curve."""
-        t = np.array([0.25, 0.5, 0.75])
-        x = curve.at(t)
-        tangent = curve.at(t + 1e-3) - curve.at(t - 1e-3)
-        tangent /= np.maximum(np.linalg.norm(tangent, axis=1), 1e-300)[:, None]
-        return bool(self._sharp(x, tangent[:, :, None], h).any())
-
     def _candidates(self, h):
         """``(points, cuts, creases, curves)``: the operands' features on this boundary.
 
@@ -298,7 +164,7 @@ class _Binary(Geometry):
         """``(pieces, ends)``: ``curve`` (an operand's, clipped) without its parts on a sheet.
 
         Where the curve lies in the other operand's surface (``|other| <=
-        tol``) and the result is on one side of it only (:meth:`_two_sided`),
+        tol``) and the result is on one side of it only (:func:`.probes.two_sided`),
         it lies on a sheet of coinciding faces, which is no boundary: if the
         whole of that part is such, only the pieces strictly on the kept side
         stay, cut where ``other`` reaches the surface (new corners, ``ends``).
@@ -308,23 +174,23 @@ class _Binary(Geometry):
         x = curve.at(np.linspace(0.0, 1.0, n + 1))
         on = np.pad(np.abs(other(x)) <= tol, 1, constant_values=True)
         on = on[1:-1] & on[:-2] & on[2:]  # not next to a sample off it: the probes reach there
-        if not on.any() or self._two_sided(x[on], self._probed(x[on], h)).any():
+        if not on.any() or two_sided(self, x[on], probed(self, x[on], h)).any():
             return [curve], np.empty((0, self.dim))
         return clipped(curve, other, lambda v: self.side * v < -tol, h)
 
     def _own(self, h):
         """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces.
 
-        Only those where the result's boundary is not smooth (:meth:`_bent`)
+        Only those where the result's boundary is not smooth (:func:`.probes.bent`)
         and, for corners and curves, not flat out of the feature
-        (:meth:`_flat`): an operand CSG's crease samples only need the bend.
+        (:func:`.probes.flat`): an operand CSG's crease samples only need the bend.
         """
         if self.crease_parts is None:  # a blend: operand features near it are off the boundary
             return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), []
         points, cuts, creases, curves = self._candidates(h)
-        points = np.vstack([points[self._corner(points, h)], creases[self._bent(creases, h)]])
-        cuts = cuts[self._corner(cuts, h)] if len(cuts) else cuts
-        curves = [c for c in curves if self._on_bent(c, h)]
+        points = np.vstack([points[corner(self, points, h)], creases[bent(self, creases, h)]])
+        cuts = cuts[corner(self, cuts, h)] if len(cuts) else cuts
+        curves = [c for c in curves if on_bent(self, c, h)]
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
             near = kd_tree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
             cuts = cuts[~near]
@@ -347,8 +213,8 @@ class _Binary(Geometry):
             return x
         # the crease's tangent space: the last d - 2 right singular vectors of [ga; gb]
         tangents = np.linalg.svd(np.stack([ga, gb], axis=1))[2][:, 2:].transpose(0, 2, 1)
-        probed = self._probed(x, h)
-        return x[~self._flat(x, tangents, h, probed) & self._two_sided(x, probed)]
+        probes = probed(self, x, h)
+        return x[~flat(self, x, tangents, h, probes) & two_sided(self, x, probes)]
 
     def __repr__(self):
         return f"{type(self).__name__}({self.a!r}, {self.b!r})"

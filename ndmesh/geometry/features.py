@@ -196,12 +196,17 @@ def clipped(curve, value, keep, h):
 
 
 def _crossing(at, value, keep, t_in, t_out):
-    """The parameter between ``t_in`` (kept) and ``t_out`` (not) where ``keep(value)`` turns
-    false (bisection): where the value leaves the kept range, also a tolerance band
-    (a curve lying in the other surface up to a point)."""
+    """The parameter between ``t_in`` (kept) and ``t_out`` (not) where ``value`` changes sign,
+    or where ``keep(value)`` turns false if the sign does not change there (a curve that
+    lies in the other surface up to a point leaves the tolerance band), by bisection."""
+    v_in = value(at(np.array([t_in])))[0]
+    if v_in == 0 or np.sign(value(at(np.array([t_out])))[0]) == np.sign(v_in):
+        test = lambda s: keep(value(at(np.array([s]))))[0]
+    else:
+        test = lambda s: np.sign(value(at(np.array([s])))[0]) == np.sign(v_in)
     for _ in range(BISECTIONS):
         mid = 0.5 * (t_in + t_out)
-        if keep(value(at(np.array([mid]))))[0]:
+        if test(mid):
             t_in = mid
         else:
             t_out = mid
