@@ -198,18 +198,26 @@ def clipped(curve, value, keep, h):
 def _crossing(at, value, keep, t_in, t_out):
     """The parameter between ``t_in`` (kept) and ``t_out`` (not) where ``value`` changes sign,
     or where ``keep(value)`` turns false if the sign does not change there (a curve that
-    lies in the other surface up to a point leaves the tolerance band), by bisection."""
+    lies in the other surface up to a point leaves the tolerance band), by bisection.
+
+    A sample exactly on the other surface (``value`` 0 at ``t_in``) that the
+    band does not outlast by a thousandth of the sample step is the crossing.
+    """
     v_in = value(at(np.array([t_in])))[0]
-    if v_in == 0 or np.sign(value(at(np.array([t_out])))[0]) == np.sign(v_in):
+    band = v_in == 0 or np.sign(value(at(np.array([t_out])))[0]) == np.sign(v_in)
+    if band:
         test = lambda s: keep(value(at(np.array([s]))))[0]
     else:
         test = lambda s: np.sign(value(at(np.array([s])))[0]) == np.sign(v_in)
+    t0, step = t_in, abs(t_out - t_in)
     for _ in range(BISECTIONS):
         mid = 0.5 * (t_in + t_out)
         if test(mid):
             t_in = mid
         else:
             t_out = mid
+    if v_in == 0 and abs(t_in - t0) < 1e-3 * step:
+        return t0
     return t_in
 
 
