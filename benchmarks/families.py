@@ -184,6 +184,7 @@ def coincident(rng, cells=None):
         name = "stacked cylinder"
     else:  # a ball inside, its surface delta from the top face (sign < 0: poking through)
         r = rng.uniform(0.25, 0.45) * a.min()
+        r = min(r, 0.4999 * (a[:2].min() - 0.2))  # the centre's range below is not empty
         s = r + sign * delta  # depth of the centre under the top face
         c = [*rng.uniform(r + 0.1, a[:2] - r - 0.1), a[2] - s]
         ball = ndmesh.Ball(c, r)

@@ -81,3 +81,14 @@ def test_implicit_members_know_their_features(name):
         assert twin.auto and not geom.auto and h2 == h
         x = np.random.default_rng(seed).uniform(*geom.bbox, (100, 3))
         assert np.array_equal(twin(x), geom(x))
+
+
+@pytest.mark.parametrize("name", sorted(set(families.FAMILIES) - {"csg3", "csg4"}))
+def test_seeds_beyond_the_table_draw_members(name):
+    """Members of seeds 4-11 build: coincident's ball member once drew its centre from an
+    empty range at seed 9. (The random CSG trees of csg3/csg4 take seconds each to draw;
+    the fuzz suite builds random trees.)"""
+    dim, make = families.family(name)
+    for seed in range(4, 12):
+        geom, h, _ = make(np.random.default_rng(seed))
+        assert h > 0 and geom.dim == dim
