@@ -138,6 +138,15 @@ def open_ridges(cells):
     return np.sort(ridges[order[starts[counts != 2]]], axis=1)
 
 
+def open_ridges_at(cells, verts):
+    """How many :func:`open_ridges` of ``cells`` have a vertex among ``verts (k,)``.
+
+    ``cells`` need only be the cells with a vertex among ``verts``: they hold
+    every facet through such a ridge, so the count is the whole mesh's.
+    """
+    return int(np.isin(open_ridges(cells), verts).any(axis=1).sum())
+
+
 def cell_neighbors(cells):
     """Neighbor across each facet, ``(m, d + 1) int``; -1 on the boundary.
 

@@ -164,7 +164,8 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         # part of it goes (deeper than geps; shallower, any flat one), a
         # well-shaped one stays if its centroid is inside at all, or a hair
         # outside where it spans a crease (the notch of a concave one).
-        ends = np.flatnonzero(on_boundary[t].all(axis=1) & (dc < NOTCH * h) & (dc >= -flat_geps))
+        surface = on_boundary[t].all(axis=1)  # every vertex on the boundary
+        ends = np.flatnonzero(surface & (dc < NOTCH * h) & (dc >= -flat_geps))
         flat = volume_length(points, t[ends]) <= FLAT
         smooth = _one_sided(points, t[ends], gradient) if gradient is not None else np.ones(len(ends), bool)
         deep, inside = dc[ends] < -geps, dc[ends] < 0
@@ -177,9 +178,8 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
         removable = np.zeros(len(t), dtype=bool)
         removable[ends] = True
         keep = mended(t, keep, removable=removable, addable=big & (dc < 0),
-                      preferred=volume_length(points, t) > FLAT,
-                      outside=big & on_boundary[t].all(axis=1),
-                      droppable=on_boundary[t].all(axis=1))
+                      preferred=volume_length(points, t) > FLAT, outside=big & surface,
+                      droppable=surface)
     t, dc = t[keep], dc[keep]
     v = signed_volumes(points, t)
     keep = np.abs(v) > vol_tol * h**d / factorial(d)

@@ -139,9 +139,7 @@ def _surface_points(domain, p, t, deep, h0):
     if len(bf) == 0:
         return p[:0]
     x = onto(domain)(p[bf].mean(axis=1))
-    x = x[np.abs(domain.distance(x)) <= STUCK * h0]  # not stuck between faces inside a union
-    x = x[cKDTree(p).query(x)[0] >= SPACING * h0]
-    return x[spaced(x, SPACING * h0)]
+    return _apart(x[np.abs(domain.distance(x)) <= STUCK * h0], p, h0)  # not stuck inside a union
 
 
 def _pinch_points(domain, p, t, h0):
@@ -160,6 +158,12 @@ def _pinch_points(domain, p, t, h0):
     x = p[ridges].mean(axis=1)
     near = domain.distance(x) > -SNAP * h0
     x[near] = onto(domain)(x[near])
+    return _apart(x, p, h0)
+
+
+def _apart(x, p, h0):
+    """The new points ``x (k, d)`` at least ``SPACING·h0`` from the points ``p`` and from
+    each other (greedily, in order)."""
     x = x[cKDTree(p).query(x)[0] >= SPACING * h0]
     return x[spaced(x, SPACING * h0)]
 

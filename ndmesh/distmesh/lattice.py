@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import GeometryError, SizeError
 from ..geometry.features import Feature
-from ..geometry.points import as_points
+from ..geometry.points import as_points, distinct
 from . import boundary2d
 
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
@@ -136,9 +136,7 @@ def fixed_points(domain, h, fixed_points, geps):
     if len(pf) == 0:
         return pf, labels, features
     # Merge duplicates (e.g. a user point equal to a corner).
-    scale = float(np.ptp(domain.bbox, axis=0).max())
-    keys = np.round(pf / (1e-9 * scale)).astype(np.int64)
-    keep = np.sort(np.unique(keys, axis=0, return_index=True)[1])
+    keep = distinct(pf, float(np.ptp(domain.bbox, axis=0).max()))
     return pf[keep], labels[keep], features
 
 

@@ -33,7 +33,7 @@ from itertools import combinations
 
 import numpy as np
 
-from ..simplices import open_ridges, row_groups
+from ..simplices import open_ridges, open_ridges_at, row_groups
 
 ROUNDS = 12  # repair rounds; each takes the best of the changes
 LOCAL = 2  # the local search changes at most this many cells around one pinched ridge
@@ -192,8 +192,7 @@ def _local_change(cells, keep, ridge, droppable, addable):
     cand = where[np.where(kept[where], droppable[near], addable[near])]
 
     def count(mask):
-        r = open_ridges(local[mask])
-        return int(np.isin(r, verts).any(axis=1).sum())
+        return open_ridges_at(local[mask], verts)
 
     best, fewest = None, count(kept)
     for size in range(1, LOCAL + 1):

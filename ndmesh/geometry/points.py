@@ -114,6 +114,13 @@ def spaced(x, radius):
     return np.flatnonzero(alive)
 
 
+def distinct(x, extent):
+    """Indices ``(k,)``, increasing, of the first of each group of ``x (n, d)`` that are
+    the same point to ``1e-9 · extent`` (rounded to that grid)."""
+    keys = np.round(x / (1e-9 * extent)).astype(np.int64)
+    return np.sort(np.unique(keys, axis=0, return_index=True)[1])
+
+
 def kd_tree(x):
     """A ``scipy.spatial.cKDTree`` of ``x``; scipy.spatial loads on first use (it is a
     third of ``import ndmesh``)."""

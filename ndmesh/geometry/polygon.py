@@ -7,6 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
+from .points import distinct
 from .tips import tip_groups, tip_points
 
 _BLOCK = 1 << 20  # point-edge pairs handled per vectorised block
@@ -140,11 +141,10 @@ class Polygon(Geometry):
 
     def feature_points(self, h):
         """The corners, and the fixed fan of each corner sharper than 60° (:mod:`.tips`)."""
-        pts = np.vstack([self.corners(), tip_points(self.vertices, h)])
+        pts = np.vstack([self.corners(), tip_points(self, h)])
         # A strip (or fan) that runs to the edges' ends ends on corners, or on another's points.
-        keys = np.round(pts / (1e-9 * float(np.ptp(self.vertices, axis=0).max()))).astype(np.int64)
-        return pts[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
+        return pts[distinct(pts, float(np.ptp(self.vertices, axis=0).max()))]
 
     def fixed_groups(self, h):
         """The fan and strip of each corner sharper than 60° (:func:`.tips.tip_groups`)."""
-        return tip_groups(self.vertices, h)
+        return tip_groups(self, h)

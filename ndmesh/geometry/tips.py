@@ -130,19 +130,15 @@ def strip_radii(alpha, h_at, start, length):
     return pairs, mids
 
 
-def _clear(vertices, x, need):
-    """``(k,) bool``: the points ``x (k, 2)`` at least ``0.9 · need`` from every polygon edge."""
-    a, b = vertices, np.roll(vertices, -1, axis=0)
-    e = b - a
-    t = np.clip(((x[:, None] - a[None]) * e[None]).sum(axis=2) / (e * e).sum(axis=1), 0, 1)
-    dist = np.linalg.norm(x[:, None] - a[None] - t[..., None] * e[None], axis=2).min(axis=1)
-    return dist >= 0.9 * need
+def _clear(polygon, x, need):
+    """``(k,) bool``: the points ``x (k, 2)`` at least ``0.9 · need`` from every edge of ``polygon``."""
+    return np.abs(polygon.distance(x)) >= 0.9 * need
 
 
-def _layouts(vertices, h, sharp):
-    """Per corner below ``sharp`` degrees: its fixed points ``(k, 2)`` and the
-    triangle ``(3, 2)`` they cover (the tip and the outermost pair)."""
-    v = np.asarray(vertices, dtype=np.float64)
+def _layouts(polygon, h, sharp):
+    """Per corner of ``polygon`` below ``sharp`` degrees: its fixed points ``(k, 2)``
+    and the triangle ``(3, 2)`` they cover (the tip and the outermost pair)."""
+    v = polygon.vertices
     ang = corner_angles(v)
     for i in np.flatnonzero(ang < sharp - 1e-6):
         prev, nxt = v[i - 1] - v[i], v[(i + 1) % len(v)] - v[i]
@@ -166,24 +162,23 @@ def _layouts(vertices, h, sharp):
         need = mids * np.sin(alpha / 2)
         if len(pairs) and pairs[-1] >= length:  # the last one: from the cross edge at the ends
             need[-1] = min(need[-1], (length - mids[-1]) * np.cos(alpha / 2))
-        mid = mid[_clear(v, mid, need)]
+        mid = mid[_clear(polygon, mid, need)]
         edge = (v[i] + radii[:, None, None] * dirs[None]).reshape(-1, 2)
         yield np.vstack([edge, mid]), np.array([v[i], edge[-2], edge[-1]])
 
 
-def tip_points(vertices, h, *, sharp=SHARP):
-    """The fixed points ``(k, 2)`` of every corner of ``vertices`` below ``sharp`` degrees.
+def tip_points(polygon, h, *, sharp=SHARP):
+    """The fixed points ``(k, 2)`` of every corner of ``polygon`` below ``sharp`` degrees.
 
     The fan, then the strip beyond it (:func:`strip_radii`).
 
     Parameters
     ----------
-    vertices : (m, 2) float
-        A simple polygon.
+    polygon : Polygon
     h : float or callable
         The size, absolute, or ``h(points (n, 2)) -> (n,)``.
     """
-    out = [pts for pts, _ in tip_groups(vertices, h, sharp=sharp)]
+    out = [pts for pts, _ in tip_groups(polygon, h, sharp=sharp)]
     return np.vstack(out) if out else np.zeros((0, 2))
 
 
@@ -196,11 +191,11 @@ def _in_triangle(tri, x):
     return ((s[0] >= -tol) & (s[1] >= -tol) & (s[2] >= -tol)) | ((s[0] <= tol) & (s[1] <= tol) & (s[2] <= tol))
 
 
-def tip_groups(vertices, h, *, sharp=SHARP):
-    """Per corner below ``sharp`` degrees: ``(points (k, 2), covered)``, its fan and strip.
+def tip_groups(polygon, h, *, sharp=SHARP):
+    """Per corner of ``polygon`` below ``sharp`` degrees: ``(points (k, 2), covered)``, its fan and strip.
 
     ``covered(x (k, 2)) -> (k,) bool`` marks the triangle of the tip and the
     outermost pair: the fixed points make the whole mesh there, and a free
     point inside it only splits their triangles.
     """
-    return [(pts, lambda x, tri=tri: _in_triangle(tri, x)) for pts, tri in _layouts(vertices, h, sharp)]
+    return [(pts, lambda x, tri=tri: _in_triangle(tri, x)) for pts, tri in _layouts(polygon, h, sharp)]

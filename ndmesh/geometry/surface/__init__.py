@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import GeometryError
 from ..base import Geometry
 from ..features import _h_values
-from ..points import kd_tree
+from ..points import distinct, kd_tree
 from .distance import triangle_samples
 from .features import (
     absorbed,
@@ -337,9 +337,7 @@ class Surface(Geometry):
         """``pts (k, 3)`` without repeats (to 1e-9 of the extent), in first-seen order."""
         if len(pts) == 0:
             return pts
-        scale = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
-        keys = np.round(pts / scale).astype(np.int64)
-        return pts[np.sort(np.unique(keys, axis=0, return_index=True)[1])]
+        return pts[distinct(pts, float(np.ptp(self.bbox, axis=0).max()))]
 
     @property
     def face_patches(self):

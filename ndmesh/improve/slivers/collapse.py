@@ -25,7 +25,7 @@ from ...simplices import (
     cell_neighbors,
     facet_normals,
     facets,
-    open_ridges,
+    open_ridges_at,
     signed_volumes,
 )
 from .smoothing import VOLUME_TOL, volume_cost
@@ -86,16 +86,12 @@ def _candidate(points, cells, score, stars, nbr, v, w, boundary, domain, ratio):
 
 def _pinches(cells, stars, star, new):
     """Whether replacing the cells ``star`` by ``new`` pinches the boundary: more open
-    ridges with a vertex among the star's. The cells touching those vertices hold
-    every facet of such ridges, so the count there is the mesh's."""
+    ridges with a vertex among the star's (counted on the cells touching them)."""
     verts = np.unique(cells[star])
     patch = stars.cells_of(verts)
     rest = np.setdiff1d(patch, star, assume_unique=True)
-
-    def count(c):
-        return int(np.isin(open_ridges(c), verts).any(axis=1).sum())
-
-    return count(np.concatenate([cells[rest], new])) > count(cells[patch])
+    after = open_ridges_at(np.concatenate([cells[rest], new]), verts)
+    return after > open_ridges_at(cells[patch], verts)
 
 
 def _exposed(cells, start):
