@@ -103,12 +103,12 @@ def test_cusp_points_and_a_cone_apex_are_found(k):
     tips = np.array([[0, 0, -1.0], [0, 0, 1.0]])
     points = spindle.point_features(h)
     assert len(points) == 2 and spindle.sharp_curves(h) == []
-    assert cKDTree(points).query(tips)[0].max() < 1e-3 * h
+    assert cKDTree(points).query(tips)[0].max() < 1e-9 * h  # a corner is a vertex
     cone = ndmesh.Implicit(
         lambda p: np.maximum.reduce([p[:, 0] ** 2 + p[:, 1] ** 2 - (k * p[:, 2]) ** 2, -p[:, 2], p[:, 2] - 1]),
         [[-k - 0.05, -k - 0.05, -0.05], [k + 0.05, k + 0.05, 1.05]], features="auto")
     points, curves = cone.point_features(h), cone.sharp_curves(h)
-    assert len(points) == 1 and np.linalg.norm(points[0]) < 1e-3 * h
+    assert len(points) == 1 and np.linalg.norm(points[0]) < 1e-9 * h  # a corner is a vertex
     assert len(curves) == 1 and curves[0].closed  # the rim
     _, rim = families_implicit.cone(k, h)
     assert cKDTree(samples(curves, h, 3)).query(rim)[0].max() < 0.6 * h

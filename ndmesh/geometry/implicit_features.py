@@ -55,6 +55,7 @@ ON = 1e-6  # times h: a projected sample is on the zero set
 NEAR = 1e-4  # times h: a feature point is on it (the validity gate allows 1e-3)
 SINGULAR, HESSIAN_STEP = 1e-3, 1e-5  # |∇f| below 1e-3 of its median; difference step times h
 SINGULAR_STEPS = 60
+SHARPEN = 3  # rounds of Newton's method at a hundredth of the last difference step
 ALONE = 1.5  # times h: a singular point with another this close is on a singular curve
 
 
@@ -264,6 +265,38 @@ def _derivatives(geometry, x, step):
     return f, g, H
 
 
+def _newton_best(geometry, p, step, steps, rcond, reach):
+    """Newton steps on ``∇f = 0`` from ``p (n, d)`` with differences at ``step``, each
+    move at most ``reach``: the iterate with the smallest ``|∇f|`` of each row."""
+    best, best_g = p.copy(), np.full(len(p), np.inf)
+    for _ in range(steps):
+        f, g, H = _derivatives(geometry, p, step)
+        size = np.linalg.norm(g, axis=1)
+        better = size < best_g
+        best[better], best_g[better] = p[better], size[better]
+        move = np.einsum("nij,nj->ni", np.linalg.pinv(H, rcond=rcond), g)
+        length = np.linalg.norm(move, axis=1, keepdims=True)
+        p = p - move * np.minimum(1.0, reach / np.maximum(length, 1e-300))
+    return best, best_g
+
+
+def _sharpened(geometry, p, step):
+    """Singular points ``p (n, d)`` found with differences at ``step``, moved closer.
+
+    A difference stencil that straddles a crease (a cone's apex on its base
+    plane) or a nearly singular Hessian (a cusp, where ``∇f`` vanishes to
+    second order) stops Newton's method about a step away. Each round takes a
+    hundredth of the step and keeps a point only where it lowers ``|∇f|`` as
+    measured at that step, so no round moves a point by more than the last
+    step's reach."""
+    for k in range(1, SHARPEN + 1):
+        small = step * 0.01**k
+        before = np.linalg.norm(_derivatives(geometry, p, small)[1], axis=1)
+        q, after = _newton_best(geometry, p, small, 12, 1e-12, 100 * small)
+        p = np.where((after < before)[:, None], q, p)
+    return p
+
+
 def singular(geometry, x, gn, pairs, h):
     """Points ``(s, d)`` of the zero set where ``∇f`` vanishes, from samples ``x (n, d)``
     with ``|∇f| = gn (n,)`` and the ``pairs (p, 2)`` of them closer than PAIR·h."""
@@ -277,15 +310,8 @@ def singular(geometry, x, gn, pairs, h):
         return np.empty((0, d))
     typical = float(np.median(gn))
     step = HESSIAN_STEP * h
-    p, best, best_g = start.copy(), start.copy(), np.full(len(start), np.inf)
-    for _ in range(SINGULAR_STEPS):
-        f, g, H = _derivatives(geometry, p, step)
-        size = np.linalg.norm(g, axis=1)
-        better = size < best_g
-        best[better], best_g[better] = p[better], size[better]
-        move = np.einsum("nij,nj->ni", np.linalg.pinv(H, rcond=1e-6), g)
-        length = np.linalg.norm(move, axis=1, keepdims=True)
-        p = p - move * np.minimum(1.0, 0.25 * h / np.maximum(length, 1e-300))
+    best, best_g = _newton_best(geometry, start, step, SINGULAR_STEPS, 1e-6, 0.25 * h)
+    best = _sharpened(geometry, best, step)
     f, g, _ = _derivatives(geometry, best, step)
     ok = (best_g < SINGULAR * typical) & (np.abs(f) < SINGULAR * typical * h)
     ok &= np.linalg.norm(best - start, axis=1) < h
