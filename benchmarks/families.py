@@ -18,8 +18,9 @@ the extrusions and revolutions of :mod:`benchmarks.families_sweeps`, the
 ``Implicit`` lenses, capped quadrics, cut balls, spindles and cones of
 :mod:`benchmarks.families_implicit`), every corner must be a mesh vertex and
 every edge sample within 0.05·h of a boundary edge of the mesh (the corner
-and edge gaps). The ``-auto`` families are the same ``Implicit`` members
-built with ``features="auto"``, as a user who knows no features would.
+and edge gaps). Those ``Implicit`` members find their own features (the
+default, ``features="auto"``); the ``-plain`` families are the same members
+with ``features=None``, the search switched off.
 
     PYTHONPATH=. python -m benchmarks.families [CORPUS_FOLDER] [--seeds 0 1 2 3]
         [--families slanted csg3 ...] [--quick] [--timeout 240]
@@ -362,7 +363,7 @@ def csg4(rng, cells=None):
     return _random_csg(rng, 4, cells)
 
 
-def implicit_sharp(rng, cells=None, *, kinds=(0, 1, 2, 3), features=None):
+def implicit_sharp(rng, cells=None, *, kinds=(0, 1, 2, 3), features="auto"):
     """``Implicit`` max of planes and quadrics: (0) a lens of two spheres, (1) a capped
     elliptic cylinder, (2) a capped hyperboloid, (3) a ball cut by 2–4 random planes.
     ``features`` is passed to ``Implicit`` (``"auto"``: it finds its sharp features)."""
@@ -407,7 +408,7 @@ def implicit_sharp(rng, cells=None, *, kinds=(0, 1, 2, 3), features=None):
                      "corners": corners, "edges": edges}
 
 
-def cusp(rng, cells=None, *, kinds=(0, 1, 2, 3), features=None):
+def cusp(rng, cells=None, *, kinds=(0, 1, 2, 3), features="auto"):
     """``Implicit`` solids with cusps (input angle 0): (0) a spindle with two cusp points,
     (1) a prism over y² < k²x³, (2) a prism over the astroid; and (3) a cone (apex 2·atan k).
     ``features`` as for :func:`implicit_sharp`; the spindle's tips and the cone's apex and
@@ -509,12 +510,12 @@ FAMILIES = {  # name: (dimension, family)
     "cusp-point": (3, partial(cusp, kinds=(0,))),
     "cusp-edge": (3, partial(cusp, kinds=(1, 2))),
     "cone": (3, partial(cusp, kinds=(3,))),
-    "implicit-lens-auto": (3, partial(implicit_sharp, kinds=(0,), features="auto")),
-    "implicit-quadric-auto": (3, partial(implicit_sharp, kinds=(1, 2), features="auto")),
-    "implicit-planes-auto": (3, partial(implicit_sharp, kinds=(3,), features="auto")),
-    "cusp-point-auto": (3, partial(cusp, kinds=(0,), features="auto")),
-    "cusp-edge-auto": (3, partial(cusp, kinds=(1, 2), features="auto")),
-    "cone-auto": (3, partial(cusp, kinds=(3,), features="auto")),
+    "implicit-lens-plain": (3, partial(implicit_sharp, kinds=(0,), features=None)),
+    "implicit-quadric-plain": (3, partial(implicit_sharp, kinds=(1, 2), features=None)),
+    "implicit-planes-plain": (3, partial(implicit_sharp, kinds=(3,), features=None)),
+    "cusp-point-plain": (3, partial(cusp, kinds=(0,), features=None)),
+    "cusp-edge-plain": (3, partial(cusp, kinds=(1, 2), features=None)),
+    "cone-plain": (3, partial(cusp, kinds=(3,), features=None)),
     "extrusion": (3, extrusion),
     "revolution": (3, revolution),
     "st-lblock": (4, st_lblock),

@@ -76,9 +76,9 @@ def test_implicit_members_know_their_features(name):
         geom, h, facts = families.family(name)[1](np.random.default_rng(seed), 5000)
         assert np.abs(geom(facts["corners"])).max(initial=0.0) < 1e-9
         assert np.abs(geom(facts["edges"])).max(initial=0.0) < 1e-9
-        # the -auto twin is the same member, built to find its features
-        twin, h2, _ = families.family(name + "-auto")[1](np.random.default_rng(seed), 5000)
-        assert twin.auto and not geom.auto and h2 == h
+        # the -plain twin is the same member, built not to look for its features
+        twin, h2, _ = families.family(name + "-plain")[1](np.random.default_rng(seed), 5000)
+        assert geom.auto and not twin.auto and h2 == h
         x = np.random.default_rng(seed).uniform(*geom.bbox, (100, 3))
         assert np.array_equal(twin(x), geom(x))
 

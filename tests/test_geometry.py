@@ -795,8 +795,10 @@ def test_an_implicit_keeps_the_sharp_features_it_is_given():
     assert abs(mesh.volumes().sum() - 1.0) < 1e-9  # the edges and corners are exact
     assert ndmesh.quality.min_max_dihedral(mesh)[0].min() >= 25.0
     assert np.isclose(mesh.points[:, None, :], corners[None]).all(axis=2).any(axis=0).all()
-    rounded = ndmesh.generate(_implicit_cube(), 0.2)
-    assert rounded.volumes().sum() < 1.0 - 1e-3  # without them the edges are cut off
+    rounded = ndmesh.generate(_implicit_cube(features=None), 0.2)
+    assert rounded.volumes().sum() < 1.0 - 1e-3  # with no features the edges are cut off
+    found = ndmesh.generate(_implicit_cube(), 0.2)  # the default finds them
+    assert abs(found.volumes().sum() - 1.0) < 1e-9
 
 
 def test_an_implicit_cylinder_takes_closed_rims():

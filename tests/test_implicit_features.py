@@ -153,12 +153,15 @@ def test_found_features_are_kept_for_the_size_asked_and_corners_reports_them():
     assert cube.point_features(0.25) is cube.point_features(0.25)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"features": "all"}, "None or"),
-    ({"features": "auto", "corners": [[0.0, 0, 0]]}, "not both"),
-])
-def test_auto_features_refuse_bad_arguments(kwargs, match):
-    with pytest.raises(ndmesh.GeometryError, match=match):
-        _cube(**kwargs)
-    with pytest.raises(ndmesh.GeometryError, match="2-D and 3-D"):
-        ndmesh.Implicit(lambda p: (p**2).sum(axis=1) - 1, [[-1] * 4, [1] * 4], features="auto")
+def test_auto_features_refuse_bad_arguments():
+    with pytest.raises(ndmesh.GeometryError, match="None or"):
+        _cube(features="all")
+
+
+def test_features_are_found_by_default_unless_given_or_switched_off_or_4d():
+    assert len(_cube().point_features(0.25)) == 8  # "auto" is the default
+    assert len(_cube(features=None).point_features(0.25)) == 0
+    given = _cube(corners=[[0.0, 0, 0]])
+    assert len(given.point_features(0.25)) == 1 and given.sharp_curves(0.25) == []
+    tesseract = ndmesh.Implicit(lambda p: np.max(np.abs(p), axis=1) - 1, [[-1.1] * 4, [1.1] * 4])
+    assert len(tesseract.point_features(0.5)) == 0  # no search in 4-D

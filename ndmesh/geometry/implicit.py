@@ -40,14 +40,18 @@ class Implicit(Geometry):
     edges : list of (k_i, d) float, optional
         Sharp edges as polylines on the surface (closed when the last point
         equals the first): sampled at spacing about h as fixed mesh vertices,
-        their end points corners. A function gives no sign of its sharp
-        edges; without them (or ``features="auto"``) the mesh rounds them off.
-    features : {None, "auto"}
+        their end points corners. Given corners or edges are the features:
+        nothing is looked for.
+    features : {"auto", None}, default "auto"
         ``"auto"`` finds the sharp features from ``f`` at each mesh size h
-        (2-D and 3-D; see :mod:`.implicit_features`): creases where the
-        gradient jumps (edges), points where three or more sheets meet or,
-        in 2-D, two (corners), and singular points where ``∇f`` vanishes on
-        the surface (cusps, a cone's apex). Not with ``corners`` or ``edges``.
+        when no ``corners`` or ``edges`` are given (2-D and 3-D; see
+        :mod:`.implicit_features`): creases where the gradient jumps (edges),
+        points where three or more sheets meet or, in 2-D, two (corners), and
+        singular points where ``∇f`` vanishes on the surface (cusps, a
+        cone's apex). On a smooth surface it finds nothing and costs a few
+        per cent of the mesh's time. ``None`` looks for nothing, and the
+        mesh rounds sharp features off; so does a 4-D shape, for which no
+        search is made (give its ``corners`` and ``edges``).
 
     Examples
     --------
@@ -59,7 +63,7 @@ class Implicit(Geometry):
     def __init__(self, f: Callable[[NDArray[np.float64]], ArrayLike], bbox: ArrayLike, *,
                  gradient: Callable[[NDArray[np.float64]], ArrayLike] | None = None,
                  corners: ArrayLike | None = None, edges: Sequence[ArrayLike] | None = None,
-                 features: str | None = None) -> None:
+                 features: str | None = "auto") -> None:
         if not callable(f):
             raise GeometryError(f"Implicit needs a callable f(points) -> (n,), got {f!r}")
         if gradient is not None and not callable(gradient):
@@ -73,11 +77,8 @@ class Implicit(Geometry):
         d = self.dim
         if not (features is None or (isinstance(features, str) and features == "auto")):
             raise GeometryError(f'Implicit features must be None or "auto", got {features!r}')
-        if features == "auto" and (corners is not None or edges is not None):
-            raise GeometryError('Implicit takes corners= and edges=, or features="auto", not both')
-        if features == "auto" and d not in (2, 3):
-            raise GeometryError(f'features="auto" finds the features of 2-D and 3-D shapes, not {d}-D')
-        self.auto = features == "auto"
+        given = corners is not None or edges is not None
+        self.auto = features == "auto" and not given and d in (2, 3)
         self._memo = None  # (constant size, (points, curves)) found at it
         self._corners = np.empty((0, d)) if corners is None else as_points(corners, d, "corners")
         self._edges = [] if edges is None else [_polyline(e, d) for e in edges]

@@ -71,13 +71,20 @@ def scale(geometry, h):
 
 
 def newton(geometry, x, steps=NEWTON):
-    """``x (n, d)`` moved by Newton steps on ``f`` along ``∇f`` (a zero gradient stays)."""
+    """``x (n, d)`` moved by Newton steps on ``f`` along ``∇f`` (a zero gradient stays);
+    a point whose step falls to round-off of the box (1e-13 of its diagonal) stops."""
     x = np.array(x, dtype=np.float64)
+    active = np.arange(len(x))
     for _ in range(steps):
-        f, g = geometry._f_and_grad(x)
+        if len(active) == 0:
+            break
+        f, g = geometry._f_and_grad(x[active])
         g2 = np.einsum("ij,ij->i", g, g)
         ok = g2 > 1e-300
-        x[ok] -= (f[ok] / g2[ok])[:, None] * g[ok]
+        step = np.zeros_like(g)
+        step[ok] = (f[ok] / g2[ok])[:, None] * g[ok]
+        x[active] -= step
+        active = active[ok & (np.abs(f) > 1e-13 * geometry._cap * np.sqrt(g2))]
     return x
 
 

@@ -236,6 +236,10 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
         "fixed_dropped": int((~kept).sum()),
     }
     log.info("slivers: %s", report)
+    if report["below_target"]:
+        worst = int(np.argmin(lo))
+        log.warning("sliver removal left %d cells below its %g° aim, the worst %.1f° at %s",
+                    report["below_target"], target, lo[worst], np.round(p[t[worst]].mean(axis=0), 6).tolist())
     out = Mesh(p, t, {**mesh.info, "n_fixed": int(kept.sum()), "slivers": report})
     if mesh.boundary_groups:  # the facets changed: name them again from the domain
         from ...tags import boundary_groups
