@@ -49,14 +49,18 @@ def record(info):
     int, when there is one) and ``ndmesh_version``."""
     from .. import __version__
 
+    return {**_h_and_seed(info), "ndmesh_version": __version__}
+
+
+def _h_and_seed(d):
+    """``h`` (a positive finite number) and ``seed`` (an int) of the dict ``d``, where
+    they are valid."""
     out = {}
-    h = info.get("h")
+    h, seed = d.get("h"), d.get("seed")
     if isinstance(h, numbers.Real) and not isinstance(h, bool) and math.isfinite(h) and h > 0:
         out["h"] = float(h)
-    seed = info.get("seed")
     if isinstance(seed, numbers.Integral) and not isinstance(seed, bool):
         out["seed"] = int(seed)
-    out["ndmesh_version"] = __version__
     return out
 
 
@@ -181,16 +185,11 @@ def add_xdmf_information(path, info):
 
 def _checked(rec):
     """The known keys of a record read as JSON, with the types :func:`record` writes."""
-    out = {}
     if not isinstance(rec, dict):
-        return out
-    h, seed, version = rec.get("h"), rec.get("seed"), rec.get("ndmesh_version")
-    if isinstance(h, float) and math.isfinite(h) and h > 0:
-        out["h"] = h
-    if isinstance(seed, int) and not isinstance(seed, bool):
-        out["seed"] = seed
-    if isinstance(version, str):
-        out["ndmesh_version"] = version
+        return {}
+    out = _h_and_seed(rec)
+    if isinstance(rec.get("ndmesh_version"), str):
+        out["ndmesh_version"] = rec["ndmesh_version"]
     return out
 
 
