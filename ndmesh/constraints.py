@@ -48,11 +48,8 @@ SNAP, REACH, NOTCH, CROWD, DEEP = 0.05, 0.1, 0.01, 0.25, 0.25
 
 SMOOTH_COS = np.cos(np.radians(20.0))  # the normal turns < 20° within PROBE·h: smooth
 FACET_COS = np.cos(np.radians(60.0))  # and no facet around the vertex is tilted more
-# times h; 0.1 kept vertices on a smooth face within 0.1·h of a CSG crease from
-# moving (a nut minus a ball: min dihedral 6.8°; with 0.03, 17.3°)
-PROBE = 0.03
-KEEP_NORMAL_COS = np.cos(np.radians(15.0))  # a slide may turn the normal by at most 15°
-PROJECTION_STEPS = 4
+PROBE = 0.03  # times h: the reach of the smoothness probes (0.1 froze vertices near creases)
+KEEP_NORMAL_COS, PROJECTION_STEPS = np.cos(np.radians(15.0)), 4  # a slide turns the normal < 15°
 
 
 def classify(points, cells, domain, fixed, size):
@@ -314,8 +311,7 @@ class Constraint(NamedTuple):
         crease = self.kind == CREASE
         return Frames(crease | (self.kind == FRAME), self.frame, crease, self.parts)
 
-    def replace(self, **changes):
-        """A copy with ``changes``."""
+    def replace(self, **changes):  # a copy with ``changes``
         return self._replace(**changes)
 
     def of(self, kind):  # (n,) bool: the vertices of ``kind``
@@ -367,7 +363,8 @@ def moved(points, verts, step, constraint, domain):
     """``points`` with ``verts`` moved by ``step (s, d)`` as their constraint allows (a copy).
 
     ``FREE`` vertices take the step; ``SLIDE`` vertices its tangential part,
-    then go back onto the surface (``domain.project``); ``FRAME`` and ``CREASE``
+    then go back onto the surface (``domain.project``) unless that ends off it by
+    over 1e-3 of the step (as on an operand's face inside a union); ``FRAME`` and ``CREASE``
     vertices its part within their frame (``x + U Uᵀ step``), the latter then
     back onto the crease; a ``FRAME`` move that leaves the surface (out of the
     face's extent) and a ``CREASE`` move whose projection fails are not made;
@@ -383,7 +380,9 @@ def moved(points, verts, step, constraint, domain):
         v, s = verts[sel], step[sel]
         g = domain.gradient(p[v])
         g /= np.maximum(np.sqrt((g**2).sum(axis=1)), 1e-300)[:, None]
-        p[v] = domain.project(p[v] + (s - (s * g).sum(axis=1)[:, None] * g), steps=6)
+        x = domain.project(p[v] + (s - (s * g).sum(axis=1)[:, None] * g), steps=6)
+        ok = np.abs(domain.distance(x)) <= np.maximum(1e-3 * np.linalg.norm(s, axis=1), np.abs(domain.distance(p[v])))
+        p[v[ok]] = x[ok]
     for k in (FRAME, CREASE):
         sel = kind == k
         if not sel.any():

@@ -55,3 +55,32 @@ def test_a_notch_in_a_face_plane_has_only_its_own_features(seed):
     mesh = ndmesh.generate(geom, h, seed=seed)
     assert mesh.info["valid"]
     assert mesh.info["features"]["lost"] == 0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_slide_onto_a_face_inside_the_union_is_not_made(seed):
+    """A boundary vertex sliding on a box's top face into the footprint of a cylinder sunk
+    into it: the union's distance there is the depth in the cylinder, and Newton's steps
+    stop on a face inside the union. Such a slide is refused; every slide made lands on
+    the surface."""
+    from ndmesh.constraints import SLIDE, Constraint
+
+    rng = np.random.default_rng(seed)
+    a, h = rng.uniform(1.0, 1.6, 3), 0.14
+    r = rng.uniform(0.3, 0.45)
+    c = rng.uniform(r + 0.1, a[:2] - r - 0.1)
+    sunk = rng.uniform(0.02, 0.3) * h
+    union = ndmesh.Box([0, 0, 0], a) | ndmesh.Cylinder([*c, a[2] - sunk + 0.35], [0, 0, 1], r, 0.7)
+    angle = rng.uniform(0, 2 * np.pi, 200)
+    p = np.column_stack([c + (r + rng.uniform(0.02, 0.1, 200))[:, None] * np.c_[np.cos(angle), np.sin(angle)],
+                         np.full(200, a[2])])  # on the top face, outside the cylinder
+    step = np.c_[rng.normal(size=(200, 2)) * 0.08, np.zeros(200)]
+    n = len(p)
+    record = Constraint(kind=np.full(n, SLIDE, dtype=np.int8), dim=np.full(n, 2), frame=np.zeros((n, 3, 3)),
+                        framed=np.zeros(n, bool), boundary=np.ones(n, bool), smooth=np.ones(n, bool),
+                        untilted=np.ones(n, bool), pinned=np.zeros(n, bool), parts=None)
+    q = ndmesh.constraints.moved(p, np.arange(n), step, record, union)
+    made = (q != p).any(axis=1)
+    assert np.abs(union.distance(q)).max() <= 1e-3 * np.linalg.norm(step, axis=1).max()
+    into = np.linalg.norm(p[:, :2] + step[:, :2] - c, axis=1) < r - 0.02  # aimed into the footprint
+    assert (~made[into]).any() and made[~into].mean() > 0.9
