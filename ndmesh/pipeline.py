@@ -222,7 +222,8 @@ def generate(
     # The final triangulation.
     started("final")
     tic = time.perf_counter()
-    points, cells, labels = final.finished(domain, run.points, run.cells, labels, geps, h0)
+    points, cells, labels = final.finished(domain, run.points, run.cells, labels, geps, h0,
+                                           backend=s.delaunay_backend)
     if len(cells) == 0:
         raise no_cells(h0)
     timings["finish"] = time.perf_counter() - tic

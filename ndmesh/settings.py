@@ -9,6 +9,7 @@ tolerances) stay beside the code that needs them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -63,6 +64,16 @@ class Settings:
     check: int = 10
     plateau: int = 3
     plateau_gain: float = 1e-3
+    #: The Delaunay code of every triangulation (the loop's, the final one,
+    #: the ODT rounds'): None for Qhull (``scipy.spatial.Delaunay``), or a
+    #: callable ``points (n, d) -> cells (m, d + 1)`` giving a triangulation
+    #: of the points' convex hull, such as ``lambda p: shull.Delaunay(p).simplices``
+    #: (the GPL ``shull`` package, 2-D and 3-D: 6-10 times faster than Qhull on
+    #: the 3-D ball's points; see the performance notes). Its cells are
+    #: checked (they must tile the hull); where it raises or they do not,
+    #: Qhull triangulates. The same points give the same cells only if the
+    #: callable is deterministic.
+    delaunay_backend: Callable[[Any], Any] | None = None
 
     # --- the improvement stages after the final triangulation, in order ---
     #: Names from :data:`ndmesh.improve.STAGES`.

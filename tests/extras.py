@@ -20,6 +20,7 @@ EXTRAS = {
     "hypothesis": "test",
     "mkdocs": "docs",
     "igl": "fast",
+    "shull": "shull",
 }
 
 

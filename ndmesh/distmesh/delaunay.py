@@ -1,20 +1,22 @@
 """Delaunay triangulation restricted to the domain.
 
-One job: triangulate the current points with Qhull and keep only the
-simplices that belong to the domain: centroid inside by more than ``geps``
-and volume clearly above zero. Kept cells are positively oriented.
+One job: triangulate the current points with Qhull (or the backend that
+``Settings.delaunay_backend`` names) and keep only the simplices that belong
+to the domain: centroid inside by more than ``geps`` and volume clearly above
+zero. Kept cells are positively oriented.
 """
 
 import itertools
+import logging
 from math import factorial
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
+from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from ..constraints import DEEP, NOTCH
 from ..errors import GeometryError
 from ..geometry.points import normals_inside
-from ..simplices import open_ridges, regular_volume, signed_volumes
+from ..simplices import facets, open_ridges, regular_volume, row_groups, signed_volumes
 from .manifold import mended, touching
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
@@ -23,6 +25,9 @@ FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as fla
 SAME_SIDE_COS = np.cos(np.radians(40.0))
 GOLDEN = (5**0.5 - 1) / 2  # spreads the far corners' distances (see _far_corners)
 JOGGLED = "Qbb Qc Q12 QJ"  # the fallback of delaunay_cells (with Qz the point at infinity leaks)
+TILED = 1e-9  # a backend's cells must fill the convex hull's volume to this relative error
+
+log = logging.getLogger(__name__)
 
 
 def volume_length(points, cells):
@@ -53,8 +58,46 @@ def _far_corners(points):
     return c + r * s * (1 + 0.1 * spread)
 
 
-def delaunay_cells(points, *, joggle=False):
+def _tiling(points, cells):
+    """Why ``cells`` do not triangulate the convex hull of ``points``, or None if they do.
+
+    The cells must be ``(m, d + 1)`` indices into ``points``, share each facet
+    with at most one other cell, and their volumes must add up to the hull's.
+    """
+    n, d = points.shape
+    if cells.ndim != 2 or cells.shape[1] != d + 1 or len(cells) == 0:
+        return f"cells of shape {cells.shape}, not (m, {d + 1})"
+    if cells.min() < 0 or cells.max() >= n:
+        return "indices out of range"
+    _, new = row_groups(facets(cells), stable=False)
+    if np.diff(np.append(np.flatnonzero(new), len(new))).max() > 2:
+        return "a facet shared by more than two cells"
+    filled, hull = np.abs(signed_volumes(points, cells)).sum(), ConvexHull(points).volume
+    if abs(filled - hull) > TILED * hull:
+        return f"the cells' volume {filled:.17g} is not the hull's {hull:.17g}"
+    return None
+
+
+def _from_backend(points, backend):
+    """``backend(points)`` as ``(m, d + 1)`` int64 cells, or None (logged) if it fails or does not tile the hull."""
+    try:
+        cells = np.asarray(backend(points)).astype(np.int64, copy=False)
+    except Exception as error:  # any failure of a third-party code: Qhull takes over
+        log.warning("Delaunay backend %r failed on %d points (%s); Qhull takes over", backend, len(points), error)
+        return None
+    why = _tiling(points, cells)
+    if why is not None:
+        log.warning("Delaunay backend %r: %s on %d points; Qhull takes over", backend, why, len(points))
+        return None
+    return cells
+
+
+def delaunay_cells(points, *, joggle=False, backend=None):
     """Delaunay simplices ``(m, d + 1)`` of ``points (n, d)`` (Qhull), robust to degenerate input.
+
+    ``backend``, a callable ``points (n, d) -> cells (m, d + 1)`` (see
+    ``Settings.delaunay_backend``), is tried first; if it raises or its cells
+    do not tile the convex hull (:func:`_tiling`), Qhull triangulates.
 
     Qhull merges the facets of co-spherical point sets (on the paraboloid
     they are co-planar). Some 4-D inputs with many such points (CSG rims:
@@ -65,6 +108,10 @@ def delaunay_cells(points, *, joggle=False):
     several Delaunay triangulations; the joggle picks one of them.
     ``joggle=True`` asks for that at once.
     """
+    if backend is not None and not joggle:
+        cells = _from_backend(points, backend)
+        if cells is not None:
+            return cells
     try:
         return Delaunay(points, qhull_options=JOGGLED if joggle else None).simplices
     except QhullError as first:
@@ -103,7 +150,7 @@ def no_cells(h):
 
 
 def inside_simplices(
-    points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None, gradient=None
+    points, distance, geps, *, h, vol_tol=1e-8, on_boundary=None, flat_geps=None, gradient=None, backend=None
 ):
     """Delaunay cells of ``points`` that lie inside the domain.
 
@@ -134,12 +181,16 @@ def inside_simplices(
         lies on one smooth part of the surface); one whose vertices sit on
         faces meeting at a sharp edge fills the edge (without this, a 4-D box
         lost notches along its 2-faces).
+    backend : callable, optional
+        The Delaunay code (``Settings.delaunay_backend``; None: Qhull), see
+        :func:`delaunay_cells`.
 
     Returns
     -------
     (m, d + 1) int64
     """
-    t, cracked = _inside(points, False, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient)
+    args = (distance, geps, h, vol_tol, on_boundary, flat_geps, gradient, backend)
+    t, cracked = _inside(points, False, *args)
     if cracked:
         # Qhull's triangulated output fills a degenerate group (four rim points
         # of a 4-D crease in one plane) with zero-volume cells; dropping one
@@ -148,14 +199,14 @@ def inside_simplices(
         # whose facets pass for boundary (a pinched boundary; an interior
         # vertex would be projected onto the surface). The joggled
         # triangulation has no such filler.
-        t, _ = _inside(points, True, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient)
+        t, _ = _inside(points, True, *args)
     return t
 
 
-def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient):
-    """:func:`inside_simplices` for one Qhull call; returns ``(cells, cracked)``."""
+def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient, backend):
+    """:func:`inside_simplices` for one Delaunay call; returns ``(cells, cracked)``."""
     d = points.shape[1]
-    t = delaunay_cells(np.vstack([points, _far_corners(points)]), joggle=joggle)
+    t = delaunay_cells(np.vstack([points, _far_corners(points)]), joggle=joggle, backend=backend)
     t = t[(t < len(points)).all(axis=1)]
     dc = distance(points[t].mean(axis=1))
     keep = dc < -geps

@@ -168,7 +168,7 @@ def _apart(x, p, h0):
     return x[spaced(x, SPACING * h0)]
 
 
-def finished(domain, p, t, labels, geps, h0):
+def finished(domain, p, t, labels, geps, h0, *, backend=None):
     """Final triangulation, exact boundary projection, orientation, compaction.
 
     ``p`` starts with the ``len(labels)`` fixed points, ``labels (k,) int`` the
@@ -183,6 +183,7 @@ def finished(domain, p, t, labels, geps, h0):
     retriangulated once more (PLAIN times), then with surface points added
     where the inverting vertices lie deeper than DEEP·h (see there), and free
     vertices that Newton's steps cannot bring onto the surface removed.
+    ``backend`` is the Delaunay code (``Settings.delaunay_backend``).
     """
     labels = np.asarray(labels, dtype=np.int64)
     nfix = len(labels)
@@ -209,7 +210,7 @@ def finished(domain, p, t, labels, geps, h0):
             on = np.abs(domain.distance(p)) <= GEPS_FINAL * h0
             t = delaunay.inside_simplices(
                 p, domain.distance, GEPS_FINAL * h0, h=h0, on_boundary=on, flat_geps=geps,
-                gradient=domain.gradient,
+                gradient=domain.gradient, backend=backend,
             )
         new = _pinch_points(domain, p, t, h0) if attempt < TRIES - 1 else p[:0]
         if len(new):  # a pinched boundary: points where it pinches, then again

@@ -117,7 +117,7 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
             # flips is cheaper than Qhull (None if it cannot be repaired).
             t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 and t is not None else None
             if t is None:
-                t = delaunay.inside_simplices(p, domain.distance, geps, h=h0)
+                t = delaunay.inside_simplices(p, domain.distance, geps, h=h0, backend=s.delaunay_backend)
             if len(t) == 0:  # no cell inside: no bars, nothing to move
                 raise delaunay.no_cells(h0)
             # 4. The bars are the unique edges of the kept simplices.

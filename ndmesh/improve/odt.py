@@ -131,7 +131,7 @@ def rounds(domain, p, t, labels, size, geps, h0, settings, deadline=None, edges=
             new = sweep(p, t, domain, c, omega=settings.odt_omega)
             p = new if again else without_inversions(p, new, t)
         if again:
-            p, t, labels = finish.finished(domain, p, t, labels, geps, h0)
+            p, t, labels = finish.finished(domain, p, t, labels, geps, h0, backend=settings.delaunay_backend)
             if len(t) == 0:
                 raise no_cells(h0)
     return p, t, labels, done
