@@ -70,7 +70,7 @@ class Settings:
     #: of the points' convex hull, such as ``lambda p: shull.Delaunay(p).simplices``
     #: (the GPL ``shull`` package, 2-D and 3-D: 6-10 times faster than Qhull on
     #: the 3-D ball's points; see the performance notes). Its cells are
-    #: checked (they must tile the hull); where it raises or they do not,
+    #: checked (their volumes must add up to the hull's); where it raises or they do not,
     #: Qhull triangulates. The same points give the same cells only if the
     #: callable is deterministic.
     delaunay_backend: Callable[[Any], Any] | None = None

@@ -16,7 +16,7 @@ from scipy.spatial import ConvexHull, Delaunay, QhullError
 from ..constraints import DEEP, NOTCH
 from ..errors import GeometryError
 from ..geometry.points import normals_inside
-from ..simplices import facets, open_ridges, regular_volume, row_groups, signed_volumes
+from ..simplices import open_ridges, regular_volume, signed_volumes
 from .manifold import mended, touching
 
 FLAT = 0.3  # volume-length ratio below which an all-boundary cell counts as flat
@@ -61,17 +61,16 @@ def _far_corners(points):
 def _tiling(points, cells):
     """Why ``cells`` do not triangulate the convex hull of ``points``, or None if they do.
 
-    The cells must be ``(m, d + 1)`` indices into ``points``, share each facet
-    with at most one other cell, and their volumes must add up to the hull's.
+    The cells must be ``(m, d + 1)`` indices into ``points`` whose volumes add
+    up to the hull's: a missing cell leaves a deficit, an overlapping one an
+    excess. (A sort of the facets, to find one shared by three cells, cost
+    more than shull's whole triangulation of the 3-D ball's points.)
     """
     n, d = points.shape
     if cells.ndim != 2 or cells.shape[1] != d + 1 or len(cells) == 0:
         return f"cells of shape {cells.shape}, not (m, {d + 1})"
     if cells.min() < 0 or cells.max() >= n:
         return "indices out of range"
-    _, new = row_groups(facets(cells), stable=False)
-    if np.diff(np.append(np.flatnonzero(new), len(new))).max() > 2:
-        return "a facet shared by more than two cells"
     filled, hull = np.abs(signed_volumes(points, cells)).sum(), ConvexHull(points).volume
     if abs(filled - hull) > TILED * hull:
         return f"the cells' volume {filled:.17g} is not the hull's {hull:.17g}"
@@ -203,7 +202,7 @@ def inside_simplices(
     return t
 
 
-def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient, backend):
+def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, gradient, backend=None):
     """:func:`inside_simplices` for one Delaunay call; returns ``(cells, cracked)``."""
     d = points.shape[1]
     t = delaunay_cells(np.vstack([points, _far_corners(points)]), joggle=joggle, backend=backend)
