@@ -135,11 +135,6 @@ def case_table(nd, peers, others=()):
             f"| ndmesh, {o['delaunay']} Delaunay | {o['cells']:,} | {o['total']:.2f} | {nd['total'] / o['total']:.2f} | "
             f"{o['min_dihedral']:.1f}° | {o['q_mean']:.3f} |"
         )
-    if others:
-        ratios = ", ".join(f"{o['delaunay']} {nd['cpu'] / o['cpu']:.2f}" for o in others)
-        lines += ["", f"CPU seconds (the process's, import included): {nd['delaunay']} {nd['cpu']:.1f}, "
-                      + ", ".join(f"{o['delaunay']} {o['cpu']:.1f}" for o in others)
-                      + f"; {nd['delaunay']}'s CPU time over each: {ratios}."]
     for r in peers:
         if r["status"] != "ok":
             lines.append(f"| {r['label']} | — | — | — | {r['reason']} | — |")
@@ -148,6 +143,11 @@ def case_table(nd, peers, others=()):
             f"| {r['label']} | {r['cells']:,} | {r['seconds']:.2f} | {nd['total'] / r['seconds']:.2f} | "
             f"{r['dihedral_min']:.1f}° | {r['q_mean']:.3f} |"
         )
+    if others:
+        ratios = ", ".join(f"{o['delaunay']} {nd['cpu'] / o['cpu']:.2f}" for o in others)
+        lines += ["", f"CPU seconds (the process's, import included): {nd['delaunay']} {nd['cpu']:.1f}, "
+                      + ", ".join(f"{o['delaunay']} {o['cpu']:.1f}" for o in others)
+                      + f"; {nd['delaunay']}'s CPU time over each: {ratios}."]
     lines += ["", f"ndmesh stages: {_split(nd)}.", ""]
     lines += [f"ndmesh with {o['delaunay']}'s Delaunay: {_split(o)}.\n" for o in others]
     return lines

@@ -16,10 +16,13 @@ from ndmesh.simplices import signed_volumes
 
 
 def _points(kind, d, seed=0):
-    """Random points, or a lattice with points on a sphere (co-spherical, the loop's degenerate input)."""
+    """Random points (the first at the centre), or a lattice with points on a sphere (co-spherical,
+    the loop's degenerate input)."""
     rng = np.random.default_rng(seed)
     if kind == "random":
-        return rng.random((400, d))
+        p = rng.random((400, d))
+        p[0] = 0.5
+        return p
     g = np.array(list(itertools.product(range(7), repeat=d)), float) / 6 * 1.2 - 0.6
     s = rng.normal(size=(200, d))
     return np.vstack([g, s / np.linalg.norm(s, axis=1)[:, None]])
@@ -67,7 +70,13 @@ def _transposed(p):
     return Delaunay(p).simplices.T
 
 
-@pytest.mark.parametrize("backend", [_raises, _one_lost, _one_twice, _transposed])
+def _one_point_less(p):
+    """A triangulation of the hull without point 0 (inside it): it tiles the hull."""
+    keep = np.arange(1, len(p))
+    return keep[Delaunay(p[1:]).simplices]
+
+
+@pytest.mark.parametrize("backend", [_raises, _one_lost, _one_twice, _transposed, _one_point_less])
 def test_qhull_takes_over_from_a_backend_that_fails_and_says_so(backend, caplog):
     p = _points("random", 3)
     with caplog.at_level(logging.WARNING, logger="ndmesh.distmesh.delaunay"):

@@ -1,7 +1,7 @@
 """Delaunay triangulation restricted to the domain.
 
-One job: triangulate the current points with Qhull (or the backend that
-``Settings.delaunay_backend`` names) and keep only the simplices that belong
+One job: triangulate the current points with Qhull (or the callable
+``Settings.delaunay_backend``) and keep only the simplices that belong
 to the domain: centroid inside by more than ``geps`` and volume clearly above
 zero. Kept cells are positively oriented.
 """
@@ -61,16 +61,19 @@ def _far_corners(points):
 def _tiling(points, cells):
     """Why ``cells`` do not triangulate the convex hull of ``points``, or None if they do.
 
-    The cells must be ``(m, d + 1)`` indices into ``points`` whose volumes add
-    up to the hull's: a missing cell leaves a deficit, an overlapping one an
-    excess. (A sort of the facets, to find one shared by three cells, cost
-    more than shull's whole triangulation of the 3-D ball's points.)
+    The cells must be ``(m, d + 1)`` indices into ``points`` that use every
+    point, and their volumes must add up to the hull's: a missing cell leaves
+    a deficit, an overlapping one an excess. (Sorting the facets to find one
+    of three cells costs more than shull's whole triangulation of the 3-D
+    ball's points; this test is linear in the cells.)
     """
     n, d = points.shape
     if cells.ndim != 2 or cells.shape[1] != d + 1 or len(cells) == 0:
         return f"cells of shape {cells.shape}, not (m, {d + 1})"
     if cells.min() < 0 or cells.max() >= n:
         return "indices out of range"
+    if np.bincount(cells.ravel(), minlength=n).min() == 0:
+        return "a point in no cell"
     filled, hull = np.abs(signed_volumes(points, cells)).sum(), ConvexHull(points).volume
     if abs(filled - hull) > TILED * hull:
         return f"the cells' volume {filled:.17g} is not the hull's {hull:.17g}"
