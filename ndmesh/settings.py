@@ -68,8 +68,9 @@ class Settings:
     #: the ODT rounds'): None for Qhull (``scipy.spatial.Delaunay``), or a
     #: callable ``points (n, d) -> cells (m, d + 1)`` giving a triangulation
     #: of the points' convex hull, such as ``lambda p: shull.Delaunay(p).simplices``
-    #: (the GPL ``shull`` package, 2-D and 3-D: 6-10 times faster than Qhull on
-    #: the 3-D ball's points; see the performance notes). Its cells are
+    #: (the GPL ``shull`` package, 2-D and 3-D: about 6 times faster than Qhull
+    #: on the 3-D ball's points, 1.6 times on its whole pipeline; see the
+    #: performance notes). Its cells are
     #: checked (their volumes must add up to the hull's); where it raises or they do not,
     #: Qhull triangulates. The same points give the same cells only if the
     #: callable is deterministic.
