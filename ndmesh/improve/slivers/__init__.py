@@ -193,7 +193,8 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
-    t, s, stats["peeled"] = surface.peel(p, t, s, target, smooth, domain, pinned)
+    chord = surface.feature_chords(domain, h, size)
+    t, s, stats["peeled"] = surface.peel(p, t, s, target, smooth, domain, pinned, chord=chord)
     for _ in range(cfg.relax_sweeps):
         p, s = relaxation.relaxed(
             p, t, interior, ratio=RATIO, floor=floor, domain=domain, score=s
@@ -206,7 +207,7 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
     stats["moves"] += len(moved)
     clock["relax"], lap = time.perf_counter() - lap, time.perf_counter()
     free = slide | interior | flat.mask
-    masks = (free, smooth, boundary, pinned, slide)
+    masks = (free, smooth, boundary, pinned, slide, chord)
     late = (lambda: False) if deadline is None else (lambda: time.perf_counter() > deadline)
     p, t, s = _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late)
     slide &= np.bincount(t.ravel(), minlength=len(p)) > 0  # collapses drop vertices
@@ -248,14 +249,15 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
     when stuck, win back volume for the boundary moves (once), then collapse edges.
 
     ``masks`` are the ``(n,)`` bool masks ``(free, smooth, boundary, pinned, slide)``
-    of the points (``smooth``: boundary vertices in smooth spots, which peeling
+    of the points and the peeling's ``chord`` test (:func:`.surface.feature_chords`)
+    (``smooth``: boundary vertices in smooth spots, which peeling
     may free; ``pinned``: the loop's fixed points, the sliding crease samples
     among them, which peeling and collapses treat as features; ``slide``: those
     that slide); ``flat`` is the
     :class:`.surface.Frames` of constrained vertices; ``vol`` the :class:`.relaxation.Volume`;
     ``cfg`` the :class:`~ndmesh.settings.Settings`; no pass starts once ``late()``.
     """
-    free, smooth, boundary, pinned, slide = masks
+    free, smooth, boundary, pinned, slide, chord = masks
     best, stall, passes, rounds, saves = (-np.inf, -np.inf), 0, 0, cfg.collapse_rounds, cfg.save_rounds
     while True:
         bad = s < target
@@ -291,7 +293,7 @@ def _fix(p, t, s, target, masks, flat, vol, ctx, stats, max_passes, cfg, late):
         stats["passes"] += 1
         t, s, n_flip = flips.flipped(p, t, s, bad, ratio=RATIO, max_ring=cfg.max_ring)
         stats["flips"] += n_flip
-        t, s, n_peel = surface.peel(p, t, s, target, smooth, ctx["domain"], pinned)
+        t, s, n_peel = surface.peel(p, t, s, target, smooth, ctx["domain"], pinned, chord=chord)
         stats["peeled"] += n_peel
         verts = np.unique(t[s < target])
         p, moved, _ = smoothing.improve(
@@ -316,7 +318,7 @@ def _collapse(p, t, s, target, masks, flat, vol, ctx, stats, cfg):
     If it cannot, the volume error would grow: the round is undone.
     Returns ``(p, t, s, count)``.
     """
-    _, _, boundary, pinned, slide = masks
+    _, _, boundary, pinned, slide, _ = masks
     before = vol.growth(p, t)
     t2, s2, n = collapse.collapsed(
         p, t, s, s < cfg.collapse_below * target, movable=~pinned & ~flat.crease,

@@ -4,7 +4,8 @@ When flips and smoothing stall, the vertex that keeps a cell flat is often
 pressed against another one it cannot leave: a loop point a hair from a
 fixed crease point, a cap point squeezed against a sharp rim. Collapsing the
 edge ``vw`` removes ``v``: the cells holding both ``v`` and ``w`` go, and the
-rest of ``v``'s star takes ``w`` in its place (``w`` does not move).
+rest of ``v``'s star takes ``w`` in its place (``w`` does not move). No other
+vertex may so lose its last cell (a fixed point among them would be lost).
 
 For an interior ``v`` the new cells cover the old star exactly when every one
 of them is positively oriented (they then have the star's boundary, so each
@@ -58,6 +59,9 @@ def _candidate(points, cells, score, stars, nbr, v, w, boundary, domain, ratio):
     vol = signed_volumes(points, new)
     if len(new) == 0 or (vol <= 0).any():
         return None
+    gone = np.setdiff1d(old.ravel(), np.append(new.ravel(), v))  # in the star, not in its new cells
+    if any(len(np.setdiff1d(stars.cells_of([u]), star)) == 0 for u in gone):
+        return None  # u would be left in no cell: only v goes
     each = simplex_scores(points[new], ratio)
     gain = float(each.min()) - float(score[star].min())
     if gain <= GAIN:

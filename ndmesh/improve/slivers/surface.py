@@ -9,10 +9,32 @@ from itertools import combinations
 
 import numpy as np
 
-from ...geometry.points import normals_inside
+from ...geometry.points import kd_tree, normals_inside
 from ...simplices import cell_neighbors
 
 FLAT_COS = np.cos(np.radians(40.0))  # a peeled cell's vertex normals lie within 40°
+# A segment between two fixed points runs along a sharp curve when its midpoint is this
+# close to it (times h; a chord between consecutive samples sags by about SAG = 0.04·h);
+# the curves are probed at spacing CHORD_STEP·h.
+CHORD_TOL, CHORD_STEP = 0.1, 0.05
+
+
+def feature_chords(domain, h, size):
+    """``chord(a (k, d), b (k, d)) -> (k,) bool``: the segments between fixed points that
+    run along one of ``domain.sharp_curves(h)`` (their midpoint within ``CHORD_TOL`` times
+    the local size of it), so that peeling keeps them on the boundary."""
+    curves = domain.sharp_curves(h)
+    probes = [c.at(np.linspace(0.0, 1.0, int(np.ceil(c.length / (CHORD_STEP * float(size(c.at(np.array(
+        [0.5]))).min())))) + 2)) for c in curves]
+    tree = kd_tree(np.vstack(probes)) if probes else None
+
+    def chord(a, b):
+        if tree is None or len(a) == 0:
+            return np.zeros(len(a), dtype=bool)
+        mid = 0.5 * (a + b)
+        return tree.query(mid)[0] <= CHORD_TOL * size(mid)
+
+    return chord
 
 
 def _keys(rows, n):
@@ -33,7 +55,7 @@ def _boundary_face_keys(cells, nbr, size):
     return np.unique(_keys(rows, int(cells.max()) + 1))
 
 
-def peeled(points, cells, bad, *, smooth, domain, pinned=None):
+def peeled(points, cells, bad, *, smooth, domain, pinned=None, chord=None):
     """Remove flat cells that lie on the surface, keeping the boundary a manifold.
 
     A cell is peeled when it is ``bad``, its vertices are ``pinned`` or
@@ -42,7 +64,9 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     vertex may sit on a sharp feature: a flat cell on a cylinder's side that
     touches the rim; with several, their normals are taken a little inside
     the cell and must agree too, and the facet opposite a free vertex must be
-    exposed, or an edge between fixed points could leave the boundary), at
+    exposed, or an edge between fixed points could leave the boundary; in 3-D
+    with ``chord``, :func:`feature_chords`, it may be hidden when that edge
+    is no chord of a sharp curve and its fixed points stay in other cells), at
     least two of its facets
     are boundary facets, and the face spanned by the vertices opposite those
     facets is not on the boundary yet (otherwise the boundary would pinch).
@@ -56,6 +80,8 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     domain : Geometry
     pinned : (n,) bool, optional
         The fixed points (none by default).
+    chord : callable, optional
+        From :func:`feature_chords`.
 
     Returns
     -------
@@ -72,7 +98,10 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     # be exposed: it holds every face among the pinned ones (a feature edge, a
     # rim triangle), which so stays on the boundary.
     many = pinned[cells].sum(axis=1) >= 2
-    ok &= ~many | (~open_ & ~pinned[cells]).any(axis=1)
+    exposed = (~open_ & ~pinned[cells]).any(axis=1)
+    if chord is not None and d == 3:
+        exposed |= ok & many & ~exposed & _hidden_edge_free(points, cells, open_, pinned, chord)
+    ok &= ~many | exposed
     cand = np.flatnonzero(ok)
     out = np.ones(len(cells), dtype=bool)
     if len(cand) == 0:
@@ -104,12 +133,27 @@ def peeled(points, cells, bad, *, smooth, domain, pinned=None):
     return out
 
 
-def peel(p, t, s, target, smooth, domain, pinned, rounds=200):
+def _hidden_edge_free(points, cells, open_, pinned, chord):
+    """``(m,) bool``: cells with exactly two open facets whose common edge, which peeling
+    hides, joins two fixed points by no chord of a sharp curve, and whose fixed points
+    are in other cells too."""
+    out = open_.sum(axis=1) == 2
+    idx = np.flatnonzero(out)
+    if len(idx) == 0:
+        return out
+    edge = cells[idx][~open_[idx]].reshape(len(idx), 2)
+    used = np.bincount(cells.ravel(), minlength=len(points))
+    alone = (pinned[cells[idx]] & (used[cells[idx]] < 2)).any(axis=1)
+    out[idx] = ~alone & ~chord(points[edge[:, 0]], points[edge[:, 1]])
+    return out
+
+
+def peel(p, t, s, target, smooth, domain, pinned, rounds=200, chord=None):
     """Peel flat surface cells (scores ``s`` below ``target``) round by round with
     :func:`peeled`; returns the cells, their scores and the number removed."""
     m = len(t)
     for _ in range(rounds):
-        keep = peeled(p, t, s < target, smooth=smooth, domain=domain, pinned=pinned)
+        keep = peeled(p, t, s < target, smooth=smooth, domain=domain, pinned=pinned, chord=chord)
         if keep.all():
             break
         t, s = t[keep], s[keep]
