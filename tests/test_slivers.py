@@ -566,3 +566,47 @@ def test_restoring_slides_win_back_volume_on_the_surface():
     assert len(moved) > 0 and gain > 0.5 * debt and gain == pytest.approx(-spent, rel=1e-9)
     assert np.abs(BALL3.distance(q[slide])).max() < 1e-9
     assert scores(q, t, RATIO).min() >= s.min() and (signed_volumes(q, t) > 0).all()
+
+
+def _cap_of_fixed_points(angle):
+    """Four fixed points on the unit sphere round the pole, their flat cell and the cells
+    from the centre to its two lower facets: ``(points, cells)``, the flat cell first."""
+    from ndmesh.simplices import oriented
+
+    polar = angle * np.array([1.0, 0.6, 1.0, 0.6])
+    around = np.radians([0, 95, 180, 265])
+    p = np.column_stack([np.sin(polar) * np.cos(around), np.sin(polar) * np.sin(around), np.cos(polar)])
+    p = np.vstack([p, [0.0, 0.0, 0.0]])
+    lower = []
+    for i in range(4):  # the facet opposite vertex i is lower when vertex i is above its plane
+        f = [j for j in range(4) if j != i]
+        n = np.cross(p[f[1]] - p[f[0]], p[f[2]] - p[f[0]])
+        if np.sign(n @ (p[i] - p[f[0]])) == np.sign(n @ (p[4] - p[f[0]])) * -1:
+            lower.append([4, *f])
+    return p, oriented(p, np.array([[0, 1, 2, 3], *lower]))
+
+
+@pytest.mark.parametrize("angle", [0.08, 0.12, 0.2])
+def test_a_flat_cell_of_four_fixed_points_on_a_smooth_surface_is_peeled(angle):
+    """Scans: flat cells whose four vertices are all fixed noise corners (bunny seed 0: every
+    cell under 15° had 3-4 fixed vertices, all on the surface) were never peeled, since the
+    edge peeling hides had to hold a free vertex. It may join two fixed points that no
+    sharp curve runs between; then the cell goes and every fixed point keeps a cell."""
+    from ndmesh.improve.slivers.surface import feature_chords, peeled
+    from ndmesh.simplices import boundary_facets, cell_neighbors
+
+    ball = ndmesh.Ball([0, 0, 0], 1.0)
+    p, cells = _cap_of_fixed_points(angle)
+    assert len(cells) == 3 and (cell_neighbors(cells)[0] < 0).sum() == 2
+    pinned = np.array([True] * 4 + [False])
+    assert quality.min_max_dihedral(p, cells[:1])[0][0] < 10
+    size = lambda x: np.full(len(x), 0.3)  # noqa: E731
+    kw = dict(smooth=np.zeros(5, dtype=bool), domain=ball, pinned=pinned)
+    bad = np.array([True, False, False])
+    assert peeled(p, cells, bad, **kw).all()  # no chord test: kept, as before
+    keep = peeled(p, cells, bad, chord=feature_chords(ball, 0.3, size), **kw)
+    assert keep.tolist() == [False, True, True]
+    assert set(np.unique(cells[keep]).tolist()) >= {0, 1, 2, 3}
+    assert len(boundary_facets(cells[keep])) == 6
+    # along a sharp curve the hidden edge is a feature: the cell stays
+    assert peeled(p, cells, bad, chord=lambda a, b: np.ones(len(a), dtype=bool), **kw).all()
