@@ -36,7 +36,6 @@ from .features import (
     vertex_normals,
 )
 from .read import read_triangles
-from .scale import curves_at
 from .solid import enclosed, note
 from .topology import checked, face_areas, raw_arrays, signed_volume
 
@@ -124,7 +123,6 @@ class Surface(Geometry):
         self.winding = None if winding is None else bool(winding)
         self._cache = None
         self._merge_memo = None  # (constant h, _merged at it)
-        self._scale_memo = None  # (constant h, _at_scale at it)
 
     @classmethod
     def from_file(cls, path: str | os.PathLike, *, repair: bool = False, **options: Any) -> Surface:
@@ -288,19 +286,8 @@ class Surface(Geometry):
         return self._merged(h)[0]
 
     def sharp_curves(self, h):
-        """The feature curves at scale ``h`` as polylines (:mod:`.scale`, :func:`.features.polylines`)."""
-        return polylines(self.vertices, self._at_scale(h)[0])
-
-    def _at_scale(self, h):
-        """``(curves, corners)``: the feature curves and corners a mesh of size ``h`` follows
-        (:func:`.scale.curves_at`)."""
-        key = None if callable(h) else float(h)
-        if key is not None and self._scale_memo is not None and self._scale_memo[0] == key:
-            return self._scale_memo[1]
-        out = curves_at(self.vertices, self.feature_edges, _h_values(h, self.vertices), self.feature_angle)
-        if key is not None:
-            self._scale_memo = (key, out)
-        return out
+        """The feature curves as polylines (:func:`.surface_features.polylines`)."""
+        return polylines(self.vertices, self.feature_curves)
 
     def point_features(self, h):
         """The corners and the end points of the open feature curves, merged at scale ``h``.
@@ -319,8 +306,8 @@ class Surface(Geometry):
         if key is not None and self._merge_memo is not None and self._merge_memo[0] == key:
             return self._merge_memo[1]
         ends = [c.at(np.array([0.0, 1.0])) for c in self.sharp_curves(h) if not c.closed]
-        corners = self._distinct(np.vstack([self._ranked_corners(h), *ends]))
-        own = self._distinct(np.vstack([corners, resampled(self.vertices, self._at_scale(h)[0], h)]))
+        corners = self._distinct(np.vstack([self._ranked_corners(), *ends]))
+        own = self._distinct(np.vstack([corners, resampled(self.vertices, self.feature_curves, h)]))
         keep = absorbed(own, len(corners), MERGE * _h_values(h, own), self.distance, self._normals_at)
         out = (own[keep], own[keep[keep < len(corners)]])
         if key is not None:
@@ -340,11 +327,10 @@ class Surface(Geometry):
     def _vertex_normals(self):
         return vertex_normals(self.vertices, *self._solid[:2])
 
-    def _ranked_corners(self, h):
-        """The corners at scale ``h``, those where more curves meet first (they absorb the others)."""
-        curves, idx = self._at_scale(h)
-        ends = np.concatenate([np.zeros(0, dtype=np.int64)] + [c[[0, -1]] for c in curves])
-        degree = np.bincount(ends, minlength=len(self.vertices))[idx]
+    def _ranked_corners(self):
+        """The corners, those where more feature edges meet first (they absorb the others)."""
+        idx = self._features[2]
+        degree = np.bincount(self.feature_edges.ravel(), minlength=len(self.vertices))[idx]
         return self.vertices[idx[np.argsort(-degree, kind="stable")]]
 
     def _distinct(self, pts):
