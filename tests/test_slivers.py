@@ -609,4 +609,7 @@ def test_a_flat_cell_of_four_fixed_points_on_a_smooth_surface_is_peeled(angle):
     assert set(np.unique(cells[keep]).tolist()) >= {0, 1, 2, 3}
     assert len(boundary_facets(cells[keep])) == 6
     # along a sharp curve the hidden edge is a feature: the cell stays
-    assert peeled(p, cells, bad, chord=lambda a, b: np.ones(len(a), dtype=bool), **kw).all()
+    assert peeled(p, cells, bad, chord=lambda x, i, j: np.ones(len(i), dtype=bool), **kw).all()
+    # so is an edge between two samples of a CSG crease
+    crease = np.array([True] * 4 + [False])
+    assert peeled(p, cells, bad, chord=feature_chords(ball, 0.3, size, crease=crease), **kw).all()

@@ -193,7 +193,7 @@ def _removed(mesh, domain, h, min_dihedral, max_passes, polish, seed, volume, se
     clock = {"setup": time.perf_counter() - tic}
     lap = time.perf_counter()
     floor = max(target, float(s.min()))  # relaxation never pushes a cell below this
-    chord = surface.feature_chords(domain, h, size)
+    chord = surface.feature_chords(domain, h, size, crease=sliders) if p.shape[1] == 3 else None
     t, s, stats["peeled"] = surface.peel(p, t, s, target, smooth, domain, pinned, chord=chord)
     for _ in range(cfg.relax_sweeps):
         p, s = relaxation.relaxed(

@@ -19,20 +19,22 @@ FLAT_COS = np.cos(np.radians(40.0))  # a peeled cell's vertex normals lie within
 CHORD_TOL, CHORD_STEP = 0.1, 0.05
 
 
-def feature_chords(domain, h, size):
-    """``chord(a (k, d), b (k, d)) -> (k,) bool``: the segments between fixed points that
-    run along one of ``domain.sharp_curves(h)`` (their midpoint within ``CHORD_TOL`` times
-    the local size of it), so that peeling keeps them on the boundary."""
+def feature_chords(domain, h, size, crease=None):
+    """``chord(points, i (k,), j (k,)) -> (k,) bool``: the segments between fixed points
+    ``i`` and ``j`` that run along a sharp feature, so that peeling keeps them on the
+    boundary: both are samples of a CSG crease (``crease (n,) bool``), or their midpoint
+    is within ``CHORD_TOL`` times the local size of one of ``domain.sharp_curves(h)``."""
     curves = domain.sharp_curves(h)
     probes = [c.at(np.linspace(0.0, 1.0, int(np.ceil(c.length / (CHORD_STEP * float(size(c.at(np.array(
         [0.5]))).min())))) + 2)) for c in curves]
     tree = kd_tree(np.vstack(probes)) if probes else None
 
-    def chord(a, b):
-        if tree is None or len(a) == 0:
-            return np.zeros(len(a), dtype=bool)
-        mid = 0.5 * (a + b)
-        return tree.query(mid)[0] <= CHORD_TOL * size(mid)
+    def chord(points, i, j):
+        out = np.zeros(len(i), dtype=bool) if crease is None else crease[i] & crease[j]
+        if tree is not None and len(i):
+            mid = 0.5 * (points[i] + points[j])
+            out |= tree.query(mid)[0] <= CHORD_TOL * size(mid)
+        return out
 
     return chord
 
@@ -144,7 +146,7 @@ def _hidden_edge_free(points, cells, open_, pinned, chord):
     edge = cells[idx][~open_[idx]].reshape(len(idx), 2)
     used = np.bincount(cells.ravel(), minlength=len(points))
     alone = (pinned[cells[idx]] & (used[cells[idx]] < 2)).any(axis=1)
-    out[idx] = ~alone & ~chord(points[edge[:, 0]], points[edge[:, 1]])
+    out[idx] = ~alone & ~chord(points, edge[:, 0], edge[:, 1])
     return out
 
 
