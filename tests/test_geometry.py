@@ -235,6 +235,19 @@ def test_ellipsoid_zero_set_sign_and_projection(dim):
     np.testing.assert_allclose(np.linalg.norm((q - c) / a, axis=1), 1.0, atol=1e-12)
 
 
+@pytest.mark.parametrize("dim", [2, 3, 4])
+def test_ellipsoid_gradient_on_its_surface_is_the_normal(dim):
+    # Points projected onto the surface lie within rounding of it, where the offset
+    # to the nearest point has no direction: the gradient must still be the normal.
+    a = np.linspace(0.4, 0.9, dim)
+    c = np.full(dim, 0.1)
+    e = Ellipsoid(c, a)
+    q = e.project(rng(10).normal(size=(1000, dim)), steps=4)
+    normal = (q - c) / a**2
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    assert np.einsum("kd,kd->k", e.gradient(q), normal).min() > 1 - 1e-9
+
+
 # -- implicit functions -----------------------------------------------------------
 
 

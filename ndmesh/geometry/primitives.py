@@ -263,14 +263,12 @@ class Ellipsoid(Geometry):
         return sign * _norm(y - x)
 
     def gradient(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        v, y, x, sign = self._parts(p)
-        off = y - x
+        # The unit normal at the nearest point, inside and outside alike: the
+        # offset to it is parallel, but within rounding of the surface its
+        # direction is noise.
+        v, _, x, _ = self._parts(p)
         normal = x / self.semi_axes**2
-        n = _norm(off)
-        g = np.divide(off, n[:, None], out=np.zeros_like(off), where=n[:, None] > 0)
-        g *= sign[:, None]
-        g[n == 0] = normal[n == 0] / _norm(normal[n == 0])[:, None]
-        return g * np.where(v >= 0, 1.0, -1.0)
+        return normal / _norm(normal)[:, None] * np.where(v >= 0, 1.0, -1.0)
 
 
 class Cylinder(Geometry):
