@@ -30,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .geometry.creases import nearest_parts
 from .geometry.creases import onto as onto_crease
 from .geometry.points import unit_gradient
 from .simplices import boundary_facets, facet_normals
@@ -96,8 +97,7 @@ class Frames(NamedTuple):
 
     ``mask (n,)`` marks them, ``frames (n, d, d)`` holds their directions
     (:func:`flat_frames`); those also in ``crease (n,)`` are put back on a CSG
-    crease with ``parts`` (the domain's ``crease_parts``, :func:`crease_frames`),
-    the others need no projection.
+    crease with ``parts`` (:func:`crease_frames`), the others need no projection.
     """
 
     mask: np.ndarray
@@ -162,17 +162,16 @@ def flat_frames(points, cells, verts):
 def crease_frames(points, verts, domain, size):
     """Directions along the CSG crease through each of ``verts``, as :func:`flat_frames`.
 
-    Only for a domain with ``crease_parts`` (``a & b``, ``a | b``, ``a - b``):
-    vertices on the crease where the two operand surfaces cross get the
-    ``d - 2`` directions orthogonal to both normals; such a vertex moves
-    along the crease and is put back on it by Newton projection onto both
-    surfaces (:func:`ndmesh.geometry.creases.onto`).
+    Vertices on a crease where two operand surfaces of a CSG domain (or of a CSG
+    operand) cross get the ``d - 2`` directions orthogonal to both normals; such a
+    vertex moves along it and is put back by Newton projection onto both surfaces
+    (:func:`ndmesh.geometry.creases.onto`, the crease :func:`~ndmesh.geometry.creases.nearest_parts`).
 
     Returns ``(mask (n,), frames (n, d, d))``.
     """
     n, d = points.shape
     mask, frames = np.zeros(n, dtype=bool), np.zeros((n, d, d))
-    parts = getattr(domain, "crease_parts", None)
+    parts = nearest_parts(domain.crease_nodes())
     verts = np.asarray(verts, dtype=np.int64)
     if parts is None or len(verts) == 0:
         return mask, frames
@@ -215,7 +214,7 @@ def constrained(p, t, stuck, domain, size):
     mask, frames = flat_frames(p, t, np.flatnonzero(stuck))
     on, along = crease_frames(p, np.flatnonzero(stuck & ~mask), domain, size)
     frames[on] = along[on]
-    return Frames(mask | on, frames, on, getattr(domain, "crease_parts", None))
+    return Frames(mask | on, frames, on, nearest_parts(domain.crease_nodes()))
 
 
 HUG = 0.1  # times h: a boundary vertex on one operand surface this close to a CSG crease slides
@@ -229,7 +228,7 @@ def hugging(p, cand, domain, size):
     spot; sliding along its own surface (each trial keeps its normal) frees it.
     """
     out = np.zeros(len(p), dtype=bool)
-    parts = getattr(domain, "crease_parts", None)
+    parts = nearest_parts(domain.crease_nodes())
     verts = np.flatnonzero(cand)
     if parts is None or len(verts) == 0:
         return out
@@ -295,7 +294,7 @@ class Constraint(NamedTuple):
         The mesh's fixed points (the domain's features and the user's
         points), also those that slide along a crease.
     parts : callable or None
-        The domain's ``crease_parts`` (for ``CREASE`` vertices).
+        ``crease_parts`` of the domain's creases, each point's nearest (for ``CREASE``).
     """
 
     kind: np.ndarray

@@ -148,6 +148,17 @@ class Geometry:
         loop keeps them fixed; sliver removal slides them along the crease."""
         return np.empty((0, self.dim))
 
+    def inner_crease_samples(self, h: Size) -> NDArray[np.float64]:
+        """The feature points ``(k, d)`` that sample the creases of CSG operands below this
+        shape (on its boundary), none by default; they slide like :meth:`crease_samples`."""
+        return np.empty((0, self.dim))
+
+    def crease_nodes(self) -> list[Callable]:
+        """The ``crease_parts`` of every CSG crease of this shape: its own first, then
+        those of the CSG operands below it (:func:`ndmesh.geometry.creases.nearest_parts`)."""
+        parts = getattr(self, "crease_parts", None)
+        return [] if parts is None else [parts]
+
     # -- checked public evaluation -----------------------------------------
     def __call__(self, p: ArrayLike) -> NDArray[np.float64]:
         """Signed distance, negative inside.

@@ -45,6 +45,30 @@ def _near_both(bbox, h, parts):
     return np.vstack(out)
 
 
+def nearest_parts(nodes):
+    """One ``crease_parts`` for the creases ``nodes`` (:meth:`Geometry.crease_nodes`): at each
+    point, the parts of the crease it is nearest to (the smallest larger residual; the
+    first on a tie); None without creases."""
+    if len(nodes) <= 1:
+        return nodes[0] if nodes else None
+
+    def parts(x):
+        best = None
+        for node in nodes:
+            got = node(x)
+            r = np.maximum(np.abs(got[0]), np.abs(got[1]))
+            if best is None:
+                best, res = [np.array(v, dtype=np.float64) for v in got], r
+                continue
+            take = r < res
+            res = np.where(take, r, res)
+            for k in range(4):
+                best[k][take] = got[k][take]
+        return tuple(best)
+
+    return parts
+
+
 def onto(x, parts, tol):
     """Newton-project ``x (k, d)`` onto ``{da = 0, db = 0}``; returns points and a converged mask."""
     x, ok, _, _ = _newton(x, parts, tol)

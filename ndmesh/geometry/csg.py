@@ -66,11 +66,11 @@ class _Binary(Geometry):
         """The operands' feature points on the boundary, their sharp curves cut where they
         leave it (the cut points are new corners), the crease where the surfaces cross,
         and the points of the operands' fixed groups that stay (:meth:`fixed_groups`)."""
-        _, own, crease = self._features(h)
+        _, own, crease, _ = self._features(h)
         return np.vstack([own, crease, *(x for x, _ in self.fixed_groups(h))])
 
     def point_features(self, h):
-        points, _, crease = self._features(h)
+        points, _, crease, _ = self._features(h)
         return np.vstack([points, crease, *(x for x, _ in self.fixed_groups(h))])
 
     grouped = (True, True)  # whose fixed groups can be kept: not a difference's b (outside it)
@@ -87,7 +87,8 @@ class _Binary(Geometry):
         return out
 
     def _features(self, h):
-        """``(point features, all own features, crease points)``, each ``(k, d)``, read-only.
+        """``(point features, all own features, crease points, inner crease points)``, each
+        ``(k, d)``, read-only (the last are among the first: the operands' crease samples).
 
         The engine asks for them with its uniform size function and sliver
         removal with the float ``h`` (0.1-0.25 s each on a 4-D CSG shape):
@@ -96,13 +97,13 @@ class _Binary(Geometry):
         key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
         if key is not None and self._memo is not None and self._memo[0] == key:
             return self._memo[1]
-        points, curves = self._own(h)
+        points, curves, inner = self._own(h)
         points, along = self._filter(points), self._filter(samples(curves, h, self.dim))
         # Twins (see TWINS) are one: the corners first, then the curve samples.
         own = np.vstack([points, along])
         keep = spaced(own, TWINS * _h_values(h, own)) if len(own) else np.zeros(0, dtype=np.int64)
         own, points = np.unique(own[keep], axis=0), points[keep[keep < len(points)]]
-        out = (points, own, self._crease(h, own))
+        out = (points, own, self._crease(h, own), inner)
         for a in out:
             a.flags.writeable = False
         if key is not None:
@@ -111,6 +112,13 @@ class _Binary(Geometry):
 
     def crease_samples(self, h):
         return self._features(h)[2]
+
+    def inner_crease_samples(self, h):
+        return self._features(h)[3]
+
+    def crease_nodes(self):
+        own = [] if self.crease_parts is None else [self.crease_parts]
+        return own + self.a.crease_nodes() + self.b.crease_nodes()
 
     def sharp_curves(self, h):
         """The operands' sharp curves, cut to the pieces on this boundary."""
@@ -179,22 +187,25 @@ class _Binary(Geometry):
         return clipped(curve, other, lambda v: self.side * v < -tol, h)
 
     def _own(self, h):
-        """``(points (k, d), curves)``: the operands' point features and cut points, and the pieces.
+        """``(points (k, d), curves, inner (j, d))``: the operands' point features and cut
+        points, the pieces, and the operand CSGs' crease samples (among the points).
 
         Only those where the result's boundary is not smooth (:func:`.probes.bent`)
         and, for corners and curves, not flat out of the feature
         (:func:`.probes.flat`): an operand CSG's crease samples only need the bend.
         """
         if self.crease_parts is None:  # a blend: operand features near it are off the boundary
-            return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), []
+            return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), [], \
+                np.empty((0, self.dim))
         points, cuts, creases, curves = self._candidates(h)
-        points = np.vstack([points[corner(self, points, h)], creases[bent(self, creases, h)]])
+        inner = creases[bent(self, creases, h)]
+        points = np.vstack([points[corner(self, points, h)], inner])
         cuts = cuts[corner(self, cuts, h)] if len(cuts) else cuts
         curves = [c for c in curves if on_bent(self, c, h)]
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
             near = kd_tree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
             cuts = cuts[~near]
-        return np.vstack([points, cuts]), curves
+        return np.vstack([points, cuts]), curves, inner
 
     def crease_parts(self, x):
         """The two operand distances whose zero sets cross at the crease, and their gradients.

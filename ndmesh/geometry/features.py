@@ -365,10 +365,12 @@ def grouped(geometry, h):
 
     The rows of ``feature_points(h)`` fall into the corners (rows of
     ``point_features(h)``), the crease samples (``crease_samples(h)``, which
-    project onto the crease) and the samples of sharp curves (the rest);
-    each non-empty group is one feature, in that order.
+    project onto the crease), the samples of sharp curves (the rest) and the
+    samples of the CSG operands' creases (``inner_crease_samples(h)``, among
+    the corners; they project onto the crease nearest); each non-empty group
+    is one feature, in that order.
     """
-    from .creases import onto
+    from .creases import nearest_parts, onto
 
     d = geometry.dim
     pts = np.asarray(geometry.feature_points(h), dtype=np.float64).reshape(-1, d)
@@ -378,11 +380,15 @@ def grouped(geometry, h):
     in_crease = np.array([r.tobytes() in rows for r in np.ascontiguousarray(pts)], dtype=bool)
     rows = {r.tobytes() for r in np.ascontiguousarray(corner)}
     in_corner = ~in_crease & np.array([r.tobytes() in rows for r in np.ascontiguousarray(pts)], dtype=bool)
-    parts = getattr(geometry, "crease_parts", None)
+    rows = {r.tobytes() for r in np.ascontiguousarray(geometry.inner_crease_samples(h))}
+    inner = in_corner & np.array([r.tobytes() in rows for r in np.ascontiguousarray(pts)], dtype=bool)
     tol = 1e-9 * float(np.ptp(geometry.bbox, axis=0).max())
-    slide = None if parts is None else (lambda x: onto(x, parts, tol)[0])
-    groups = [(0, pts[in_corner], None), (1, pts[~in_corner & ~in_crease], None),
-              (max(d - 2, 0), pts[in_crease], slide)]
+    own, nodes = getattr(geometry, "crease_parts", None), geometry.crease_nodes()
+    slides = [None if p is None else (lambda x, p=p: onto(x, p, tol)[0])
+              for p in (own, nearest_parts(nodes[1:] if own is not None else nodes))]
+    inner &= slides[1] is not None
+    groups = [(0, pts[in_corner & ~inner], None), (1, pts[~in_corner & ~in_crease], None),
+              (max(d - 2, 0), pts[in_crease], slides[0]), (max(d - 2, 0), pts[inner], slides[1])]
     out = []
     for dim, x, proj in groups:
         if len(x):

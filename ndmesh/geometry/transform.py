@@ -71,6 +71,9 @@ class Transformed(Geometry):
     def crease_samples(self, h):
         return self._forward(self.base.crease_samples(self._h_base(h)))
 
+    def inner_crease_samples(self, h):
+        return self._forward(self.base.inner_crease_samples(self._h_base(h)))
+
     def fixed_groups(self, h):
         return [(self._forward(pts), lambda x, c=covered: c(self._back(x)))
                 for pts, covered in self.base.fixed_groups(self._h_base(h))]
@@ -80,9 +83,12 @@ class Transformed(Geometry):
         """The base's ``crease_parts`` (see :meth:`ndmesh.geometry.csg._Binary.crease_parts`),
         mapped: distances scaled by ``s``, gradients rotated by ``Q``; None if the base has none."""
         parts = getattr(self.base, "crease_parts", None)
-        if parts is None:
-            return None
+        return None if parts is None else self._mapped(parts)
 
+    def crease_nodes(self):
+        return [self._mapped(parts) for parts in self.base.crease_nodes()]
+
+    def _mapped(self, parts):
         def mapped(x):
             da, db, ga, gb = parts(self._back(x))
             return self.s * da, self.s * db, ga @ self.Q.T, gb @ self.Q.T
