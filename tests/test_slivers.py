@@ -533,6 +533,27 @@ def test_crease_frames_point_along_the_rim():
     assert not crease_frames(p, np.arange(12), blend, lambda x: np.full(len(x), 0.1))[0].any()
 
 
+def test_the_crease_of_a_csg_operand_slides_too():
+    """A CSG cylinder's rim where the cylinder is an operand (of a union with a ball far
+    away): its samples are a feature that slides, and its vertices move along it."""
+    from ndmesh.constraints import crease_frames
+
+    domain = CSG_CYLINDER | ndmesh.Ball([3, 0, 0], 0.5)
+    size = lambda x: np.full(len(x), 0.2)
+    rims = [f for f in domain.features(0.2) if f.project is not None]
+    assert [f.dim for f in rims] == [1]
+    x = rims[0].points
+    assert len(x) >= 20
+    np.testing.assert_allclose(np.sqrt((x[:, :2] ** 2).sum(axis=1)), 0.5, atol=1e-9)
+    moved = rims[0].project(x + [0.01, -0.01, 0.005])
+    np.testing.assert_allclose(np.sqrt((moved[:, :2] ** 2).sum(axis=1)), 0.5, atol=1e-9)
+    np.testing.assert_allclose(np.minimum(np.abs(moved[:, 2]), np.abs(moved[:, 2] - 1)), 0.0, atol=1e-9)
+    mask, frames = crease_frames(x, np.arange(len(x)), domain, size)
+    assert mask.all()
+    tangent = np.c_[-x[:, 1], x[:, 0], np.zeros(len(x))] / 0.5
+    np.testing.assert_allclose(np.abs((frames[:, 0] * tangent).sum(axis=1)), 1.0, atol=1e-6)
+
+
 def test_volume_cost_is_the_growth_of_the_error_magnitude():
     from ndmesh.improve.slivers.relaxation import volume_error
     from ndmesh.improve.slivers.smoothing import spent_error, volume_cost
