@@ -533,12 +533,16 @@ def test_crease_frames_point_along_the_rim():
     assert not crease_frames(p, np.arange(12), blend, lambda x: np.full(len(x), 0.1))[0].any()
 
 
-def test_the_crease_of_a_csg_operand_slides_too():
-    """A CSG cylinder's rim where the cylinder is an operand (of a union with a ball far
-    away): its samples are a feature that slides, and its vertices move along it."""
+@pytest.mark.parametrize("depth", [1, 2])
+def test_the_crease_of_a_csg_operand_slides_too(depth):
+    """A CSG cylinder's rim where the cylinder is an operand (of unions with balls far
+    away, ``depth`` levels below the top): its samples are a feature that slides, and
+    its vertices move along it."""
     from ndmesh.constraints import crease_frames
 
-    domain = CSG_CYLINDER | ndmesh.Ball([3, 0, 0], 0.5)
+    domain = CSG_CYLINDER
+    for k in range(depth):
+        domain = domain | ndmesh.Ball([3 + 2 * k, 0, 0], 0.5)
     size = lambda x: np.full(len(x), 0.2)
     rims = [f for f in domain.features(0.2) if f.project is not None]
     assert [f.dim for f in rims] == [1]

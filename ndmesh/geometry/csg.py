@@ -129,7 +129,7 @@ class _Binary(Geometry):
 
         The operands' point features (``points``), the points where their
         sharp curves leave this boundary (``cuts``), the samples of an operand
-        CSG's own crease (``creases``), and the pieces of the curves, all
+        CSG's own crease and of the creases below it (``creases``), and the pieces of the curves, all
         before the test of whether this boundary bends there: a CSG operand
         hands its candidates up untested, because an edge lying in one of its
         faces (two boxes sharing a face plane) can be an edge of the parent
@@ -141,9 +141,9 @@ class _Binary(Geometry):
         points, creases, curves = [], [np.empty((0, self.dim))], []
         for op in (self.a, self.b):
             if isinstance(op, _Binary) and op.crease_parts is not None:
-                p, cuts, _, c = op._candidates(h)
+                p, cuts, deeper, c = op._candidates(h)
                 points += [p, cuts]
-                creases.append(op.crease_samples(h))
+                creases += [op.crease_samples(h), deeper]
                 curves.append(c)
             else:
                 points.append(op.point_features(h))
