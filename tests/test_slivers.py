@@ -543,7 +543,9 @@ def test_the_crease_of_a_csg_operand_slides_too(depth):
     domain = CSG_CYLINDER
     for k in range(depth):
         domain = domain | ndmesh.Ball([3 + 2 * k, 0, 0], 0.5)
-    size = lambda x: np.full(len(x), 0.2)
+    def size(x):
+        return np.full(len(x), 0.2)
+
     rims = [f for f in domain.features(0.2) if f.project is not None]
     assert [f.dim for f in rims] == [1]
     x = rims[0].points
