@@ -5,9 +5,9 @@ Three plain tools used by :class:`ndmesh.Surface`:
 * :func:`closest_on_triangles` — the closest point of each triangle to each
   point, with the Voronoi region (face, edge or vertex) it lies in;
 * :class:`ClosestPoints` — exact closest points on the whole surface for many
-  points at once, with candidate triangles from a k-d tree and a proof that
-  no other triangle can be closer, and the sign from angle-weighted
-  pseudonormals (Bærentzen & Aanæs 2005: correct for closed manifolds);
+  points at once, from a bounding-box tree over the triangles, and the sign
+  from angle-weighted pseudonormals (Bærentzen & Aanæs 2005: correct for
+  closed manifolds);
 * :func:`parity_inside` — inside/outside of every node of a regular grid by
   ray parity along grid lines, in time linear in the crossings.
 """
@@ -15,11 +15,20 @@ Three plain tools used by :class:`ndmesh.Surface`:
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .winding import split_order
+
 # Region codes of closest_on_triangles: the face, its vertices a, b, c, and
 # its edges ab, bc, ca.
 FACE, VERT_A, VERT_B, VERT_C, EDGE_AB, EDGE_BC, EDGE_CA = range(7)
 _CHUNK = 1 << 16  # point-triangle pairs evaluated per vectorised block
-_K0 = 16  # candidate samples per point in the first pass
+_LEAF = 4  # triangles per leaf of the closest-point tree
+_BLOCK = 1 << 14  # query points searched together
+
+
+def ranges(start, count):
+    """Concatenated ``arange(start[i], start[i] + count[i])``."""
+    local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    return np.repeat(start, count) + local
 
 
 def _dot(u, v):
@@ -182,6 +191,15 @@ def best_of_pairs(p, owner, faces_of_pairs, corners):
 class ClosestPoints:
     """Exact closest points, distances and signs for a closed triangle surface.
 
+    The closest triangle of a point comes from a bounding-box tree over the
+    triangles (:func:`~.winding.split_order`): the triangle of the nearest
+    sample point (a k-d tree over :func:`triangle_samples`) gives an upper
+    bound on the distance, and the tree is searched level by level for every
+    point at once, opening only the boxes closer than the best triangle so
+    far. No other triangle can be closer, so the answer is exact, and the
+    work per point grows with the depth of the tree and with the triangles
+    within its distance, not with the triangle count.
+
     Parameters
     ----------
     vertices : (n, 3) float
@@ -199,6 +217,13 @@ class ClosestPoints:
         samples, self.owner, self.radius = triangle_samples(self.corners, spacing)
         self.tree = cKDTree(samples)
         self.n_samples = len(samples)
+        order, self.start, self.stop, self.left = split_order(self.corners.mean(axis=1), _LEAF)
+        self.order = order
+        # Node boxes: reduceat over [start, stop) of the triangles in tree order.
+        cuts = np.column_stack([self.start, self.stop]).ravel()
+        pad = np.zeros((1, 3))
+        self.lo = np.minimum.reduceat(np.vstack([self.corners.min(axis=1)[order], pad]), cuts)[::2]
+        self.hi = np.maximum.reduceat(np.vstack([self.corners.max(axis=1)[order], pad]), cuts)[::2]
 
     def signed(self, p, result):
         """Add the sign and pseudonormal to a ``best_of_pairs`` result."""
@@ -222,26 +247,43 @@ class ClosestPoints:
         normal : (n, 3) float
             The (unnormalised) pseudonormal at ``q``.
         """
-        p = np.asarray(p, dtype=np.float64)
+        p = np.asarray(p, dtype=np.float64).reshape(-1, 3)
         n = len(p)
         dist, q = np.empty(n), np.empty((n, 3))
         face, region = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int8)
-        todo, k = np.arange(n), _K0
-        while len(todo):
-            k = min(k, self.n_samples)
-            rk, idx = self.tree.query(p[todo], k=k)
-            rk, idx = rk.reshape(len(todo), k), idx.reshape(len(todo), k)
-            res = best_of_pairs(
-                p[todo], np.repeat(np.arange(len(todo)), k), self.owner[idx].ravel(),
-                self.corners,
-            )
-            # A face none of whose samples is among the k nearest is at least
-            # r_k − radius away; the answer is proven when it beats that bound.
-            done = (res[0] <= rk[:, -1] - self.radius) | (k == self.n_samples)
-            sel = todo[done]
-            dist[sel], q[sel], face[sel], region[sel] = (r[done] for r in res)
-            todo, k = todo[~done], 4 * k
+        for s in range(0, n, _BLOCK):
+            sl = slice(s, s + _BLOCK)
+            dist[sl], q[sl], face[sl], region[sl] = self._closest(p[sl])
         return self.signed(p, (dist, q, face, region))
+
+    def _closest(self, p):
+        """``best_of_pairs`` over the whole surface for a block of points."""
+        n = len(p)
+        _, idx = self.tree.query(p)
+        dist, q, face, region = best_of_pairs(p, np.arange(n), self.owner[idx], self.corners)
+        best = dist**2
+        pt, node = np.arange(n), np.zeros(n, dtype=np.int64)
+        while len(pt):
+            x = p[pt]
+            gap = np.maximum(self.lo[node] - x, 0.0) + np.maximum(x - self.hi[node], 0.0)
+            keep = np.einsum("ij,ij->i", gap, gap) < best[pt]  # the box may hold a closer triangle
+            pt, node = pt[keep], node[keep]
+            leaf = self.left[node] < 0
+            if leaf.any():
+                count = self.stop[node[leaf]] - self.start[node[leaf]]
+                owner = np.repeat(pt[leaf], count)
+                tri = self.order[ranges(self.start[node[leaf]], count)]
+                sort = np.argsort(owner, kind="stable")
+                who, owner = np.unique(owner[sort], return_inverse=True)
+                d, qq, f, r = best_of_pairs(p[who], owner, tri[sort], self.corners)
+                better = d < dist[who]
+                w = who[better]
+                dist[w], q[w], face[w], region[w] = d[better], qq[better], f[better], r[better]
+                best[w] = d[better] ** 2
+            inner = ~leaf
+            pt = np.repeat(pt[inner], 2)
+            node = np.repeat(self.left[node[inner]], 2) + np.tile([0, 1], int(inner.sum()))
+        return dist, q, face, region
 
 
 def parity_inside(vertices, faces, lower, spacing, shape, *, shift):

@@ -1,10 +1,8 @@
 """The background grid of a surface: exact distances near it, B-splines far away.
 
-The grid cells within ``BAND`` cells of the surface each keep the list of
-triangles that can hold the closest point of any point in the cell (a
-triangle qualifies when its distance to the cell centre is within two
-half-diagonals of the nearest one's), so a query point in such a cell gets
-its exact distance from a handful of triangles. Elsewhere the signed distance
+A query point in one of the grid cells whose centre lies within ``BAND``
+cells of the surface gets its exact distance from the bounding-box tree of
+:class:`~.distance.ClosestPoints`. Elsewhere the signed distance
 comes from a cubic B-spline :class:`Grid` of node values: exact near the
 surface, ``|x − q|`` with ``q`` the closest point found for the nearest exact
 node further out, and the sign from ray parity.
@@ -23,7 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..grid import Grid
-from .distance import _CHUNK, best_of_pairs, closest_on_triangles, parity_inside
+from .distance import _CHUNK, closest_on_triangles, parity_inside, ranges
 
 log = logging.getLogger(__name__)
 
@@ -31,12 +29,6 @@ _SWEEPS = 2  # neighbour sweeps that improve the far node distances
 BAND = 1.5  # cells whose centre is closer than BAND·dx to the surface are exact
 # Sideways offsets of the parity rays, in grid cells: small and generic.
 _SHIFTS = [(1.234567e-3, 3.141593e-3), (2.718282e-3, 1.414214e-3), (3.819660e-3, 2.236068e-3)]
-
-
-def _ranges(start, count):
-    """Concatenated ``arange(start[i], start[i] + count[i])``."""
-    local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-    return np.repeat(start, count) + local
 
 
 def _propagated(lower, dx, q, sweeps=_SWEEPS):
@@ -80,9 +72,6 @@ class SurfaceGrid:
         Without it the sign is by ray parity, and ``grid`` is None when ray
         parity and the pseudonormals disagree (``ambiguous`` then holds the
         number of disagreeing nodes and of odd rays).
-    subset_of : (SurfaceGrid, (m0,) bool), optional
-        An ambiguous grid of a larger set of faces and which of them these
-        ``faces`` are: its cell-triangle pairs are reused.
     risky : (m,) bool, optional
         Faces near which the pseudonormal sign may be wrong: the cells that
         may be closest to them take the winding-number sign.
@@ -95,93 +84,76 @@ class SurfaceGrid:
     """
 
     def __init__(self, closest, vertices, faces, lower, spacing, shape, *, winding=None,
-                 subset_of=None, risky=None):
+                 risky=None):
         self.cp, self.lower, self.dx = closest, np.asarray(lower, float), float(spacing)
         self.shape = np.asarray(shape, dtype=np.int64)
         self.cells = self.shape - 1
-        self.winding, self.ambiguous, self._pairs = winding, (0, 0), None
-        self._band_cells(subset_of)
+        self.winding, self.ambiguous = winding, (0, 0)
+        dmin = self._band_cells()
         self.unsafe = np.zeros(len(self.band_ijk), dtype=bool)
-        if risky is not None:  # cells that may be closest to a face crossing into the solid
-            cell = np.repeat(np.arange(len(self.count)), self.count)
-            self.unsafe |= np.bincount(cell, risky[self.tris], minlength=len(self.count)) > 0
+        if risky is not None and risky.any():  # cells that may be closest to a face crossing into the solid
+            self.unsafe |= self._near_faces(np.flatnonzero(risky), dmin)
         self.grid = self._node_grid(vertices, faces)
-        if self.grid is not None:
-            self._pairs = None
 
     # -- construction -------------------------------------------------------------
-    def _pairs_near(self, reach):
-        """All (cell, triangle, distance) with the cell centre within ``reach``."""
-        corners, dx = self.cp.corners, self.dx
-        lo = np.floor((corners.min(axis=1) - reach - self.lower) / dx - 0.5).astype(np.int64)
-        hi = np.ceil((corners.max(axis=1) + reach - self.lower) / dx - 0.5).astype(np.int64)
+    def _near_faces(self, faces, dmin):
+        """Band cells that may hold points closest to one of ``faces``, ``(cells,) bool``.
+
+        A face can be closest to a point of a cell only if its distance to the
+        centre is within 2ρ of the nearest face's, ``dmin`` (ρ: half the cell
+        diagonal).
+        """
+        corners, dx = self.cp.corners[faces], self.dx
+        rho = 0.5 * np.sqrt(3) * dx
+        reach = float(dmin.max(initial=0.0)) + 2 * rho
+        lo = np.floor((corners.min(axis=1) - reach - self.lower) / dx).astype(np.int64)
+        hi = np.floor((corners.max(axis=1) + reach - self.lower) / dx).astype(np.int64)
         lo, hi = np.clip(lo, 0, self.cells - 1), np.clip(hi, 0, self.cells - 1)
         ext = hi - lo + 1
         count = ext.prod(axis=1)
-        n = corners[:, 1] - corners[:, 0]
-        n = np.cross(n, corners[:, 2] - corners[:, 0])
-        n /= np.linalg.norm(n, axis=1)[:, None]
-        side = np.cross(np.roll(corners, -1, axis=1) - corners, n[:, None, :])
-        side /= np.linalg.norm(side, axis=2)[:, :, None]
-        cells, tris, dists = [], [], []
+        out = np.zeros(len(self.band_ijk), dtype=bool)
         ends = np.cumsum(count)
         start = 0
         while start < len(corners):  # blocks of about _CHUNK * 16 candidate pairs
             stop = int(np.searchsorted(ends, ends[start] - count[start] + 16 * _CHUNK, "right"))
             stop = max(stop, start + 1)
             f = np.repeat(np.arange(start, stop), count[start:stop])
-            local = _ranges(np.zeros(stop - start, dtype=np.int64), count[start:stop])
+            local = ranges(np.zeros(stop - start, dtype=np.int64), count[start:stop])
             e = ext[f]
             ijk = lo[f] + np.stack(
                 [local // (e[:, 1] * e[:, 2]), (local // e[:, 2]) % e[:, 1], local % e[:, 2]], 1
             )
+            band = self.lookup[np.ravel_multi_index(ijk.T, self.cells)]
+            f, ijk, band = f[band >= 0], ijk[band >= 0], band[band >= 0]
             c = self.lower + dx * (ijk + 0.5)
-            # Cheap rejections first: the triangle's plane and its three edges'
-            # outward side planes each bound the distance from below.
-            near = np.abs(np.einsum("ij,ij->i", c - corners[f, 0], n[f])) <= reach
-            for k in range(3):
-                near &= np.einsum("ij,ij->i", c - corners[f, k], side[f, k]) <= reach
-            f, ijk, c = f[near], ijk[near], c[near]
             t = corners[f]
             d = np.sqrt(((c - closest_on_triangles(c, t[:, 0], t[:, 1], t[:, 2])[0]) ** 2).sum(1))
-            ok = d <= reach
-            cells.append(np.ravel_multi_index(ijk[ok].T, self.cells))
-            tris.append(f[ok])
-            dists.append(d[ok])
+            out[band[d <= dmin[band] + 2 * rho]] = True
             start = stop
-        return np.concatenate(cells), np.concatenate(tris), np.concatenate(dists)
+        return out
 
-    def _band_cells(self, subset_of=None):
+    def _band_cells(self):
+        """The cells whose centre is within ``BAND`` cells of the surface; their distances."""
         dx = self.dx
-        rho = 0.5 * np.sqrt(3) * dx
-        # A triangle can be closest to a point of a cell only if its distance to
-        # the centre is within 2ρ of the nearest one's (ρ: half the cell diagonal).
-        if subset_of is None:
-            cell, tri, d = self._pairs = self._pairs_near(BAND * dx + 2 * rho)
-        else:  # (grid, keep): the pairs of that grid's faces that are kept, renumbered
-            (cell, tri, d), keep = subset_of[0]._pairs, subset_of[1]
-            ok = keep[tri]
-            cell, tri, d = cell[ok], (np.cumsum(keep) - 1)[tri[ok]], d[ok]
-        order = np.lexsort((d, cell))
-        cell, tri, d = cell[order], tri[order], d[order]
-        starts = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]])
-        dmin = d[starts]  # sorted by distance within each cell
-        keep_cell = dmin < BAND * dx
-        group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(cell)]))
-        keep = keep_cell[group] & (d <= dmin[group] + 2 * rho)
-        band = np.full(len(starts), -1, dtype=np.int64)
-        band[keep_cell] = np.arange(int(keep_cell.sum()))
-        flat = cell[starts[keep_cell]]
+        # Every point of the surface lies within cp.radius of a sample, so a
+        # centre within BAND·dx of the surface is within `reach` cells (per
+        # axis) of a cell holding a sample.
+        samples = self.cp.tree.data
+        ijk = np.clip(np.floor((samples - self.lower) / dx).astype(np.int64), 0, self.cells - 1)
+        held = np.zeros(tuple(self.cells), dtype=np.uint8)
+        held[tuple(ijk.T)] = 1
+        reach = int(np.ceil(BAND + self.cp.radius / dx + 0.5))
+        near = ndimage.maximum_filter(held, size=2 * reach + 1, mode="constant")
+        flat = np.flatnonzero(near)
+        centre = self.lower + dx * (np.stack(np.unravel_index(flat, self.cells), axis=1) + 0.5)
+        dist = self.cp.query(centre)[0]
+        keep = dist < BAND * dx
+        flat, dist = flat[keep], dist[keep]
         self.band_ijk = np.stack(np.unravel_index(flat, self.cells), axis=1)
         self.lookup = np.full(int(np.prod(self.cells)), -1, dtype=np.int64)
         self.lookup[flat] = np.arange(len(flat))
-        self.tris = tri[keep]
-        self.count = np.bincount(band[group[keep]], minlength=len(flat))
-        self.ptr = np.cumsum(self.count) - self.count
-        log.debug(
-            "surface grid %s: %d cells near the surface, %.1f triangles each",
-            self.shape.tolist(), len(flat), self.count.mean() if len(flat) else 0.0,
-        )
+        log.debug("surface grid %s: %d cells near the surface", self.shape.tolist(), len(flat))
+        return dist
 
     def _node_grid(self, vertices, faces):
         dx, shape = self.dx, self.shape
@@ -253,10 +225,7 @@ class SurfaceGrid:
 
     def exact(self, p, band):
         """Exact ``(dist, q, face, sign, normal)`` for points ``p`` in band cells ``band``."""
-        count = self.count[band]
-        owner = np.repeat(np.arange(len(p)), count)
-        tri = self.tris[_ranges(self.ptr[band], count)]
-        dist, q, face, sign, normal = self.cp.signed(p, best_of_pairs(p, owner, tri, self.cp.corners))
+        dist, q, face, sign, normal = self.cp.query(p)
         risky = self.unsafe[band] & (dist > 0)
         if risky.any():
             sign[risky] = np.where(self.winding(p[risky]) >= 0.5, -1.0, 1.0)

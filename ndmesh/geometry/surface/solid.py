@@ -80,8 +80,7 @@ def enclosed(vertices, faces, normals, checks, *, grid, winding=None):
     f, n = faces[keep], normals[keep]
     risky = ~clear_vertices(w, v, faces, normals)[f].all(axis=1)
     cp = ClosestPoints(v, f, n, spacing=dx)
-    reuse = None if sg is None else (sg, keep)  # the first grid's pairs, for kept faces
-    sg = SurfaceGrid(cp, v, f, lower, dx, shape, winding=w, subset_of=reuse, risky=risky)
+    sg = SurfaceGrid(cp, v, f, lower, dx, shape, winding=w, risky=risky)
     report.update(sign="winding number", interior_faces=int((~keep).sum()),
                   uncertain_cells=int(sg.unsafe.sum()))
     log.info("surface: %s", note(report))

@@ -73,7 +73,7 @@ def _libigl(backend):
     return igl if hasattr(igl, "fast_winding_number") else None
 
 
-def _split_order(centroids, leaf):
+def split_order(centroids, leaf):
     """A tree over the triangles: a permutation and the nodes as ranges of it.
 
     Each node's range is split at its median along the longest side of its
@@ -143,7 +143,7 @@ class WindingNumber:
         area_vec = 0.5 * np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
         area = np.linalg.norm(area_vec, axis=1)
         cen = corners.mean(axis=1)
-        order, start, stop, left = _split_order(cen, _LEAF)
+        order, start, stop, left = split_order(cen, _LEAF)
         self.corners = corners[order]
         self.start, self.stop, self.left = start, stop, left
         area_vec, area, cen = area_vec[order], area[order], cen[order]
