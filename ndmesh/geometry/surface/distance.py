@@ -222,8 +222,9 @@ class ClosestPoints:
         # Node boxes: reduceat over [start, stop) of the triangles in tree order.
         cuts = np.column_stack([self.start, self.stop]).ravel()
         pad = np.zeros((1, 3))
-        self.lo = np.minimum.reduceat(np.vstack([self.corners.min(axis=1)[order], pad]), cuts)[::2]
-        self.hi = np.maximum.reduceat(np.vstack([self.corners.max(axis=1)[order], pad]), cuts)[::2]
+        lo = np.minimum.reduceat(np.vstack([self.corners.min(axis=1)[order], pad]), cuts)[::2]
+        hi = np.maximum.reduceat(np.vstack([self.corners.max(axis=1)[order], pad]), cuts)[::2]
+        self.box = np.stack([lo, hi], axis=1)  # (k, 2, 3)
 
     def signed(self, p, result):
         """Add the sign and pseudonormal to a ``best_of_pairs`` result."""
@@ -264,25 +265,28 @@ class ClosestPoints:
         best = dist**2
         pt, node = np.arange(n), np.zeros(n, dtype=np.int64)
         while len(pt):
+            box = self.box[node]
             x = p[pt]
-            gap = np.maximum(self.lo[node] - x, 0.0) + np.maximum(x - self.hi[node], 0.0)
+            gap = np.maximum(box[:, 0] - x, x - box[:, 1])
+            gap = np.maximum(gap, 0.0, out=gap)
             keep = np.einsum("ij,ij->i", gap, gap) < best[pt]  # the box may hold a closer triangle
             pt, node = pt[keep], node[keep]
             leaf = self.left[node] < 0
             if leaf.any():
                 count = self.stop[node[leaf]] - self.start[node[leaf]]
-                owner = np.repeat(pt[leaf], count)
+                owner = np.repeat(pt[leaf], count)  # sorted: pt stays sorted
                 tri = self.order[ranges(self.start[node[leaf]], count)]
-                sort = np.argsort(owner, kind="stable")
-                who, owner = np.unique(owner[sort], return_inverse=True)
-                d, qq, f, r = best_of_pairs(p[who], owner, tri[sort], self.corners)
+                new = np.r_[True, owner[1:] != owner[:-1]]
+                who = owner[new]
+                d, qq, f, r = best_of_pairs(p[who], np.cumsum(new) - 1, tri, self.corners)
                 better = d < dist[who]
                 w = who[better]
                 dist[w], q[w], face[w], region[w] = d[better], qq[better], f[better], r[better]
                 best[w] = d[better] ** 2
             inner = ~leaf
             pt = np.repeat(pt[inner], 2)
-            node = np.repeat(self.left[node[inner]], 2) + np.tile([0, 1], int(inner.sum()))
+            node = np.repeat(self.left[node[inner]], 2)
+            node[1::2] += 1
         return dist, q, face, region
 
 

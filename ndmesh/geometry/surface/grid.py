@@ -146,6 +146,9 @@ class SurfaceGrid:
         near = ndimage.maximum_filter(held, size=2 * reach + 1, mode="constant")
         flat = np.flatnonzero(near)
         centre = self.lower + dx * (np.stack(np.unravel_index(flat, self.cells), axis=1) + 0.5)
+        # A centre farther than BAND·dx + radius from every sample is out.
+        r = self.cp.tree.query(centre, distance_upper_bound=BAND * dx + self.cp.radius)[0]
+        flat, centre = flat[np.isfinite(r)], centre[np.isfinite(r)]
         dist = self.cp.query(centre)[0]
         keep = dist < BAND * dx
         flat, dist = flat[keep], dist[keep]
