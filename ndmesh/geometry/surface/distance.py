@@ -15,7 +15,7 @@ Three plain tools used by :class:`ndmesh.Surface`:
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .winding import split_order
+from .tree import ranges, split_order
 
 # Region codes of closest_on_triangles: the face, its vertices a, b, c, and
 # its edges ab, bc, ca.
@@ -23,12 +23,6 @@ FACE, VERT_A, VERT_B, VERT_C, EDGE_AB, EDGE_BC, EDGE_CA = range(7)
 _CHUNK = 1 << 16  # point-triangle pairs evaluated per vectorised block
 _LEAF = 4  # triangles per leaf of the closest-point tree
 _BLOCK = 1 << 14  # query points searched together
-
-
-def ranges(start, count):
-    """Concatenated ``arange(start[i], start[i] + count[i])``."""
-    local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-    return np.repeat(start, count) + local
 
 
 def _dot(u, v):
@@ -192,7 +186,7 @@ class ClosestPoints:
     """Exact closest points, distances and signs for a closed triangle surface.
 
     The closest triangle of a point comes from a bounding-box tree over the
-    triangles (:func:`~.winding.split_order`): the triangle of the nearest
+    triangles (:func:`~.tree.split_order`): the triangle of the nearest
     sample point (a k-d tree over :func:`triangle_samples`) gives an upper
     bound on the distance, and the tree is searched level by level for every
     point at once, opening only the boxes closer than the best triangle so

@@ -21,7 +21,8 @@ import numpy as np
 from scipy import ndimage
 
 from ..grid import Grid
-from .distance import _CHUNK, closest_on_triangles, parity_inside, ranges
+from .distance import _CHUNK, closest_on_triangles, parity_inside
+from .tree import ranges
 
 log = logging.getLogger(__name__)
 

@@ -24,6 +24,7 @@ second order) answers instead: about 40 times faster.
 import numpy as np
 
 from ...errors import require
+from .tree import ranges, split_order
 
 _LEAF = 8  # triangles per leaf at most
 _BETA = 2.5  # a cluster is far when its centre is beyond _BETA radii
@@ -71,41 +72,6 @@ def _libigl(backend):
     except ImportError:
         return None
     return igl if hasattr(igl, "fast_winding_number") else None
-
-
-def split_order(centroids, leaf):
-    """A tree over the triangles: a permutation and the nodes as ranges of it.
-
-    Each node's range is split at its median along the longest side of its
-    centroids' box until at most ``leaf`` remain.
-
-    Returns
-    -------
-    order : (m,) int
-    start, stop, left : (k,) int
-        Node ranges ``order[start:stop]`` and first child (-1 for a leaf;
-        the second child is ``left + 1``).
-    """
-    order = np.arange(len(centroids))
-    start, stop, left = [0], [len(centroids)], [-1]
-    todo = [0]
-    while todo:
-        node = todo.pop()
-        s, e = start[node], stop[node]
-        if e - s <= leaf:
-            continue
-        idx = order[s:e]
-        axis = int(np.argmax(np.ptp(centroids[idx], axis=0)))
-        half = (e - s) // 2
-        part = np.argpartition(centroids[idx, axis], half)
-        order[s:e] = idx[part]
-        left[node] = len(start)
-        for lo, hi in ((s, s + half), (s + half, e)):
-            start.append(lo)
-            stop.append(hi)
-            left.append(-1)
-            todo.append(len(start) - 1)
-    return order, np.array(start), np.array(stop), np.array(left)
 
 
 class WindingNumber:
@@ -198,8 +164,7 @@ class WindingNumber:
                 lp, ln = pt[leaf], node[leaf]
                 count = self.stop[ln] - self.start[ln]
                 owner = np.repeat(lp, count)
-                local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-                tri = np.repeat(self.start[ln], count) + local
+                tri = ranges(self.start[ln], count)
                 total += np.bincount(owner, solid_angles(p[owner], self.corners[tri]), minlength=n)
             inner = near & (self.left[node] >= 0)
             pt = np.repeat(pt[inner], 2)
