@@ -210,7 +210,6 @@ class ClosestPoints:
         self.pseudo = pseudonormals(vertices, faces, normals)
         samples, self.owner, self.radius = triangle_samples(self.corners, spacing)
         self.tree = cKDTree(samples)
-        self.n_samples = len(samples)
         order, self.start, self.stop, self.left = split_order(self.corners.mean(axis=1), _LEAF)
         self.order = order
         # Node boxes: reduceat over [start, stop) of the triangles in tree order.
