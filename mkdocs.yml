@@ -97,7 +97,6 @@ nav:
           - Speed: benchmarks/speed-results.md
           - 4-D trade-off: benchmarks/tradeoff_4d-results.md
           - Shape families: benchmarks/families-results.md
-          - Shape families, Implicit: benchmarks/families-implicit-results.md
           - Surface files: benchmarks/surfaces-results.md
           - Validity tolerances: benchmarks/validity_tolerances-results.md
       - Shape families: families.md
