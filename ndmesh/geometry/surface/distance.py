@@ -15,7 +15,7 @@ Three plain tools used by :class:`ndmesh.Surface`:
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .tree import ranges, split_order
+from .tree import box_gap2, ranges, split_order
 
 # Region codes of closest_on_triangles: the face, its vertices a, b, c, and
 # its edges ab, bc, ca.
@@ -192,7 +192,10 @@ class ClosestPoints:
     point at once, opening only the boxes closer than the best triangle so
     far. No other triangle can be closer, so the answer is exact, and the
     work per point grows with the depth of the tree and with the triangles
-    within its distance, not with the triangle count.
+    within its distance, not with the triangle count. A caller that knows
+    where a point is (:class:`~.grid.SurfaceGrid`, per grid cell) can start
+    its search at a few nodes below the root, with a face near it as the
+    first bound.
 
     Parameters
     ----------
@@ -225,8 +228,15 @@ class ClosestPoints:
         normal = self.pseudo[face, region]
         return dist, q, face, np.sign(_dot(p - q, normal)), normal
 
-    def query(self, p):
+    def query(self, p, start=None):
         """Exact closest surface points of ``p (n, 3)``.
+
+        ``start``, optional, is ``(first, count, nodes, seed)``: point ``i``
+        is searched from the tree nodes ``nodes[first[i]:first[i] + count[i]]``,
+        which must hold its closest triangle (see :func:`~.tree.frontier`),
+        with the distance to face ``seed[i]`` as the first bound. Without it
+        every point is searched from the root, with the face of its nearest
+        sample as the first bound.
 
         Returns
         -------
@@ -247,22 +257,28 @@ class ClosestPoints:
         face, region = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int8)
         for s in range(0, n, _BLOCK):
             sl = slice(s, s + _BLOCK)
-            dist[sl], q[sl], face[sl], region[sl] = self._closest(p[sl])
+            x = p[sl]
+            if start is None:
+                pt, node = np.arange(len(x)), np.zeros(len(x), dtype=np.int64)
+                seed = self.owner[self.tree.query(x)[1]]
+            else:
+                first, count, nodes, seed = start
+                pt = np.repeat(np.arange(len(x)), count[sl])
+                node, seed = nodes[ranges(first[sl], count[sl])], seed[sl]
+            dist[sl], q[sl], face[sl], region[sl] = self._closest(x, pt, node, seed)
         return self.signed(p, (dist, q, face, region))
 
-    def _closest(self, p):
-        """``best_of_pairs`` over the whole surface for a block of points."""
+    def _closest(self, p, pt, node, seed):
+        """``best_of_pairs`` over the triangles under ``node`` for each ``p[pt]``.
+
+        ``pt`` is sorted and the nodes of each point hold its closest
+        triangle; the distance to face ``seed`` is the first bound.
+        """
         n = len(p)
-        _, idx = self.tree.query(p)
-        dist, q, face, region = best_of_pairs(p, np.arange(n), self.owner[idx], self.corners)
+        dist, q, face, region = best_of_pairs(p, np.arange(n), seed, self.corners)
         best = dist**2
-        pt, node = np.arange(n), np.zeros(n, dtype=np.int64)
         while len(pt):
-            box = self.box[node]
-            x = p[pt]
-            gap = np.maximum(box[:, 0] - x, x - box[:, 1])
-            gap = np.maximum(gap, 0.0, out=gap)
-            keep = np.einsum("ij,ij->i", gap, gap) < best[pt]  # the box may hold a closer triangle
+            keep = box_gap2(self.box[node], p[pt]) < best[pt]  # the box may hold a closer triangle
             pt, node = pt[keep], node[keep]
             leaf = self.left[node] < 0
             if leaf.any():

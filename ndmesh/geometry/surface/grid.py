@@ -2,7 +2,10 @@
 
 A query point in one of the grid cells whose centre lies within ``BAND``
 cells of the surface gets its exact distance from the bounding-box tree of
-:class:`~.distance.ClosestPoints`. Elsewhere the signed distance
+:class:`~.distance.ClosestPoints`, searched from the cell's own start nodes
+(:func:`~.tree.frontier`: the nodes no longer than ``_START`` cells that can
+hold the closest triangle of a point of the cell) with the face closest to
+the cell centre as the first bound. Elsewhere the signed distance
 comes from a cubic B-spline :class:`Grid` of node values: exact near the
 surface, ``|x − q|`` with ``q`` the closest point found for the nearest exact
 node further out, and the sign from ray parity.
@@ -22,12 +25,13 @@ from scipy import ndimage
 
 from ..grid import Grid
 from .distance import _CHUNK, closest_on_triangles, parity_inside
-from .tree import ranges
+from .tree import frontier, ranges
 
 log = logging.getLogger(__name__)
 
 _SWEEPS = 2  # neighbour sweeps that improve the far node distances
 BAND = 1.5  # cells whose centre is closer than BAND·dx to the surface are exact
+_START = 2.0  # a cell's search starts at tree nodes no longer than _START·dx
 # Sideways offsets of the parity rays, in grid cells: small and generic.
 _SHIFTS = [(1.234567e-3, 3.141593e-3), (2.718282e-3, 1.414214e-3), (3.819660e-3, 2.236068e-3)]
 
@@ -150,13 +154,21 @@ class SurfaceGrid:
         # A centre farther than BAND·dx + radius from every sample is out.
         r = self.cp.tree.query(centre, distance_upper_bound=BAND * dx + self.cp.radius)[0]
         flat, centre = flat[np.isfinite(r)], centre[np.isfinite(r)]
-        dist = self.cp.query(centre)[0]
+        dist, _, seed = self.cp.query(centre)[:3]
         keep = dist < BAND * dx
-        flat, dist = flat[keep], dist[keep]
+        flat, dist, self.seed = flat[keep], dist[keep], seed[keep]
         self.band_ijk = np.stack(np.unravel_index(flat, self.cells), axis=1)
         self.lookup = np.full(int(np.prod(self.cells)), -1, dtype=np.int64)
         self.lookup[flat] = np.arange(len(flat))
-        log.debug("surface grid %s: %d cells near the surface", self.shape.tolist(), len(flat))
+        # A point x of a cell is within dist + ρ of the surface (ρ: half the
+        # cell diagonal), so its closest triangle is within dist + ρ of the
+        # cell: the search for the cell's points starts at the tree nodes
+        # that hold those triangles.
+        rho = 0.5 * np.sqrt(3) * dx
+        cube = centre[keep][:, None, :] + 0.5 * dx * np.array([[-1.0], [1.0]])
+        self.start = frontier(self.cp.box, self.cp.left, cube, (dist + rho) * (1 + 1e-9), _START * dx)
+        log.debug("surface grid %s: %d cells near the surface, %.1f start nodes each",
+                  self.shape.tolist(), len(flat), self.start[1].mean() if len(flat) else 0.0)
         return dist
 
     def _node_grid(self, vertices, faces):
@@ -229,7 +241,8 @@ class SurfaceGrid:
 
     def exact(self, p, band):
         """Exact ``(dist, q, face, sign, normal)`` for points ``p`` in band cells ``band``."""
-        dist, q, face, sign, normal = self.cp.query(p)
+        first, count, nodes = self.start
+        dist, q, face, sign, normal = self.cp.query(p, (first[band], count[band], nodes, self.seed[band]))
         risky = self.unsafe[band] & (dist > 0)
         if risky.any():
             sign[risky] = np.where(self.winding(p[risky]) >= 0.5, -1.0, 1.0)
