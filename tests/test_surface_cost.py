@@ -63,3 +63,49 @@ def test_exact_distance_work_grows_slowly_with_the_triangles(monkeypatch):
     # of the triangles near it grows linearly).
     coarse, fine = _pairs(3, monkeypatch), _pairs(5, monkeypatch)
     assert fine < 4 * coarse, (coarse, fine)
+
+
+def _band_points(sg, n, seed):
+    """Points in band cells: random ones inside and the cells' corners."""
+    rng = np.random.default_rng(seed)
+    cell = rng.integers(0, len(sg.band_ijk), n)
+    inside = sg.lower + sg.dx * (sg.band_ijk[cell] + rng.random((n, 3)))
+    corner = sg.lower + sg.dx * (sg.band_ijk[cell[: n // 4]] + rng.integers(0, 2, (n // 4, 3)))
+    return np.vstack([inside, corner]), np.r_[cell, cell[: n // 4]]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_band_cell_search_is_exact(seed):
+    # Searched from each cell's start nodes with the centre's face as the
+    # first bound, points anywhere in a band cell (its corners too) get the
+    # distance of the nearest of all triangles.
+    v, f = icosphere(3)
+    v = v * np.random.default_rng(seed).uniform(0.7, 1.3, 3)
+    s = ndmesh.Surface(v, f, resolution=24)
+    assert s.volume > 0
+    sg = s._grid
+    p, cell = _band_points(sg, 400, seed)
+    dist, q, face, _, _ = sg.exact(p, cell)
+    np.testing.assert_allclose(dist, _brute(p, v, f), rtol=0, atol=1e-12)
+    qf, _ = distance.closest_on_triangles(q, *(v[f[face, k]] for k in range(3)))
+    assert np.abs(qf - q).max() < 1e-12
+
+
+def test_band_cell_search_opens_fewer_boxes_than_from_the_root(monkeypatch):
+    s = ndmesh.Surface(*icosphere(3), resolution=24)
+    assert s.volume > 0
+    sg = s._grid
+    p, cell = _band_points(sg, 2000, 0)
+    count = [0]
+    real = distance.box_gap2
+
+    def counted(box, x):
+        count[0] += len(x)
+        return real(box, x)
+
+    monkeypatch.setattr(distance, "box_gap2", counted)
+    cells = sg.exact(p, cell)[0]
+    from_cells, count[0] = count[0], 0
+    root = s._exact.query(p)[0]
+    np.testing.assert_allclose(cells, root, rtol=0, atol=1e-12)
+    assert from_cells < 0.5 * count[0], (from_cells, count[0])
