@@ -295,12 +295,11 @@ def _sharpened(geometry, p, step):
     second order) stops Newton's method about a step away. Each round takes a
     hundredth of the step and keeps a point only where it lowers ``|∇f|`` as
     measured at that step, so no round moves a point by more than the last
-    step's reach."""
+    step's reach (the start is the first iterate :func:`_newton_best` weighs, so it
+    stays unless a later one is strictly better)."""
     for k in range(1, SHARPEN + 1):
         small = step * 0.01**k
-        before = np.linalg.norm(_derivatives(geometry, p, small)[1], axis=1)
-        q, after = _newton_best(geometry, p, small, 12, 1e-12, 100 * small)
-        p = np.where((after < before)[:, None], q, p)
+        p = _newton_best(geometry, p, small, 12, 1e-12, 100 * small)[0]
     return p
 
 
