@@ -31,8 +31,14 @@ KINDS = ("interior", "3-face", "2-face", "edge", "corner")  # by the number of b
 
 
 def faces_on(points, lo, hi, tol=1e-9):
-    """``(n, d) bool``: which of the box's coordinates a point sits at (its 3-faces)."""
-    return (np.abs(points - lo) < tol) | (np.abs(points - hi) < tol)
+    """``(n, d) int``: per coordinate, -1 where a point sits at ``lo``, +1 at ``hi``, else 0 (its 3-faces)."""
+    return np.where(np.abs(points - lo) < tol, -1, np.where(np.abs(points - hi) < tol, 1, 0))
+
+
+def _shared(side, rows):
+    """``(r,)`` int: how many 3-faces all the vertices of each of ``rows (r, k)`` lie on."""
+    s = side[rows]  # (r, k, d)
+    return ((s[:, 0] != 0) & (s == s[:, :1]).all(axis=1)).sum(axis=1)
 
 
 def _sub_faces(cells, size):
@@ -56,18 +62,16 @@ def layer(mesh, lo, hi):
     """The boundary-layer breakdown of a mesh of the box ``[lo, hi]`` (see the module)."""
     p, c = mesh.points, mesh.cells
     q = quality.radius_ratio(p, c)
-    on = faces_on(p, lo, hi)
-    kind = on.sum(axis=1)
+    side = faces_on(p, lo, hi)
+    kind = (side != 0).sum(axis=1)
     cell_kind = kind[c].max(axis=1)
     classes = {KINDS[k]: (float((cell_kind == k).mean()), float(q[cell_kind == k].mean()))
                for k in range(len(KINDS)) if (cell_kind == k).any()}
     d = p.shape[1]
     pairs, owner2 = _sub_faces(c, 2)
-    common2 = (on[pairs[:, 0]] & on[pairs[:, 1]]).sum(axis=1)
-    segment = (kind[pairs] >= d - 1).all(axis=1) & (common2 >= d - 1)
+    segment = _shared(side, pairs) >= d - 1  # both on one edge: a segment of it
     triples, owner3 = _sub_faces(c, 3)
-    common3 = on[triples[:, 0]] & on[triples[:, 1]] & on[triples[:, 2]]
-    on_2face = common3.sum(axis=1) >= d - 2
+    on_2face = _shared(side, triples) >= d - 2
     return dict(
         q=float(q.mean()),
         min_dihedral=float(quality.min_max_dihedral(p, c)[0].min()),
