@@ -21,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import resolution
 from .arguments import checked
 from .checks import gate
 from .distmesh import final, lattice
@@ -193,12 +194,16 @@ def generate(
         lattice.checked_size(domain.bbox, float(h), a["max_points"])
     _probe(domain)  # raises on NaN or a wrong shape
     started = _stage_starter(a["stage_callback"])
-    size, h0, uniform = as_size_function(h, domain, geps=s.geps)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    geps = s.geps * h0
 
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
     started("lattice")
+    requested, finer = h, None
+    if not callable(h):  # features closer than h get a finer size there (ndmesh.resolution)
+        finer = resolution.resolved(domain, float(h), s)
+        h = h if finer is None else finer
+    size, h0, uniform = as_size_function(h, domain, geps=s.geps)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    geps = s.geps * h0
     if callable(h):  # a number was checked above, before the probe
         lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
     lattice.contained(domain, geps)
@@ -235,10 +240,12 @@ def generate(
         max_move=run.max_move,
         history=run.history,
         timings=timings,
-        h=h0 if uniform else "callable",
+        h=requested if not callable(requested) else "callable",
         seed=seed if isinstance(seed, int) else None,
         n_fixed=len(labels),
     )
+    if finer is not None:
+        info["resolution"] = {"points": len(finer.sizes), "h_min": float(finer.sizes.min())}
     if isinstance(getattr(domain, "report", None), dict):  # a Surface: what its checks found
         info["surface"] = domain.report
 

@@ -76,6 +76,17 @@ class Settings:
     #: callable is deterministic.
     delaunay_backend: Callable[[Any], Any] | None = None
 
+    # --- the size near features closer than h (:mod:`ndmesh.resolution`) ---
+    #: With a uniform ``h``, fixed points closer than ``resolve_ratio`` times
+    #: the local size make the size smaller there (``distance / ratio``, at
+    #: least ``resolve_floor``·h, graded with slope ``resolve_grading``), for
+    #: at most ``resolve_rounds`` rounds of sampling. None: the size stays
+    #: ``h`` (2-D and 4-D, not measured there yet).
+    resolve_ratio: float | None = 0.7
+    resolve_floor: float = 0.25
+    resolve_grading: float = 0.3
+    resolve_rounds: int = 6
+
     # --- the improvement stages after the final triangulation, in order ---
     #: Names from :data:`ndmesh.improve.STAGES`.
     stages: tuple[str, ...] = ("odt", "slivers")
@@ -157,10 +168,11 @@ class Settings:
 
 
 _PER_DIM: dict[int, dict[str, Any]] = {
-    2: dict(ttol=0.3, deltat=0.3, geps=1e-3, max_iter=1000, quantile=0.9, boundary_settles=True, check=0, stages=("polish2d",)),
+    2: dict(resolve_ratio=None, ttol=0.3, deltat=0.3,
+            geps=1e-3, max_iter=1000, quantile=0.9, boundary_settles=True, check=0, stages=("polish2d",)),
     3: dict(ttol=0.3),
     4: dict(
-        ttol=0.5, odt_rounds=8, odt_sweeps=2, odt_retriangulate=True, sliver_target=15.0,
+        ttol=0.5, resolve_ratio=None, odt_rounds=8, odt_sweeps=2, odt_retriangulate=True, sliver_target=15.0,
         polish_sweeps=1, polish_q=0.6, max_ring=3,
     ),
 }

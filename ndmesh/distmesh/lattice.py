@@ -155,7 +155,7 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, cover
     p, lev, dist = p[inside], lev[inside], dist[inside]
     if not uniform:
         hp = size(p)
-        kept = thinned(hp, hp.min(), lev, domain.dim, rng)
+        kept = thinned(hp, h0, lev, domain.dim, rng)
         p, dist = p[kept], dist[kept]
     on = boundary2d.boundary_points(domain, size, h0, pfix, geps) if domain.dim == 2 else None
     if on is not None:  # the boundary gets its own points (:mod:`.boundary2d`)

@@ -49,6 +49,10 @@ class Geometry:
 
     dim: int | None = None  # set by every subclass
     bbox: NDArray[np.float64] | None = None
+    #: The shape merges its feature points closer than about h itself (a
+    #: :class:`~ndmesh.geometry.surface.Surface`), so :mod:`ndmesh.resolution`
+    #: leaves its size alone.
+    merges_close_features: bool = False
 
     # -- what subclasses provide -------------------------------------------
     def distance(self, p: Points) -> NDArray[np.float64]:
@@ -119,6 +123,16 @@ class Geometry:
     def point_features(self, h: Size) -> NDArray[np.float64]:
         """The feature points that are not samples of :meth:`sharp_curves` ``(k, d)``."""
         return self.feature_points(h)
+
+    def merged_features(self, h: Size) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The feature points that :meth:`features` merged away at spacing ``h``, none by default.
+
+        ``(points (k, d), below (k,))``: each point (a cut point beside an
+        operand's corner, a crease sample beside a sharp edge) and the size
+        below which it would be kept, apart from the fixed point that stands
+        for it. :mod:`ndmesh.resolution` makes the size smaller there.
+        """
+        return np.empty((0, self.dim)), np.empty(0)
 
     def fixed_groups(self, h: Size) -> list[tuple[NDArray[np.float64], Callable[[NDArray[np.float64]], NDArray[np.bool_]]]]:
         """Groups of fixed points that alone make the mesh of a region, none by default.

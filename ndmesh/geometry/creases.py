@@ -151,15 +151,18 @@ def crease_points(bbox, parts, h, keep_away=None, gradients=False):
     keep_away : (m, d) float, optional
         Points already fixed (corners, sampled edges): crease points closer
         than ``THIN · h`` to them are dropped.
-    gradients : bool
+    gradients : bool or "dropped"
         Return the operand gradients ``ga, gb (k, d)`` of the points too:
         those of the Newton steps that put them on the crease (see
         :func:`_newton`), which span its normal plane where ``parts`` at the
-        point itself would not.
+        point itself would not. ``"dropped"``: the points ``keep_away`` drops
+        stay, and a mask of the kept ones and the index of every point's
+        nearest ``keep_away`` row follow.
 
     Returns
     -------
-    (k, d) float, or ``(points, ga, gb)`` with ``gradients``
+    (k, d) float, ``(points, ga, gb)`` with ``gradients``, or ``(points, ga, gb,
+    kept (k,) bool, nearest (k,) int)`` with ``"dropped"``
         Empty if the surfaces do not cross (or only touch).
     """
     bbox = np.asarray(bbox, dtype=np.float64)
@@ -170,12 +173,19 @@ def crease_points(bbox, parts, h, keep_away=None, gradients=False):
     keep = ok & (x >= bbox[0] - h_ref).all(axis=1) & (x <= bbox[1] + h_ref).all(axis=1)
     x, ga, gb = x[keep], ga[keep], gb[keep]
     if len(x) == 0:
+        if gradients == "dropped":
+            return x, ga, gb, np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64)
         return (x, ga, gb) if gradients else x
     order = np.lexsort(x.T[::-1])  # a fixed order for the greedy thinning
     x, ga, gb = x[order], ga[order], gb[order]
     kept = spaced(x, THIN * size(x))
     x, ga, gb = _relaxed(x[kept], ga[kept], gb[kept], parts, size, tol)
     if keep_away is not None and len(keep_away):
-        far = kd_tree(keep_away).query(x)[0] >= THIN * size(x)
+        gap, nearest = kd_tree(keep_away).query(x)
+        far = gap >= THIN * size(x)
+        if gradients == "dropped":
+            return x, ga, gb, far, nearest
         x, ga, gb = x[far], ga[far], gb[far]
+    elif gradients == "dropped":
+        return x, ga, gb, np.ones(len(x), dtype=bool), np.zeros(len(x), dtype=np.int64)
     return (x, ga, gb) if gradients else x

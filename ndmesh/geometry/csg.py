@@ -12,8 +12,9 @@ from numpy.typing import NDArray
 
 from ..errors import GeometryError
 from .base import Geometry
+from .creases import THIN as CREASE_THIN
 from .creases import crease_points
-from .features import CLIP_SAMPLES, _h_values, clipped, face_curves, samples
+from .features import CLIP_SAMPLES, _h_values, clipped, face_curves, samples, size_key
 from .points import kd_tree, on_boundary, spaced
 from .probes import bent, corner, flat, on_bent, probed, two_sided
 
@@ -22,6 +23,7 @@ MERGE = 0.5  # times h: a cut point this close to an operand's corner is dropped
 # where faces nearly coincide) are one. A curve's own samples sit 0.4-0.5·h
 # from its end where a piece is short, so a larger radius would open gaps.
 TWINS = 0.3
+ON_CREASE = 1e-6  # times the box: a fixed point this close to both operand surfaces is on the crease
 
 
 def _same_dim(a, b):
@@ -45,6 +47,10 @@ class _Binary(Geometry):
     def _bbox(self, A, B):
         return A.copy()
 
+    @property
+    def merges_close_features(self):
+        return self.a.merges_close_features or self.b.merges_close_features
+
     def _parts(self, p):
         """Return the two signed distances that ``min``/``max`` combine."""
         return self.a.distance(p), self.b.distance(p)
@@ -66,11 +72,11 @@ class _Binary(Geometry):
         """The operands' feature points on the boundary, their sharp curves cut where they
         leave it (the cut points are new corners), the crease where the surfaces cross,
         and the points of the operands' fixed groups that stay (:meth:`fixed_groups`)."""
-        _, own, crease, _ = self._features(h)
+        _, own, crease = self._features(h)[:3]
         return np.vstack([own, crease, *(x for x, _ in self.fixed_groups(h))])
 
     def point_features(self, h):
-        points, _, crease, _ = self._features(h)
+        points, _, crease = self._features(h)[:3]
         return np.vstack([points, crease, *(x for x, _ in self.fixed_groups(h))])
 
     grouped = (True, True)  # whose fixed groups can be kept: not a difference's b (outside it)
@@ -94,16 +100,20 @@ class _Binary(Geometry):
         removal with the float ``h`` (0.1-0.25 s each on a 4-D CSG shape):
         for a constant size the last result is kept.
         """
-        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        key = size_key(h)
         if key is not None and self._memo is not None and self._memo[0] == key:
             return self._memo[1]
-        points, curves, inner = self._own(h)
+        points, curves, inner, merged = self._own(h)
         points, along = self._filter(points), self._filter(samples(curves, h, self.dim))
         # Twins (see TWINS) are one: the corners first, then the curve samples.
         own = np.vstack([points, along])
         keep = spaced(own, TWINS * _h_values(h, own)) if len(own) else np.zeros(0, dtype=np.int64)
+        twins = np.delete(own, keep, axis=0)
         own, points = np.unique(own[keep], axis=0), points[keep[keep < len(points)]]
-        out = (points, own, self._crease(h, own), inner)
+        crease, dropped = self._crease(h, own)
+        merged = [*merged, (twins, kd_tree(own).query(twins)[0] / TWINS if len(twins) else np.zeros(0)), dropped]
+        merged = (np.vstack([m[0] for m in merged]), np.concatenate([m[1] for m in merged]))
+        out = (points, own, crease, inner, *merged)
         for a in out:
             a.flags.writeable = False
         if key is not None:
@@ -112,6 +122,16 @@ class _Binary(Geometry):
 
     def crease_samples(self, h):
         return self._features(h)[2]
+
+    def merged_features(self, h):
+        """Twins, cut points beside an operand's corner, crease samples beside the other
+        features (:meth:`Geometry.merged_features`), and the operands' on this boundary."""
+        x, gap = self._features(h)[4:]
+        ops = [op.merged_features(h) for op in (self.a, self.b)]
+        tol = 1e-9 * float(np.ptp(self.bbox, axis=0).max())
+        on = [np.abs(self.distance(y)) <= tol for y, _ in ops]
+        return (np.vstack([x, *(y[m] for (y, _), m in zip(ops, on))]),
+                np.concatenate([gap, *(g[m] for (_, g), m in zip(ops, on))]))
 
     def inner_crease_samples(self, h):
         return self._features(h)[3]
@@ -135,7 +155,7 @@ class _Binary(Geometry):
         faces (two boxes sharing a face plane) can be an edge of the parent
         (the re-entrant edge of an L made of three boxes).
         """
-        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        key = size_key(h)
         if key is not None and self._candidate_memo is not None and self._candidate_memo[0] == key:
             return self._candidate_memo[1]
         points, creases, curves = [], [np.empty((0, self.dim))], []
@@ -194,18 +214,21 @@ class _Binary(Geometry):
         and, for corners and curves, not flat out of the feature
         (:func:`.probes.flat`): an operand CSG's crease samples only need the bend.
         """
+        none = (np.empty((0, self.dim)), np.zeros(0))
         if self.crease_parts is None:  # a blend: operand features near it are off the boundary
             return self._filter(np.vstack([self.a.feature_points(h), self.b.feature_points(h)])), [], \
-                np.empty((0, self.dim))
+                none[0], [none]
         points, cuts, creases, curves = self._candidates(h)
         inner = creases[bent(self, creases, h)]
         points = np.vstack([points[corner(self, points, h)], inner])
         cuts = cuts[corner(self, cuts, h)] if len(cuts) else cuts
         curves = [c for c in curves if on_bent(self, c, h)]
+        merged = [none]
         if len(cuts) and len(points):  # a cut next to an operand's corner: the corner stays
-            near = kd_tree(points).query(cuts)[0] < MERGE * _h_values(h, cuts)
-            cuts = cuts[~near]
-        return np.vstack([points, cuts]), curves, inner
+            gap = kd_tree(points).query(cuts)[0]
+            near = gap < MERGE * _h_values(h, cuts)
+            merged, cuts = [(cuts[near], gap[near] / MERGE)], cuts[~near]
+        return np.vstack([points, cuts]), curves, inner, merged
 
     def crease_parts(self, x):
         """The two operand distances whose zero sets cross at the crease, and their gradients.
@@ -219,13 +242,22 @@ class _Binary(Geometry):
         """Points along the crease where the two operand surfaces cross (see :mod:`.creases`),
         where it is a sharp feature of the result (not inside faces that coincide, and
         with the result on both sides: not on a sheet of coinciding faces)."""
-        x, ga, gb = crease_points(self.bbox, self.crease_parts, h, keep_away=own, gradients=True)
+        x, ga, gb, kept, nearest = crease_points(self.bbox, self.crease_parts, h, keep_away=own,
+                                                 gradients="dropped")
         if len(x) == 0:
-            return x
+            return x, (x, np.zeros(0))
         # the crease's tangent space: the last d - 2 right singular vectors of [ga; gb]
         tangents = np.linalg.svd(np.stack([ga, gb], axis=1))[2][:, 2:].transpose(0, 2, 1)
         probes = probed(self, x, h)
-        return x[~flat(self, x, tangents, h, probes) & two_sided(self, x, probes)]
+        sharp = ~flat(self, x, tangents, h, probes) & two_sided(self, x, probes)
+        # A dropped sample was merged into another feature unless the fixed point beside
+        # it lies on the crease itself (the crease runs into that corner or cut point).
+        dropped = np.flatnonzero(sharp & ~kept)
+        k = own[nearest[dropped]] if len(dropped) else np.empty((0, self.dim))
+        off = np.abs(np.stack(self.crease_parts(k)[:2])).max(axis=0) > ON_CREASE * float(
+            np.ptp(self.bbox, axis=0).max()) if len(k) else np.zeros(0, dtype=bool)
+        y = x[dropped[off]]
+        return x[sharp & kept], (y, np.linalg.norm(y - k[off], axis=1) / CREASE_THIN)
 
     def __repr__(self):
         return f"{type(self).__name__}({self.a!r}, {self.b!r})"
@@ -317,7 +349,7 @@ class _Smooth(_Binary):
     crease_parts = None  # blended: no crease
 
     def _crease(self, h, own):
-        return np.zeros((0, self.dim))
+        return np.zeros((0, self.dim)), (np.zeros((0, self.dim)), np.zeros(0))
 
 
 class SmoothUnion(_Smooth, Union):

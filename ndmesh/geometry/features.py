@@ -42,6 +42,17 @@ def _h_values(h, x):
     return v
 
 
+def size_key(h):
+    """What a memo of features at size ``h`` is keyed by: the number, a uniform size's
+    ``h0``, or the size function itself (size functions are pure: the same object
+    gives the same sizes)."""
+    if np.isscalar(h):
+        return float(h)
+    if hasattr(h, "fh"):  # a DomainSize: the same values on the features
+        return size_key(h.fh)
+    return getattr(h, "h0", h)
+
+
 def sag_spacing(h, radius):
     """``h`` capped at ``√(8·SAG·h·radius)``: the spacing at which chords of a circle of
     ``radius`` sag by ``SAG·h`` (arrays broadcast)."""

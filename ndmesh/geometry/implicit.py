@@ -9,9 +9,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import GeometryError
 from .base import Geometry, check_bbox
-from .features import Curve, polyline, samples, tightened
+from .features import Curve, _h_values, polyline, samples, size_key, tightened
 from .implicit_features import detected, newton, scale
-from .points import as_points, spaced
+from .points import as_points, kd_tree, spaced
 
 _FD_STEP = np.finfo(float).eps ** (1 / 3)
 TWINS = 0.3  # times h: found corners closer than this are one
@@ -141,15 +141,27 @@ class Implicit(Geometry):
         """``(points (k, d), curves)``: the given features, or those found at ``h``."""
         if not self.auto:
             return self._points, self._edges
-        key = float(h) if np.isscalar(h) else getattr(h, "h0", None)
+        key = size_key(h)
         if key is None or self._memo is None or self._memo[0] != key:
             corners, lines = detected(self, h)
             curves = [_polyline(x, self.dim, onto=self._onto) for x in lines]
             points = np.vstack([corners, *[x[[0, -1]] for x in lines if not np.array_equal(x[0], x[-1])]])
             h0 = scale(self, h)  # twins (a corner and chain ends on it) are one, the corner first
-            points = points[spaced(points, TWINS * h0)] if len(points) else points
-            self._memo = (key, (points, curves), [_radius(x, h0) for x in lines])
+            keep = spaced(points, TWINS * h0) if len(points) else np.zeros(0, dtype=np.int64)
+            twins, points = np.delete(points, keep, axis=0), points[keep]
+            gap = kd_tree(points).query(twins)[0] if len(twins) else np.zeros(0)  # kept below gap / TWINS
+            self._memo = (key, (points, curves), [_radius(x, h0) for x in lines], (twins, gap))
         return self._memo[1]
+
+    def merged_features(self, h):
+        """Found corners closer than ``TWINS·h`` to another (a chain's end on a corner,
+        within rounding, is the corner), and the size below which they stay apart."""
+        if not self.auto:
+            return super().merged_features(h)
+        self._features(h)
+        twins, gap = self._memo[3]
+        far = gap > 1e-6 * scale(self, h)
+        return twins[far], gap[far] / TWINS
 
     def _onto(self, x):
         return newton(self, x, 4)
@@ -170,9 +182,11 @@ class Implicit(Geometry):
         points, curves = self._features(h)
         if not self.auto:
             return np.vstack([points, samples(curves, h, self.dim)])
-        # found curves are sampled closer where they bend tightly (chords sag by 0.04 h)
+        # found curves are sampled closer where they bend tightly (chords sag by 0.04 h);
+        # a sample within TWINS·h of a corner (a chain's end beside it) is the corner
         along = [samples([c], tightened(h, r), self.dim) for c, r in zip(curves, self._memo[2])]
-        return np.vstack([points, *along])
+        out = np.vstack([points, *along])
+        return out[spaced(out, TWINS * _h_values(h, out))] if len(out) else out
 
     def __repr__(self):
         return f"Implicit({getattr(self.f, '__name__', 'f')}, dim={self.dim})"

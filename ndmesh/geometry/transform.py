@@ -41,6 +41,10 @@ class Transformed(Geometry):
         img = self._forward(box)
         self.bbox = np.array([img.min(axis=0), img.max(axis=0)])
 
+    @property
+    def merges_close_features(self):
+        return self.base.merges_close_features
+
     def _forward(self, y):
         return self.s * y @ self.Q.T + self.t
 
@@ -57,10 +61,18 @@ class Transformed(Geometry):
         return self._forward(self.base.corners())
 
     def _h_base(self, h):
-        """``h`` as the base geometry sees it (lengths shrink by the scale)."""
-        if callable(h):
-            return lambda y: h(self._forward(y)) / self.s
-        return h / self.s
+        """``h`` as the base geometry sees it (lengths shrink by the scale); the same
+        function for the same ``h``, so the base's memo of its features holds."""
+        if not callable(h):
+            return h / self.s
+        memo = self.__dict__.get("_h_memo")
+        if memo is None or memo[0] is not h:
+            memo = self._h_memo = (h, lambda y: h(self._forward(y)) / self.s)
+        return memo[1]
+
+    def merged_features(self, h):
+        x, below = self.base.merged_features(self._h_base(h))
+        return self._forward(x), self.s * below
 
     def feature_points(self, h):
         return self._forward(self.base.feature_points(self._h_base(h)))

@@ -93,6 +93,7 @@ class Surface(Geometry):
     """
 
     dim = 3
+    merges_close_features = True  # at MERGE·h (point_features): a scan's own creases
 
     def __init__(self, vertices: ArrayLike, faces: ArrayLike, *, feature_angle: float = 30.0,
                  repair: bool = False, tol: float | None = None, resolution: int | None = None,
