@@ -161,8 +161,9 @@ def inside_simplices(
     points : (n, d) float
     distance : callable
         Signed distance ``(k, d) -> (k,)``.
-    geps : float
-        Keep a simplex only if ``distance(centroid) < -geps``.
+    geps : float or callable
+        Keep a simplex only if ``distance(centroid) < -geps`` (or
+        ``-geps(centroids (m, d))``, a local tolerance).
     h : float
         Typical edge length, to scale the zero-volume test.
     vol_tol : float
@@ -210,7 +211,10 @@ def _inside(points, joggle, distance, geps, h, vol_tol, on_boundary, flat_geps, 
     d = points.shape[1]
     t = delaunay_cells(np.vstack([points, _far_corners(points)]), joggle=joggle, backend=backend)
     t = t[(t < len(points)).all(axis=1)]
-    dc = distance(points[t].mean(axis=1))
+    centroids = points[t].mean(axis=1)
+    dc = distance(centroids)
+    if callable(geps):  # a local tolerance, at the centroids
+        geps = geps(centroids)
     keep = dc < -geps
     if on_boundary is not None:
         # All-boundary cells near the surface: a flat one lying on one smooth

@@ -146,12 +146,19 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, cover
     Thinning keeps whole coarser sub-lattices where h is large (see
     :func:`thinned`) instead of the paper's independent random rejection, so
     graded meshes start locally regular and settle in fewer iterations. The
-    points within ``h0 / 2`` of a fixed point go, and those ``covered(p)``
-    marks (:meth:`~ndmesh.geometry.base.Geometry.fixed_cover`).
+    points within half the local size of a fixed point go, and those
+    ``covered(p)`` marks (:meth:`~ndmesh.geometry.base.Geometry.fixed_cover`).
+    The inside tolerance ``geps`` is given at ``h0`` and scales with the
+    local size.
     """
     p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
     dist = domain(p)  # the checked call: finite values of the right shape
     inside = dist < geps
+    if not uniform:  # the inside tolerance is geps times the local size, geps·size/h0
+        hp = size(p[inside])
+        shell = np.flatnonzero(~inside & (dist < geps * hp.max(initial=h0) / h0))
+        if len(shell):
+            inside[shell] = dist[shell] < geps * size(p[shell]) / h0
     p, lev, dist = p[inside], lev[inside], dist[inside]
     if not uniform:
         hp = size(p)
@@ -160,9 +167,10 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, cover
     on = boundary2d.boundary_points(domain, size, h0, pfix, geps) if domain.dim == 2 else None
     if on is not None:  # the boundary gets its own points (:mod:`.boundary2d`)
         p = np.vstack([on, p[dist < -boundary2d.BAND * size(p)]])
-    if len(pfix):
-        near = cKDTree(pfix).query(p, distance_upper_bound=0.5 * h0)[0]
-        p = p[~np.isfinite(near)]
+    if len(pfix):  # the points within half the local size of a fixed point go
+        half = 0.5 * (h0 if uniform else size(p))
+        near = cKDTree(pfix).query(p, distance_upper_bound=float(half.max(initial=0)) if not uniform else half)[0]
+        p = p[~(near < half)]
     if covered is not None:
         p = p[~covered(p)]
     if len(p) + len(pfix) < domain.dim + 1:

@@ -97,6 +97,8 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         timings.setdefault(key, 0.0)
     pold = np.full_like(p, np.inf)
     hp = size(p) if not uniform else None
+    # the inside tolerance is geps times the local size (geps is given at h0, the smallest)
+    keep_geps = geps if uniform else (lambda x: geps * size(x) / h0)
     history, retri, converged, stopped, move = [], 0, False, False, np.inf
     best_q, stale, t = -np.inf, 0, None
     it = 0
@@ -117,7 +119,7 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
             # flips is cheaper than Qhull (None if it cannot be repaired).
             t = flips2d.retriangulated(p, t, domain.distance, geps) if d == 2 and retri >= 2 and t is not None else None
             if t is None:
-                t = delaunay.inside_simplices(p, domain.distance, geps, h=h0, backend=s.delaunay_backend)
+                t = delaunay.inside_simplices(p, domain.distance, keep_geps, h=h0, backend=s.delaunay_backend)
             if len(t) == 0:  # no cell inside: no bars, nothing to move
                 raise delaunay.no_cells(h0)
             # 4. The bars are the unique edges of the kept simplices.
@@ -156,7 +158,7 @@ def loop(domain, size, h0, uniform, p, nfix, s, *, geps, callback=None, time_lim
         #    movement test is rarely met, the mean quality stopped improving.
         scale = h0 if uniform else hp
         step = s.deltat * np.sqrt((Ftot**2).sum(axis=1)) / scale
-        interior = dist < -geps
+        interior = dist < -(geps if uniform else geps * hp / h0)
         move = _move(step[interior], s.quantile)
         if s.boundary_settles:
             # The boundary points' own moves, along the boundary after the

@@ -147,7 +147,7 @@ class Implicit(Geometry):
             curves = [_polyline(x, self.dim, onto=self._onto) for x in lines]
             points = np.vstack([corners, *[x[[0, -1]] for x in lines if not np.array_equal(x[0], x[-1])]])
             h0 = scale(self, h)  # twins (a corner and chain ends on it) are one, the corner first
-            keep = spaced(points, TWINS * h0) if len(points) else np.zeros(0, dtype=np.int64)
+            keep = spaced(points, TWINS * _h_values(h, points)) if len(points) else np.zeros(0, dtype=np.int64)
             twins, points = np.delete(points, keep, axis=0), points[keep]
             gap = kd_tree(points).query(twins)[0] if len(twins) else np.zeros(0)  # kept below gap / TWINS
             self._memo = (key, (points, curves), [_radius(x, h0) for x in lines], (twins, gap))
@@ -160,7 +160,7 @@ class Implicit(Geometry):
             return super().merged_features(h)
         self._features(h)
         twins, gap = self._memo[3]
-        far = gap > 1e-6 * scale(self, h)
+        far = gap > 1e-6 * _h_values(h, twins)
         return twins[far], gap[far] / TWINS
 
     def _onto(self, x):
