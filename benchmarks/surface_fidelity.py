@@ -18,9 +18,12 @@ number has dropped interior faces, for dirty input):
   :class:`~ndmesh.geometry.surface.distance.ClosestPoints` on the mesh
   boundary the other);
   The same distance where the surface is smooth: over the samples whose
-  (closest) input face has a curvature radius of at least ``SMOOTH·h``
-  (:func:`face_radii`), where chords of the mesh's edges can keep within
-  0.05·h of it;
+  closest input face, and the input faces closest to the corners of the
+  mesh facet of the sample (or closest to it), all have a curvature radius
+  of at least ``SMOOTH·h`` (:func:`face_radii`; a crease within h counts as
+  curvature, so the input is not smooth near its feature edges, whose
+  distance :func:`feature_hausdorff` measures). There chords of the mesh's
+  edges can keep within 0.05·h of the input;
 * :func:`feature_hausdorff`: how far the surface's feature edges
   (``Surface.feature_edges``, normals more than ``feature_angle`` apart) are
   from the mesh's boundary edges, and the Hausdorff distance between them and
@@ -94,15 +97,14 @@ def triangle_points(points, facets, spacing, *, owners=False):
 def face_radii(surface, h):
     """The input's curvature radius round each of its solid faces, ``(f,)`` (``inf`` if flat).
 
-    The smallest centroid distance over normal angle (radians) to the faces of
-    the same patch (not across a feature edge) whose centroids are within
-    ``h``: on a finely tessellated sphere of radius R, R.
+    The smallest centroid distance over normal angle (radians) to the faces
+    whose centroids are within ``h``, across feature edges too (a crease of
+    angle θ at distance δ gives δ/θ): on a finely tessellated sphere of
+    radius R, R; within h of a 30° crease, at most 2·h.
     """
     v, f = surface.vertices, surface.solid_faces
     normal, centre = _normals(v, f), v[f].mean(axis=1)
     i, j = cKDTree(centre).query_pairs(h, output_type="ndarray").reshape(-1, 2).T
-    same = surface.face_patches[i] == surface.face_patches[j]
-    i, j = i[same], j[same]
     angle = np.arccos(np.clip((normal[i] * normal[j]).sum(axis=1), -1.0, 1.0))
     ratio = np.linalg.norm(centre[i] - centre[j], axis=1) / np.maximum(angle, 1e-300)
     out = np.full(len(f), np.inf)
@@ -144,7 +146,10 @@ def hausdorff(points, facets, surface, *, spacing, smooth=None):
     spacing : float
         Every point of either surface lies within ``spacing`` of a sample.
     smooth : (f,) bool, optional
-        The solid faces where the input is smooth (see :func:`face_radii`).
+        The solid faces where the input is smooth (see :func:`face_radii`). A
+        sample counts where its closest input face and those closest to the
+        corners of its mesh facet (the facet closest to it, for a sample of
+        the input) are all smooth: the facet's chords span smooth input.
 
     Returns
     -------
@@ -155,18 +160,22 @@ def hausdorff(points, facets, surface, *, spacing, smooth=None):
         share of the input's area).
     """
     points = np.asarray(points, float)
-    x = triangle_points(points, facets, spacing)
+    x, host = triangle_points(points, facets, spacing, owners=True)
     q, face = surface.closest_points(x)
     gap_x = np.linalg.norm(x - q, axis=1)
     y, owner = triangle_points(surface.vertices, surface.solid_faces, spacing, owners=True)
     edges = np.linalg.norm(points[facets[:, [1, 2, 0]]] - points[facets], axis=2).max(axis=1)
     # the k-d tree's own samples only speed the exact search up: about one per edge length
     near = ClosestPoints(points, facets, _normals(points, facets), spacing=max(spacing, np.median(edges)))
-    gap_y = near.query(y)[0]
+    gap_y, _, nearest = near.query(y)[:3]
     to_input, to_mesh = float(gap_x.max()), float(gap_y.max())
     out = {"hausdorff": max(to_input, to_mesh), "mesh_to_input": to_input, "input_to_mesh": to_mesh}
     if smooth is not None:
-        both = np.r_[gap_x[smooth[face]], gap_y[smooth[owner]], 0.0]
+        under = np.zeros(len(points), bool)  # mesh vertices whose closest input face is smooth
+        corners = np.unique(facets)
+        under[corners] = smooth[surface.closest_points(points[corners])[1]]
+        flat = under[facets].all(axis=1)  # mesh facets with all three corners over smooth input
+        both = np.r_[gap_x[smooth[face] & flat[host]], gap_y[smooth[owner] & flat[nearest]], 0.0]
         v, f = surface.vertices, surface.solid_faces
         area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
         out.update(smooth=float(both.max()), smooth_area=float(area[smooth].sum() / area.sum()))

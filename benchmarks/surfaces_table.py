@@ -113,8 +113,9 @@ def table(results, *, command, tools):
         "boundary edge of the mesh (to edges), and their Hausdorff distance to the mesh's creases, its "
         "boundary edges sharper than 30° (input → mesh: a feature lost or rounded; mesh → input: a "
         "crease the input does not have); — where the input has none. Where smooth: the Hausdorff "
-        f"distance over the samples on or closest to input faces whose curvature radius within h is at "
-        f"least {SMOOTH:g}·h (in brackets, their share of the input's area). False creases: mesh "
+        f"distance over the samples whose closest input face, and those closest to the corners of the "
+        f"mesh facet of the sample, have a curvature radius within h (creases included) of at least "
+        f"{SMOOTH:g}·h (in brackets, the share of the input's area on such faces). False creases: mesh "
         "creases where the input's normals at the closest points of the two facets' centroids differ "
         "by less than 30° (in brackets, how far they reach from the features, / h). Time: reading the file and "
         "meshing (imports excluded); RSS: the worker's peak (VmHWM).", "",

@@ -96,3 +96,34 @@ def test_the_creases_of_an_exact_cube_are_not_false():
     s = ndmesh.Surface(*cube(n=3))
     features = sf.feature_hausdorff(s.vertices, s.faces, s, spacing=0.05)
     assert features["sharp_edges"] > 0 and features["false_creases"] == 0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_input_is_not_smooth_within_h_of_a_crease(seed):
+    # a cube's flat faces: smooth (flat) beyond h of its edges, not within h/2 of them
+    from surface_shapes import cube
+
+    rng = np.random.default_rng(seed)
+    side, h = rng.uniform(1.0, 2.0), rng.uniform(0.1, 0.2)
+    s = ndmesh.Surface(*cube(n=12, side=side))
+    c = s.vertices[s.solid_faces].mean(axis=1)
+    to_edge = np.sort(np.minimum(c, side - c), axis=1)[:, 1]  # the second-nearest face plane
+    r = sf.face_radii(s, h)
+    assert np.all(r[to_edge < h / 2] < sf.SMOOTH * h)
+    assert np.all(r[to_edge > 1.01 * h] >= sf.SMOOTH * h)
+
+
+def test_the_smooth_distance_leaves_out_facets_over_a_crease():
+    # a cube whose corner is cut off by a mesh facet: that facet's corners lie on faces near
+    # the crease, so its gap does not count where smooth, though its samples' faces are smooth
+    from surface_shapes import cube
+
+    s = ndmesh.Surface(*cube(n=12, side=1.0))
+    h = 0.1
+    smooth = sf.face_radii(s, h) >= sf.SMOOTH * h
+    assert smooth.any() and not smooth.all()
+    v, f = s.vertices.copy(), s.solid_faces
+    corner = np.all(v > 1 - 1e-9, axis=1)
+    v[corner] -= 0.5  # the corner pulled in: the facets round it cut across three creases
+    d = sf.hausdorff(v, f, s, spacing=h / 8, smooth=smooth)
+    assert d["hausdorff"] > 0.1 and d["smooth"] < 1e-9
