@@ -284,6 +284,9 @@ def gradient_limited(points, sizes, bbox, *, h_max, grading=0.3, spacing=None,
 
 
 # -- sizes from a surface --------------------------------------------------------------
+FACET_EDGE = 1.6  # the longest edges of boundary facets, times the size (corpus, uniform h: p90)
+
+
 def _thickness(surface, points, normals, t_max):
     """Distance from each surface point to the far side, along the inward normal.
 
@@ -312,10 +315,12 @@ def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
     The size is ``h`` far from the surface and smaller where the surface asks
     for it, then gradient-limited (:func:`gradient_limited`):
 
-    * across a crease of angle θ between face normals, a mesh edge of length
-      L deviates by about ``(L/2) tan(θ/2)`` from the surface, and on a
+    * the mesh's boundary facets have edges up to about ``L = 1.6·size``
+      (``FACET_EDGE``); across a crease of angle θ between face normals such
+      a facet deviates by about ``(L/2) tan(θ/2)`` from the surface, and on a
       curved surface of curvature κ ≈ θ / ℓ (ℓ: the distance between the two
-      face centroids) by ``L² κ / 8``: both are kept below ``tolerance · h``;
+      face centroids) its centre sags by ``ρ² κ / 2`` (ρ ≈ L/√3, its
+      circumradius): both are kept below ``tolerance · h``;
     * along sharp feature edges (beyond the surface's ``feature_angle``),
       which are kept exactly, the size is ``sharp · h``;
     * where the solid is thin, at least ``layers`` cells span its thickness
@@ -355,7 +360,7 @@ def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
     ell = np.linalg.norm(centroid[pairs[:, 0]] - centroid[pairs[:, 1]], axis=1)
     theta = np.radians(np.maximum(angle, 1e-6))
     size = np.minimum(2 * tolerance * h / np.tan(theta / 2),
-                      np.sqrt(8 * tolerance * h * ell / theta))
+                      np.sqrt(6 * tolerance * h * ell / theta)) / FACET_EDGE
     size[angle > surface.feature_angle] = sharp * h
     s = surface.spacing
     # Where several creases meet, the spread of the face normals at the vertex
@@ -368,7 +373,7 @@ def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
     spread = np.zeros(len(v))
     for k in range(3):
         np.maximum.at(spread, f[:, k], np.arccos(np.clip((mean[f[:, k]] * n).sum(1), -1, 1)))
-    vsize = 2 * tolerance * h / np.tan(np.clip(spread, 1e-9, np.pi / 2 - 1e-9))
+    vsize = 2 * tolerance * h / np.tan(np.clip(spread, 1e-9, np.pi / 2 - 1e-9)) / FACET_EDGE
     vsize[surface.feature_edges.ravel()] = sharp * h  # kept exactly: no sag to bound
     pts, hs = [v[vsize < h]], [vsize[vsize < h]]
     for a, b, he in zip(v[edges[:, 0]], v[edges[:, 1]], size):
