@@ -2,7 +2,7 @@
 
     PYTHONPATH=. python -m benchmarks.surfaces DIR [--models spot.obj ...]
         [--tools ndmesh pytetwild tetgen gmsh-netgen] [--timeout 300] [--quick] [--auto]
-        [--out benchmarks/surfaces-results.md] [--render RESULTS.json]
+        [--out benchmarks/surfaces-results.md] [--render RESULTS.json] [--keep RESULTS.json]
 
 Every ``.stl .ply .obj .off .vtk .vtp`` file in DIR is meshed by ndmesh with
 its defaults (``ndmesh.generate(ndmesh.Surface.from_file(path), h)``, with
@@ -23,13 +23,14 @@ result. It records the time of reading and meshing and its peak RSS
 :mod:`benchmarks.surface_fidelity`. Output: markdown in
 ``benchmarks/surfaces-results.md`` (:mod:`benchmarks.surfaces_table`) and
 the results beside it as JSON; ``--render JSON`` rewrites the markdown from
-saved results.
+saved results; ``--keep JSON`` adds the saved rows of the tools not run
+(``--tools ndmesh --keep benchmarks/surfaces-results.json`` re-runs ndmesh
+beside the peers' saved rows; their count ratio is then to the new target).
 """
 
 import argparse
 import json
 import os
-import platform
 import signal
 import subprocess
 import sys
@@ -253,6 +254,7 @@ def main(argv=None):
     parser.add_argument("--out", default=os.path.join(ROOT, "benchmarks", "surfaces-results.md"),
                         help="the markdown; the results go beside it as .json")
     parser.add_argument("--render", metavar="JSON", help="write the markdown of saved results, run nothing")
+    parser.add_argument("--keep", metavar="JSON", help="add the saved rows of the tools not run")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
@@ -272,7 +274,26 @@ def main(argv=None):
         results = [model(os.path.join(args.folder, f), tools=tools, cells=QUICK if args.quick else CELLS,
                          auto=args.auto, timeout=args.timeout, workdir=workdir, say=say) for f in files]
     command = " ".join(["PYTHONPATH=. python -m benchmarks.surfaces", *argv])
+    if args.keep:
+        results, tools, command = kept(results, tools, command, args.keep)
     return _write(args.out, results, command, tools, save=True)
+
+
+def kept(results, tools, command, path):
+    """``results`` with the saved rows of ``path`` for the tools not run, and the tools and command."""
+    with open(path, encoding="utf-8") as fh:
+        saved = json.load(fh)
+    old = {facts["model"]: rows for facts, rows in saved["results"]}
+    others = [t for t in saved["tools"] if t not in tools]
+    merged = []
+    for facts, rows in results:
+        extra = [dict(r) for r in old.get(facts["model"], []) if r["tool"] in others]
+        for r in extra:
+            if r.get("cells") and facts.get("target"):
+                r["ratio"] = r["cells"] / facts["target"]
+        merged.append((facts, rows + extra))
+    note = f"{command} (the rows of {', '.join(others)} kept from: {saved['command']})" if others else command
+    return merged, tools + others, note
 
 
 def _write(out, results, command, tools, *, save):

@@ -332,9 +332,10 @@ def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
     h : float
         The largest size.
     tolerance : float
-        Allowed deviation of the mesh boundary from the surface, times ``h``.
+        Allowed deviation of the mesh boundary from the surface, times ``h``
+        (``math.inf``: no grading by curvature or creases).
     sharp : float
-        Size along feature edges, times ``h``.
+        Size along feature edges, times ``h`` (1: none).
     layers : float
         Cells across the thickness of thin parts.
     h_min : float, optional

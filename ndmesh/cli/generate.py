@@ -98,7 +98,8 @@ def add_args(parser):
         type=_h_arg,
         required=True,
         help="the mesh size h: the spacing of the starting points, so edges come out about "
-        "h long in 2-D, 1.2*h in 3-D, 1.4*h in 4-D; or 'auto' for the box diagonal / 30",
+        "h long in 2-D, 1.2*h in 3-D, 1.4*h in 4-D; or 'auto' for the box diagonal / 30 "
+        "(with --surface, finer across thin parts)",
     )
     parser.add_argument(
         "-o",
@@ -158,6 +159,15 @@ def _angle(text):
 
 
 AUTO_DIVISOR = 30  # --h auto: the bounding-box diagonal over this
+AUTO_THIN = 10  # --h auto on a surface: the smallest size across thin parts, h over this
+
+
+def _thin_parts(surface, h):
+    """``--h auto``'s size on a surface: ``h``, and at least three sizes across every part
+    thinner than 3·h (so two cells or more), down to ``h / AUTO_THIN``."""
+    from ..sizing import surface_size
+
+    return surface_size(surface, h, tolerance=math.inf, sharp=1.0, h_min=h / AUTO_THIN)
 
 
 def _user_frame(exc, path):
@@ -290,12 +300,15 @@ def run(args):
         raise NdmeshError(
             f"--boundary-tags needs a {', '.join(sorted(io.BOUNDARY_TAGS))} file, not {suffix}"
         )
-    h = args.h
+    h = size = args.h
     if h == "auto":
-        h = float(np.linalg.norm(np.ptp(domain.bbox, axis=0))) / AUTO_DIVISOR
+        h = size = float(np.linalg.norm(np.ptp(domain.bbox, axis=0))) / AUTO_DIVISOR
+        thin = ""
+        if args.surface is not None and not args.graded:
+            size = _thin_parts(domain, h)
+            thin = f", {size.values.min():.4g} across thin parts"
         if not args.quiet:
-            print(f"h auto: {h:.4g} (bounding-box diagonal / {AUTO_DIVISOR})")
-    size = h
+            print(f"h auto: {h:.4g} (bounding-box diagonal / {AUTO_DIVISOR}){thin}")
     if args.graded:
         from ..sizing import surface_size
 
