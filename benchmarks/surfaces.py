@@ -9,7 +9,8 @@ its defaults (``ndmesh.generate(ndmesh.Surface.from_file(path), h)``, with
 ``strict=False`` so that a mesh its gate refuses is measured, not lost) at
 the size rule of ``benchmarks.families``: h = (6·V / cells)^(1/3) for about
 6,000 cells (1,500 with ``--quick``; ``--auto``: the bounding-box diagonal /
-30, as ``ndmesh generate --h auto``). The peers then mesh the file's
+30, the h of ``ndmesh generate --h auto``, uniform: not its thin-part
+grading). The peers then mesh the file's
 triangles (exact duplicates merged) through the drivers in
 ``validation/tools``: fTetWild (pytetwild), TetGen (``-pq1.2/10 -O7/7``) and
 gmsh (Delaunay + Netgen optimizer, input triangles kept). Each peer's size
