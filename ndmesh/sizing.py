@@ -284,7 +284,8 @@ def gradient_limited(points, sizes, bbox, *, h_max, grading=0.3, spacing=None,
 
 
 # -- sizes from a surface --------------------------------------------------------------
-FACET_EDGE = 1.6  # the longest edges of boundary facets, times the size (corpus, uniform h: p90)
+FACET_EDGE = 1.7  # the longest edges of boundary facets, times the size (corpus, uniform h: p90 1.6; graded
+# icospheres at their nominal density: p90 1.54-1.58, and the longest facets decide the Hausdorff distance)
 
 
 def _thickness(surface, points, normals, t_max):
@@ -315,7 +316,7 @@ def surface_size(surface, h, *, tolerance=0.05, sharp=0.5, layers=3, h_min=None,
     The size is ``h`` far from the surface and smaller where the surface asks
     for it, then gradient-limited (:func:`gradient_limited`):
 
-    * the mesh's boundary facets have edges up to about ``L = 1.6·size``
+    * the mesh's boundary facets have edges up to about ``L = 1.7·size``
       (``FACET_EDGE``); across a crease of angle θ between face normals such
       a facet deviates by about ``(L/2) tan(θ/2)`` from the surface, and on a
       curved surface of curvature κ ≈ θ / ℓ (ℓ: the distance between the two
