@@ -75,3 +75,19 @@ def test_a_step_of_a_third_of_h_meshes_without_slivers(seed):
     # samples were dropped beside the step's edge)
     exact = 1 + 0.95 * 0.5 * (0.65 + 0.3 * h) - 0.55 * 0.5 * 0.65
     assert abs(mesh.volumes().sum() / exact - 1) < 1e-3
+
+
+def test_merged_features_are_the_points_a_finer_size_keeps():
+    """A step 0.2·h high: its cut points and the crease under it are merged at h, on the
+    boundary, with the size below which each is kept; at a finer size fewer are merged,
+    and a scaled copy reports the same, scaled."""
+    h = 0.2
+    step = _step(h, 0.2)
+    merged, below = step.merged_features(h)
+    assert len(merged) > 0 and (below < h).all() and (below > 0).all()
+    assert np.abs(step.distance(merged)).max() < 1e-9  # on the boundary
+    assert len(step.merged_features(0.99 * below.min())[0]) < len(merged)  # finer: fewer merged
+    big = step.scaled(2.0)
+    m2, b2 = big.merged_features(2 * h)
+    assert len(m2) == len(merged) and np.allclose(np.sort(b2), np.sort(2 * below))
+    assert len(ndmesh.Box([0, 0, 0], [1, 1, 1]).merged_features(h)[0]) == 0
