@@ -200,7 +200,7 @@ def generate(
     # 1-2. Starting lattice, kept inside the domain and thinned by the size function.
     started("lattice")
     if callable(h):  # a number was checked above, before the probe
-        lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
+        lattice.checked_size(domain.bbox, h0, a["max_points"], size=size)  # before the features are sampled
     lattice.contained(domain, geps)
     pfix, labels, features = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)

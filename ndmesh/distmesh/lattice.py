@@ -15,6 +15,7 @@ from . import boundary2d
 
 JITTER = 0.02  # lattice jitter, times h: breaks the lattice's co-sphericity
 EMPTY_SPAN = 1e6  # an h this many times the bbox's extent is refused (no lattice to build)
+SIZE_SAMPLES = 4096  # grid points of the bbox at which checked_size samples a size callable
 
 
 def _steps(d, h0):
@@ -26,9 +27,31 @@ def _steps(d, h0):
     return np.full(d, a), [np.zeros(d), np.full(d, a / 2)]
 
 
-def checked_size(bbox, h0, max_points):
+def cell_counts(bbox, h0):
+    """The lattice's cell counts per axis ``(d,)`` as floats (inf where they overflow)."""
+    steps, _ = _steps(bbox.shape[1], h0)
+    with np.errstate(over="ignore"):  # a tiny h: inf, refused by the callers
+        return np.floor(np.ptp(bbox, axis=0) / steps) + 2
+
+
+def kept_fraction(bbox, h0, size, samples=SIZE_SAMPLES):
+    """The mean of ``(h0 / max(size, h0))**d`` over a grid of ``bbox``: the share
+    of the lattice at ``h0`` that :func:`thinned` keeps for ``size``, on average."""
+    d = bbox.shape[1]
+    n = max(2, int(round(samples ** (1 / d))))
+    axes = [lo + (np.arange(n) + 0.5) * (hi - lo) / n for lo, hi in bbox.T]
+    x = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, d)
+    return float(np.mean((h0 / np.maximum(size(x), h0)) ** d))
+
+
+def checked_size(bbox, h0, max_points, size=None):
     """The lattice's cell counts per axis ``(d,)``, or SizeError when the lattice at
     ``h0`` would have more than ``max_points`` points.
+
+    With a size callable, the points counted are those :func:`thinned` keeps
+    (``∫ (h0 / size)^d`` over the box, from :func:`kept_fraction`): the graded
+    lattice (:mod:`.graded`) builds about that many, and refuses on its own
+    before a level would bring it above ``max_points``.
 
     The pipeline asks first, before the domain's features are sampled: they
     grow as ``1/h^(d-1)``, the lattice as ``1/h^d``, so a size that passes
@@ -40,13 +63,15 @@ def checked_size(bbox, h0, max_points):
             f"the domain is empty at h = {h0:.4g}: h is more than {EMPTY_SPAN:.0e} times the "
             f"bounding box's extent ({span:.3g}); use an h smaller than the domain"
         )
-    steps, shifts = _steps(bbox.shape[1], h0)
-    with np.errstate(over="ignore"):  # a tiny h: the counts or their product overflow to
-        counts = np.floor(np.ptp(bbox, axis=0) / steps) + 2  # inf, refused below
-        estimate = float(np.prod(counts)) * len(shifts)
+    counts = cell_counts(bbox, h0)
+    with np.errstate(over="ignore", invalid="ignore"):  # inf counts: refused below
+        estimate = float(np.prod(counts)) * 2
+        if size is not None:
+            estimate *= kept_fraction(bbox, h0, size)
     if not estimate <= max_points:
+        what = "the starting lattice" if size is None else "the starting lattice, thinned by the size,"
         raise SizeError(
-            f"h = {h0:.4g} is too small for this bounding box: the starting lattice "
+            f"h = {h0:.4g} is too small for this bounding box: {what} "
             f"would have about {estimate:.3g} points, above max_points = {max_points:.3g}. "
             "Use a larger h, or pass a larger max_points= if the memory allows "
             "(about 1 kB per point)."
@@ -145,18 +170,20 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, cover
 
     Thinning keeps whole coarser sub-lattices where h is large (see
     :func:`thinned`) instead of the paper's independent random rejection, so
-    graded meshes start locally regular and settle in fewer iterations. The
+    graded meshes start locally regular and settle in fewer iterations; for
+    a size callable only the points it may keep are built
+    (:func:`~.graded.graded_points`), the full lattice for a number. The
     points within ``h0 / 2`` of a fixed point go, and those ``covered(p)``
     marks (:meth:`~ndmesh.geometry.base.Geometry.fixed_cover`).
     """
-    p, lev = lattice(domain.bbox, h0, rng=rng, max_points=max_points, with_levels=True)
-    dist = domain(p)  # the checked call: finite values of the right shape
-    inside = dist < geps
-    p, lev, dist = p[inside], lev[inside], dist[inside]
-    if not uniform:
-        hp = size(p)
-        kept = thinned(hp, hp.min(), lev, domain.dim, rng)
-        p, dist = p[kept], dist[kept]
+    if uniform:
+        p = lattice(domain.bbox, h0, rng=rng, max_points=max_points)
+        dist = domain(p)  # the checked call: finite values of the right shape
+        p, dist = p[dist < geps], dist[dist < geps]
+    else:
+        from .graded import graded_points  # built on this module's lattice
+
+        p, dist = graded_points(domain, size, h0, geps, rng, max_points)
     on = boundary2d.boundary_points(domain, size, h0, pfix, geps) if domain.dim == 2 else None
     if on is not None:  # the boundary gets its own points (:mod:`.boundary2d`)
         p = np.vstack([on, p[dist < -boundary2d.BAND * size(p)]])
