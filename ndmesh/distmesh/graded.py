@@ -9,34 +9,33 @@ points of level ``>= L`` are its corner ``2**(L+1) j`` and its centre
 level ``L - 1``, add its ``2**(d+1) - 2`` points of level ``L - 1`` (their
 centres, and the corners with ``e`` neither all 0 nor all 1).
 
-A block is split only when it may hold a lattice point that
-:func:`~.lattice.thinned` could keep: a point of level ``L - 1`` is kept
-with some probability only where the size is below ``h_ref 2**L``
-(``h_ref``: the smallest size at a lattice point inside), and only inside
-(distance below ``geps``). Both are bounded from the block's centre ``c``,
-within ``r`` (the block's half diagonal plus the jitter) of every point of
-the block:
+:func:`~.lattice.thinned` keeps a point of level ``L - 1`` with some
+probability only where the size is below ``h_ref 2**L`` (``h_ref``: the
+smallest size at a lattice point inside), and only inside (distance below
+``geps``). So a block is split only where both may hold, as bounded from
+its centre ``c``, within ``r`` (its half diagonal plus the jitter) of each
+of its points:
 
-* the distance, if ``d(c) >= DISTANCE_SLACK · r + geps``. An exact signed
-  distance is 1-Lipschitz, and so are CSG's min/max and the rigid
-  transforms of one; a Grid's or a Surface's B-spline far from the surface
-  and an Implicit's ``f / |∇f|`` are estimates, trusted to be off by less
-  than the factor ``DISTANCE_SLACK`` (2) over a block.
-* the size, if ``h(c) - G r >= h_ref 2**L`` with ``G`` a bound on
-  ``|∇h|``: exact for a :class:`~ndmesh.sizing.GridSize` (the largest
-  node difference per axis over the spacing; ``gradient_limited`` and
+* the size, unless ``h(c) - G r >= h_ref 2**L``, with ``G`` a bound on
+  ``|∇h|``: exact for a :class:`~ndmesh.sizing.GridSize` (its largest node
+  difference per axis over its spacing; ``gradient_limited`` and
   ``surface_size`` return one), else ``SIZE_SLOPE`` (1), a margin over the
   sizes meshes use (|∇h| of 0.1 to 0.3 in the tests and docs). A callable
-  that changes faster, or has a dip narrower than a coarse block between
-  block centres, may get too few points there.
+  that changes faster, or dips between the centres of coarse blocks, may
+  get too few points there;
+* the distance, unless ``d(c) >= DISTANCE_SLACK · r + geps``. An exact
+  signed distance is 1-Lipschitz, and so are CSG's min/max and the rigid
+  transforms of one; a Grid's or a Surface's B-spline far from the surface
+  and an Implicit's ``f / |∇f|`` are estimates, trusted to be off by less
+  than the factor ``DISTANCE_SLACK`` (2).
 
-``h_ref`` is not known before the finest points exist; the smallest size
-at an inside block centre so far bounds it from above, which can only split
-more. The kept points are then those :func:`~.lattice.thinned` keeps among
-all built ones, with ``h_ref`` exact (the distance is evaluated at every
-built point whose size is below the bound), so they are the full lattice's
-up to the jitter and the random draws; the distance is evaluated at block
-centres and at kept points only.
+``h_ref`` comes first, from the same walk split only where the size may be
+below the smallest found so far (a branch and bound near the smallest
+size). The jitter of a point is a hash of its ``D`` and one draw of the rng,
+so both walks see the same points; the kept ones are those the full
+lattice, thinned, would keep (up to the random draws), in its order. The
+distance is evaluated at the centres of the blocks the size would split and
+at the kept points.
 """
 
 import logging
@@ -52,6 +51,7 @@ log = logging.getLogger(__name__)
 DISTANCE_SLACK = 2.0  # a block is split while d(centre) < DISTANCE_SLACK · radius + geps
 SIZE_SLOPE = 1.0  # |∇h| assumed for a size callable that is not a GridSize
 MAX_INDEX = 2**52  # doubled indices beyond this would lose exactness in float64
+_MIX = tuple(np.uint64(m) for m in (0xBF58476D1CE4E5B9, 0x94D049BB133111EB, 0x9E3779B97F4A7C15))
 
 
 def slope(size):
@@ -63,28 +63,32 @@ def slope(size):
     return SIZE_SLOPE
 
 
-def _positions(D, steps, shift, lower, jitter, rng):
-    """Jittered points of the doubled indices ``D (n, d)``, as :func:`~.lattice.lattice` places them."""
-    p = (D >> 1) * steps + (D[:, :1] & 1) * shift + lower
-    return p + jitter * (rng.random(p.shape) - 0.5)
+def _mixed(x):
+    """The splitmix64 finaliser of ``x (n,) uint64`` (wrapping arithmetic)."""
+    x = (x ^ (x >> np.uint64(30))) * _MIX[0]
+    x = (x ^ (x >> np.uint64(27))) * _MIX[1]
+    return x ^ (x >> np.uint64(31))
 
 
-def built(domain, size, h0, geps, rng, max_points):
-    """All the lattice points that may be kept, with their data.
+def uniform(D, key):
+    """Numbers in ``[0, 1)``, ``(n, d)``, that depend on the rows of ``D (n, d) int`` and ``key`` only."""
+    x = np.full(len(D), np.uint64(key))
+    for k in range(D.shape[1]):
+        x = _mixed(x + D[:, k].astype(np.uint64) * _MIX[2])
+    out = np.empty(D.shape)
+    for k in range(D.shape[1]):
+        out[:, k] = (_mixed(x ^ np.uint64(k + 1)) >> np.uint64(11)) * 2.0**-53
+    return out
 
-    Returns
-    -------
-    dict
-        ``D (n, d) int`` doubled indices, ``p (n, d)`` points, ``h (n,)``
-        sizes, ``dist (n,)`` distances (NaN where not evaluated),
-        ``level (n,) int`` (as :func:`~.lattice.levels`), ``bound`` (the
-        smallest size at an inside block centre) and ``centres`` (the
-        number of block centres, each one distance evaluation).
 
-    Raises
-    ------
-    SizeError
-        Before a level is built that would bring the points above ``max_points``.
+def _walk(domain, size, h0, geps, key, max_points, ref=None):
+    """Walk the blocks from coarse to fine.
+
+    Without ``ref``: split where the size may be below the smallest size at
+    an inside point found so far, and return that smallest size (inf when
+    no point is inside). With ``ref`` (that size): split where a point of
+    the next level may be kept, and return the points that may be kept,
+    ``(D (n, d) int, p (n, d), h (n,), level (n,) int)``.
     """
     bbox = domain.bbox
     d = bbox.shape[1]
@@ -96,74 +100,75 @@ def built(domain, size, h0, geps, rng, max_points):
     top = top.astype(np.int64)
     first = max(0, int(np.ceil(np.log2(top.max() / 2))))  # one block per axis at this level
     jitter = lattice.JITTER * h0
+
+    def placed(D):
+        p = (D >> 1) * steps + (D[:, :1] & 1) * shifts[1] + bbox[0]  # as lattice() places them
+        return p + jitter * (uniform(D, key) - 0.5)
+
     reach = np.sqrt(d) * jitter  # two jittered points are at most this much further apart
     radius = 0.5 * float(np.linalg.norm(steps))  # half the diagonal of a level-0 block
     grade = slope(size)
-    offsets = np.array(np.meshgrid(*[[0, 1]] * d, indexing="ij")).reshape(d, -1).T  # child e
+    offsets = np.array(np.meshgrid(*[[0, 1]] * d, indexing="ij")).reshape(d, -1).T  # the children e
     blocks = np.zeros((1, d), dtype=np.int64)
-    out = {k: [] for k in ("D", "p", "h", "dist", "level")}
-    bound, count, centres = np.inf, 0, 0
+    bound, found = np.inf, []
     for L in range(first, -1, -1):
         centre = (blocks << (L + 1)) + (1 << L)
-        c = _positions(centre, steps, shifts[1], bbox[0], jitter, rng)
-        dc, hc = domain(c), size(c)
-        centres += len(c)
-        ok = (centre < top).all(axis=1)
+        c = placed(centre)
+        hc = size(c)
         corner = blocks << (L + 1)
-        exact = L < first  # below the first level every new point is of level L exactly
-        if exact:  # the corners that are not the parents' corners or centres
+        if L < first:  # the corners that are not the parents' corners or centres
             odd = (blocks & 1).sum(axis=1)
             corner = corner[(odd > 0) & (odd < d)]
         corner = corner[(corner < top).all(axis=1)]
-        k = _positions(corner, steps, shifts[1], bbox[0], jitter, rng)
-        level = (np.full(ok.sum(), L), np.full(len(corner), L)) if exact else (
-            lattice.levels(centre[ok]), lattice.levels(corner))
-        for key, pair in (("D", (centre[ok], corner)), ("p", (c[ok], k)), ("h", (hc[ok], size(k))),
-                          ("dist", (dc[ok], np.full(len(k), np.nan))), ("level", level)):
-            out[key] += pair
-        count += ok.sum() + len(corner)
-        inside = ok & (dc < geps)
-        if inside.any():
-            bound = min(bound, float(hc[inside].min()))
+        k = placed(corner)
+        ok = (centre < top).all(axis=1)  # the centres that are lattice points
+        D, p, h = np.vstack([centre[ok], corner]), np.vstack([c[ok], k]), np.concatenate([hc[ok], size(k)])
+        level = np.full(len(D), L) if L < first else lattice.levels(D)
+        if ref is None:  # the smallest size inside, among the points that may lower it
+            look = np.flatnonzero(h < bound)
+            inside = look[domain(p[look]) < geps]
+            bound = min(bound, float(h[inside].min(initial=np.inf)))
+            limit = bound
+        else:
+            may = h < ref * 2.0 ** (level + 1)  # thinned keeps these with some probability
+            found.append((D[may], p[may], h[may], level[may]))
+            limit = ref * 2.0**L
         if L == 0:
             break
         r = 2**L * radius + reach
-        split = (dc < DISTANCE_SLACK * r + geps) & (hc - grade * r < bound * 2**L)
-        more = int(split.sum()) * (2 ** (d + 1) - 2)
-        if count + more > max_points:
+        split = np.flatnonzero(hc - grade * r < limit)
+        split = split[domain(c[split]) < DISTANCE_SLACK * r + geps]
+        if len(split) * len(offsets) > max_points:
             raise SizeError(
                 f"the size function is too small for this bounding box: the graded starting "
-                f"lattice would need up to {count + more:.3g} points, above max_points = "
-                f"{max_points:.3g}. Use larger sizes, or pass a larger max_points= if the "
-                "memory allows (about 1 kB per point)."
+                f"lattice would need {len(split) * len(offsets):.3g} blocks of level {L - 1}, "
+                f"above max_points = {max_points:.3g}. Use larger sizes, or pass a larger "
+                "max_points= if the memory allows (about 1 kB per point)."
             )
         children = ((2 * blocks[split])[:, None, :] + offsets[None]).reshape(-1, d)
         blocks = children[((children << L) < top).all(axis=1)]
-    res = {k: np.concatenate(v) for k, v in out.items()}
-    res.update(bound=bound, centres=centres)
-    return res
+    if ref is None:
+        return bound
+    return tuple(np.concatenate(a) for a in zip(*found))
 
 
 def graded_points(domain, size, h0, geps, rng, max_points):
     """The lattice points kept inside for the size ``size``: ``(p (n, d), dist (n,))``.
 
-    The same points as the full lattice at ``h0``, kept inside and thinned
-    by :func:`~.lattice.thinned`, would give (up to the jitter and the random
-    draws), in the same order; built from coarse to fine (see the module
-    docstring), at a cost that follows the points kept.
+    The points the full lattice at ``h0``, kept inside and thinned by
+    :func:`~.lattice.thinned`, would give (up to the random draws), in the
+    same order; built from coarse to fine (see the module docstring), at a
+    cost that follows the points kept.
     """
-    b = built(domain, size, h0, geps, rng, max_points)
-    h, dist, p = b["h"], b["dist"], b["p"]
-    todo = np.isnan(dist) & (h < b["bound"])  # where the smallest size inside may be
-    dist[todo] = domain(p[todo])
-    inside = ~np.isnan(dist) & (dist < geps)
-    if not inside.any():
+    key = int(rng.integers(2**63))
+    ref = _walk(domain, size, h0, geps, key, max_points)
+    if not np.isfinite(ref):
         return np.empty((0, domain.dim)), np.empty(0)
-    keep = lattice.thinned(h, h[inside].min(), b["level"], domain.dim, rng)
-    todo = keep & np.isnan(dist)
-    dist[todo] = domain(p[todo])
-    keep &= ~np.isnan(dist) & (dist < geps)
-    D = b["D"][keep]
+    D, p, h, level = _walk(domain, size, h0, geps, key, max_points, ref)
+    keep = np.flatnonzero(lattice.thinned(h, ref, level, domain.dim, rng))
+    dist = domain(p[keep])
+    keep, dist = keep[dist < geps], dist[dist < geps]
+    D = D[keep]
     order = np.lexsort(tuple(D.T[::-1]) + (D[:, 0] & 1,))  # grid points first, as the full lattice
-    log.debug("graded lattice: %d built, %d block centres, %d kept", len(h), b["centres"], keep.sum())
-    return p[keep][order], dist[keep][order]
+    log.debug("graded lattice: h_ref %.4g, %d may be kept, %d kept", ref, len(h), len(keep))
+    return p[keep][order], dist[order]
