@@ -8,6 +8,7 @@ angle and the mean radius ratio ``q``).
 
     PYTHONPATH=. python -m benchmarks.graded_lattice
     PYTHONPATH=. python -m benchmarks.graded_lattice --cases ball-3d --seeds 0 1 2
+    PYTHONPATH=. python -m benchmarks.graded_lattice --lattice-only --seeds 0 1 2
 """
 
 import argparse
@@ -18,7 +19,8 @@ import numpy as np
 
 import ndmesh
 from ndmesh import quality
-from ndmesh.distmesh import lattice
+from ndmesh.distmesh import boundary2d, lattice
+from ndmesh.errors import SizeError
 from ndmesh.sizing import as_size_function, gradient_limited
 
 
@@ -33,37 +35,51 @@ CASES = {  # name -> () -> (domain, size function)
     "ball-2d": lambda: _ball(2, 0.002, 0.1),
     "ball-3d": lambda: _ball(3, 0.01, 0.2),
     "ball-4d": lambda: _ball(4, 0.04, 0.35),
+    # a 20^3 box, 0.02 at its centre, 1 far away: 1e9 points in the full lattice at 0.02
+    "box-spot-3d": lambda: (ndmesh.Box([0] * 3, [20] * 3),
+                            lambda p: np.minimum(0.02 + 0.3 * np.linalg.norm(p - 10.0, axis=1), 1.0)),
 }
 
 
 class Counted:
-    """Counts the points a geometry's distance is evaluated at."""
+    """A function of points that counts the points it is evaluated at."""
 
-    def __init__(self, domain):
-        self.domain, self.points, self.calls = domain, 0, 0
-        self.distance = domain.distance
+    def __init__(self, f):
+        self.f, self.points = getattr(f, "distance", f), 0
+        self.fh = getattr(f, "fh", None)  # a DomainSize's function, for graded.slope
 
     def __call__(self, p):
         self.points += len(p)
-        self.calls += 1
-        return self.distance(p)
+        return self.f(p)
 
 
 def lattice_stage(domain, h, seed):
-    """``(starting points, distance evaluations, seconds)`` of the lattice alone."""
+    """The lattice stage alone: ``(starting points, distance evaluations outside and inside
+    the 2-D boundary's tracing, size evaluations, seconds)``."""
     size, h0, _ = as_size_function(h, domain, geps=1e-3)
     geps = 1e-3 * h0
-    counter = Counted(domain)
+    counter, sizes = Counted(domain), Counted(size)
     domain.distance = counter  # an instance attribute: Geometry.__call__ finds it
+    traced = [0]
+    trace = boundary2d.boundary_points
+
+    def counted_trace(*args):
+        before = counter.points
+        out = trace(*args)
+        traced[0] += counter.points - before
+        return out
+
+    boundary2d.boundary_points = counted_trace
     try:
         tic = time.perf_counter()
         lattice.checked_size(domain.bbox, h0, 5_000_000, **({"size": size} if _graded() else {}))
-        p = lattice.initial_points(domain, size, h0, False, np.empty((0, domain.dim)), geps,
+        p = lattice.initial_points(domain, sizes, h0, False, np.empty((0, domain.dim)), geps,
                                    np.random.default_rng(seed), 5_000_000)
         seconds = time.perf_counter() - tic
     finally:
         del domain.distance
-    return p, counter.points, seconds
+        boundary2d.boundary_points = trace
+    return p, counter.points - traced[0], traced[0], sizes.points, seconds
 
 
 def _graded():
@@ -76,14 +92,23 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="+", choices=sorted(CASES), default=list(CASES))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
+    parser.add_argument("--lattice-only", action="store_true", help="skip the whole mesh")
     args = parser.parse_args(argv)
-    print("| case | seed | starting points | distance evaluations | lattice s | generate s "
-          "| vertices | min dihedral | mean q |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| case | seed | starting points | distance evaluations (2-D tracing) | size evaluations "
+          "| lattice s | generate s | vertices | min dihedral | mean q |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name in args.cases:
         for seed in args.seeds:
             domain, h = CASES[name]()
-            p, evaluations, seconds = lattice_stage(domain, h, seed)
+            try:
+                p, evaluations, traced, sizes, seconds = lattice_stage(domain, h, seed)
+            except SizeError as exc:
+                print(f"| {name} | {seed} | refused: {str(exc)[:60]}... |", flush=True)
+                continue
+            row = f"| {name} | {seed} | {len(p):,} | {evaluations:,} ({traced:,}) | {sizes:,} | {seconds:.2f} "
+            if args.lattice_only:
+                print(row + "|", flush=True)
+                continue
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 tic = time.perf_counter()
@@ -91,8 +116,7 @@ def main(argv=None):
                 total = time.perf_counter() - tic
             low = quality.min_max_dihedral(mesh)[0].min()
             q = quality.radius_ratio(mesh).mean()
-            print(f"| {name} | {seed} | {len(p):,} | {evaluations:,} | {seconds:.2f} | {total:.1f} "
-                  f"| {len(mesh.points):,} | {low:.1f}° | {q:.3f} |", flush=True)
+            print(row + f"| {total:.1f} | {len(mesh.points):,} | {low:.1f}° | {q:.3f} |", flush=True)
     return 0
 
 
