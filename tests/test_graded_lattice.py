@@ -5,7 +5,7 @@ import pytest
 
 import ndmesh
 from ndmesh.distmesh import graded, lattice
-from ndmesh.errors import SizeError
+from ndmesh.errors import ConvergenceWarning, SizeError
 from ndmesh.sizing import as_size_function, gradient_limited
 
 
@@ -44,6 +44,10 @@ def _rows(a):
 
 CASES = {
     "square-minus-disk": (ndmesh.Box([-1, -1], [1, 1]) - ndmesh.Ball([0.3, 0], 0.4), cone([-0.5, 0.5], 0.02, 0.3, 0.3)),
+    "implicit-ellipse": (  # f / |∇f| is not a distance
+        ndmesh.Implicit(lambda p: (p[:, 0] / 1.5) ** 2 + (p[:, 1] / 0.5) ** 2 - 1, [[-1.5, -0.5], [1.5, 0.5]]),
+        cone([1.5, 0], 0.01, 0.3, 0.2),
+    ),
     "ball-3d": (ndmesh.Ball([0, 0, 0], 1.0), cone([0, 0, 1], 0.04, 0.3, 0.3)),
     "ball-3d-grid": (ndmesh.Ball([0, 0, 0], 1.0), gradient_limited([[0, 0, 1]], [0.03], [[-1] * 3, [1] * 3], h_max=0.3)),
     "box-4d": (ndmesh.Box([0] * 4, [1] * 4), cone([0.5] * 4, 0.08, 0.3, 0.4)),
@@ -75,7 +79,7 @@ def test_density_follows_the_size():
 
     size, h0, geps = _setup(domain, h)
     assert h0 == pytest.approx(0.05)
-    n = 200
+    n = 100
     x = (np.arange(n) + 0.5) * 2 / n
     grid = np.stack(np.meshgrid(x, x, x, indexing="ij"), -1).reshape(-1, 3)
     expected = np.sum(h(grid) ** -3.0) * (2 / n) ** 3
@@ -125,6 +129,18 @@ def test_the_build_stops_before_a_level_exceeds_max_points():
 
 
 def test_slope_of_a_gradient_limited_size_is_its_grading():
-    size = gradient_limited([[0.5, 0.5, 0.5]], [0.01], [[0, 0, 0], [1, 1, 1]], h_max=0.2, grading=0.3)
+    size = gradient_limited([[0.5, 0.5, 0.5]], [0.05], [[0, 0, 0], [1, 1, 1]], h_max=0.2, grading=0.3)
     assert 0.2 < graded.slope(size) <= 0.3 + 1e-9
     assert graded.slope(lambda p: p[:, 0]) == graded.SIZE_SLOPE
+
+
+def test_generate_meshes_a_fine_spot_in_a_large_box():
+    # The full lattice at 0.02 in a 10^3 box (1.25e8 points) was refused by max_points.
+    h = cone([5, 5, 5], 0.02, 0.3, 1.0)
+    with pytest.warns(ConvergenceWarning):  # 5 iterations: only the start is under test
+        mesh = ndmesh.generate(ndmesh.Box([0] * 3, [10] * 3), h, max_iter=5,
+                               settings=ndmesh.Settings(3, stages=()), strict=False)
+    e = mesh.edges()
+    near = np.linalg.norm(mesh.points[e].mean(axis=1) - 5, axis=1) < 0.1
+    assert near.sum() > 20
+    assert (mesh.volumes() > 0).all()

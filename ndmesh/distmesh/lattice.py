@@ -49,9 +49,9 @@ def checked_size(bbox, h0, max_points, size=None):
     ``h0`` would have more than ``max_points`` points.
 
     With a size callable, the points counted are those :func:`thinned` keeps
-    (``∫ (h0 / size)^d`` over the box, from :func:`kept_fraction`): the graded
-    lattice (:mod:`.graded`) builds about that many, and refuses on its own
-    before a level would bring it above ``max_points``.
+    (``∫ (h0 / size)^d`` over the box, from :func:`kept_fraction`), about
+    what the graded lattice (:mod:`.graded`) keeps; it refuses on its own
+    before a level of its blocks would be more than ``max_points``.
 
     The pipeline asks first, before the domain's features are sampled: they
     grow as ``1/h^(d-1)``, the lattice as ``1/h^d``, so a size that passes
