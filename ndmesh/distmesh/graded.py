@@ -123,7 +123,9 @@ def _walk(domain, size, h0, geps, key, max_points, ref=None):
         k = placed(corner)
         ok = (centre < top).all(axis=1)  # the centres that are lattice points
         D, p, h = np.vstack([centre[ok], corner]), np.vstack([c[ok], k]), np.concatenate([hc[ok], size(k)])
-        level = np.full(len(D), L) if L < first else lattice.levels(D)
+        # Below the first level each new point is of level L exactly; not capped at the
+        # 12 of levels(), so that a size more than 2**12 times h_ref still gets points.
+        level = np.full(len(D), L) if L < first else lattice.levels(D, max_level=max(12, first + 1))
         if ref is None:  # the smallest size inside, among the points that may lower it
             look = np.flatnonzero(h < bound)
             inside = look[domain(p[look]) < geps]
