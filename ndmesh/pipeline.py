@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from . import resolution
 from .arguments import checked
-from .checks import gate
+from .checks import gate, validity
 from .distmesh import final, lattice
 from .distmesh.delaunay import no_cells
 from .distmesh.loop import IterationState, loop
@@ -205,7 +205,7 @@ def generate(
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     geps = s.geps * h0
     if callable(h):  # a number was checked above, before the probe
-        lattice.checked_size(domain.bbox, h0, a["max_points"])  # before the features are sampled
+        lattice.checked_size(domain.bbox, h0, a["max_points"], size=size)  # before the features are sampled
     lattice.contained(domain, geps)
     pfix, labels, features = lattice.fixed_points(domain, size, fixed_points, geps)
     nfix = len(pfix)
@@ -279,7 +279,18 @@ def generate(
     # The validity gate.
     started("checks")
     tic = time.perf_counter()
-    checks = gate(state.points, state.cells, domain, h=h, strict=strict)
+    if finer is not None:  # a resolved size that fails a check: the uniform h, once more
+        checks = validity(state.points, state.cells, domain, h=h)
+        if not checks.valid:
+            log.warning("the mesh at the size that resolves close features failed %s; "
+                        "meshing again at the uniform h = %g", ", ".join(c.name for c in checks.ran() if not c.ok),
+                        requested)
+            return generate(domain, requested, fixed_points=fixed_points, seed=seed, max_iter=max_iter,
+                            time_limit=time_limit, callback=callback, stage_callback=stage_callback,
+                            max_points=max_points, slivers=slivers, min_dihedral=min_dihedral,
+                            settings=s.replace(resolve_ratio=None), strict=strict)
+    else:
+        checks = gate(state.points, state.cells, domain, h=h, strict=strict)
     timings["checks"] = time.perf_counter() - tic
     mesh = Mesh(state.points, state.cells, {**state.info, "valid": checks.valid, "checks": checks.as_dict()})
 

@@ -91,3 +91,17 @@ def test_merged_features_are_the_points_a_finer_size_keeps():
     m2, b2 = big.merged_features(2 * h)
     assert len(m2) == len(merged) and np.allclose(np.sort(b2), np.sort(2 * below))
     assert len(ndmesh.Box([0, 0, 0], [1, 1, 1]).merged_features(h)[0]) == 0
+
+
+def test_a_resolved_size_that_fails_the_gate_falls_back_to_the_uniform_h(caplog):
+    """An astroid prism (cusp edges, an Implicit) at h = 0.15: the size resolving the found
+    corners near the cusps pinches the boundary at a cusp tip; the mesh is made again at
+    the uniform h, which passes, and the log says so."""
+    f = lambda p: np.maximum(np.abs(p[:, 0]) ** (2 / 3) + np.abs(p[:, 1]) ** (2 / 3) - 1,
+                             np.abs(p[:, 2]) - 0.5)
+    prism = ndmesh.Implicit(f, [[-1.05, -1.05, -0.55], [1.05, 1.05, 0.55]])
+    assert resolution.resolved(prism, 0.15, SETTINGS) is not None
+    with caplog.at_level("WARNING", logger="ndmesh.pipeline"):
+        mesh = ndmesh.generate(prism, 0.15)
+    assert mesh.info["valid"] and "resolution" not in mesh.info
+    assert any("meshing again at the uniform h" in r.getMessage() for r in caplog.records)
