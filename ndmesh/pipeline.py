@@ -285,8 +285,9 @@ def generate(
             log.warning("the mesh at the size that resolves close features failed %s; "
                         "meshing again at the uniform h = %g", ", ".join(c.name for c in checks.ran() if not c.ok),
                         requested)
+            left = None if time_limit is None else max(time_limit - (time.perf_counter() - t_start), 1e-3)
             return generate(domain, requested, fixed_points=fixed_points, seed=seed, max_iter=max_iter,
-                            time_limit=time_limit, callback=callback, stage_callback=stage_callback,
+                            time_limit=left, callback=callback, stage_callback=stage_callback,
                             max_points=max_points, slivers=slivers, min_dihedral=min_dihedral,
                             settings=s.replace(resolve_ratio=None), strict=strict)
     else:
