@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import GeometryError, SizeError
-from ..geometry.features import Feature
+from ..geometry.grouping import Feature
 from ..geometry.points import as_points, distinct
 from . import boundary2d
 
@@ -140,7 +140,7 @@ def fixed_points(domain, h, fixed_points, geps):
     """The domain's features plus the user's points, checked to lie inside.
 
     Returns ``(points (k, d), labels (k,) int, features)``: the fixed points,
-    the id of the :class:`~ndmesh.geometry.features.Feature` each samples, and
+    the id of the :class:`~ndmesh.geometry.grouping.Feature` each samples, and
     the list of features (``domain.features(h)``, the user's points appended
     as one more of dimension 0).
     """
@@ -190,8 +190,8 @@ def initial_points(domain, size, h0, uniform, pfix, geps, rng, max_points, cover
     if on is not None:  # the boundary gets its own points (:mod:`.boundary2d`)
         p = np.vstack([on, p[dist < -boundary2d.BAND * size(p)]])
     if len(pfix):  # the points within half the local size of a fixed point go
-        half = 0.5 * (h0 if uniform else size(p))
-        near = cKDTree(pfix).query(p, distance_upper_bound=float(half.max(initial=0)) if not uniform else half)[0]
+        half = np.full(len(p), 0.5 * h0) if uniform else 0.5 * size(p)
+        near = cKDTree(pfix).query(p, distance_upper_bound=float(half.max(initial=0)))[0]
         p = p[~(near < half)]
     if covered is not None:
         p = p[~covered(p)]

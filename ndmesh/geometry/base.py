@@ -26,7 +26,8 @@ if TYPE_CHECKING:
         SmoothUnion,
         Union,
     )
-    from .features import Curve, Feature
+    from .features import Curve
+    from .grouping import Feature
     from .transform import Transformed
 
 Points = NDArray[np.float64]
@@ -71,7 +72,7 @@ class Geometry:
         return g
 
     def features(self, h: Size) -> list[Feature]:
-        """The sharp features at spacing ``h``: a list of :class:`~ndmesh.geometry.features.Feature`.
+        """The sharp features at spacing ``h``: a list of :class:`~ndmesh.geometry.grouping.Feature`.
 
         Corners (0-D), the samples of sharp curves (1-D) and the crease where
         a CSG's operand surfaces cross (``d - 2``), each with its id, its
@@ -84,7 +85,7 @@ class Geometry:
         h : float or callable
             The mesh size (as in :func:`ndmesh.generate`), or ``h(points) -> (n,)``.
         """
-        from .features import grouped
+        from .grouping import grouped
 
         return grouped(self, h)
 

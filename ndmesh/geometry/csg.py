@@ -98,10 +98,10 @@ class _Binary(Geometry):
 
         The engine asks for them with its uniform size function and sliver
         removal with the float ``h`` (0.1-0.25 s each on a 4-D CSG shape):
-        for a constant size the last result is kept.
+        for the same size (a number, or the same size function) the last result is kept.
         """
         key = size_key(h)
-        if key is not None and self._memo is not None and self._memo[0] == key:
+        if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
         points, curves, inner, merged = self._own(h)
         points, along = self._filter(points), self._filter(samples(curves, h, self.dim))
@@ -116,8 +116,7 @@ class _Binary(Geometry):
         out = (points, own, crease, inner, *merged)
         for a in out:
             a.flags.writeable = False
-        if key is not None:
-            self._memo = (key, out)
+        self._memo = (key, out)
         return out
 
     def crease_samples(self, h):
@@ -156,7 +155,7 @@ class _Binary(Geometry):
         (the re-entrant edge of an L made of three boxes).
         """
         key = size_key(h)
-        if key is not None and self._candidate_memo is not None and self._candidate_memo[0] == key:
+        if self._candidate_memo is not None and self._candidate_memo[0] == key:
             return self._candidate_memo[1]
         points, creases, curves = [], [np.empty((0, self.dim))], []
         for op in (self.a, self.b):
@@ -184,8 +183,7 @@ class _Binary(Geometry):
                 pieces += face_curves(origin, span, other, grad, h)
         out = (self._filter(np.vstack(points)), np.vstack(cuts),
                self._filter(np.vstack(creases)), pieces)
-        if key is not None:
-            self._candidate_memo = (key, out)
+        self._candidate_memo = (key, out)
         return out
 
     def _off_sheet(self, curve, other, tol, h):
@@ -254,7 +252,7 @@ class _Binary(Geometry):
         # it lies on the crease itself (the crease runs into that corner or cut point).
         dropped = np.flatnonzero(sharp & ~kept)
         k = own[nearest[dropped]] if len(dropped) else np.empty((0, self.dim))
-        off = np.abs(np.stack(self.crease_parts(k)[:2])).max(axis=0) > ON_CREASE * float(
+        off = np.abs(np.stack(self._parts(k))).max(axis=0) > ON_CREASE * float(
             np.ptp(self.bbox, axis=0).max()) if len(k) else np.zeros(0, dtype=bool)
         y = x[dropped[off]]
         return x[sharp & kept], (y, np.linalg.norm(y - k[off], axis=1) / CREASE_THIN)

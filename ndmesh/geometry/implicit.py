@@ -142,7 +142,7 @@ class Implicit(Geometry):
         if not self.auto:
             return self._points, self._edges
         key = size_key(h)
-        if key is None or self._memo is None or self._memo[0] != key:
+        if self._memo is None or self._memo[0] != key:
             corners, lines = detected(self, h)
             curves = [_polyline(x, self.dim, onto=self._onto) for x in lines]
             points = np.vstack([corners, *[x[[0, -1]] for x in lines if not np.array_equal(x[0], x[-1])]])

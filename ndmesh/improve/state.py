@@ -19,7 +19,7 @@ class State:
         The first ``k`` points are the fixed ones (the domain's features and
         the user's points); ``labels[i]`` is the id of the feature point ``i``
         samples, in ``features``.
-    features : list of ndmesh.geometry.features.Feature
+    features : list of ndmesh.geometry.grouping.Feature
         The domain's features (``domain.features(h)``) and the user's points.
     volume : float or None
         The mesh volume whose volume error the stages must not exceed (set by
