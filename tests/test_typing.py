@@ -83,12 +83,12 @@ def _geometry_api():
 
 @pytest.mark.parametrize("f", _geometry_api(), ids=lambda f: f.__qualname__)
 def test_the_geometry_api_is_annotated_and_the_hints_resolve(f):
-    from ndmesh.geometry import csg, features, transform
+    from ndmesh.geometry import csg, features, grouping, transform
 
     sig = inspect.signature(f)
     bare = [n for n, p in sig.parameters.items()
             if n not in ("self", "cls") and p.kind is not p.VAR_KEYWORD and p.annotation is p.empty]
     assert bare == [], f"{f.__qualname__}: parameters without a type hint: {bare}"
     assert sig.return_annotation is not sig.empty, f"{f.__qualname__} has no return type"
-    lazy = {**vars(csg), **vars(features), **vars(transform)}
+    lazy = {**vars(csg), **vars(features), **vars(grouping), **vars(transform)}
     assert "return" in typing.get_type_hints(f, localns=lazy)
